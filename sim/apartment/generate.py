@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.apartment.appearance import appearance_rng, randomized_style
 from sim.apartment.layout import Placer
 from sim.apartment.materials import Palette
 from sim.apartment.mjcf import GROUP_DECOR, Body, Geom, Light
@@ -54,24 +55,39 @@ GL_MAX_LIGHTS is 8 on Mesa llvmpipe (the headlight takes one), although mjMAXLIG
 Three directional lights without shadows reach every room alike; lamps and ceiling panels
 are emissive materials, not lights."""
 MAX_PLAN_TRIES = 25
+APPEARANCES = ("style", "random")
 
 
 @dataclass(frozen=True)
 class ApartmentConfig:
-    """seed: any int >= 0 (the only source of randomness). style: "A" or "B"."""
+    """seed: any int >= 0 (the only source of randomness). style: "A" or "B".
+
+    appearance: "style" (the style family's palette; the default, and what benchmarks use)
+    or "random" (the family's furniture shapes with colours, floors and tiles redrawn at
+    random, see :mod:`sim.apartment.appearance`; for training data). A random-appearance
+    apartment is named ``apartment_<style>_<seed>_rand``; its layout differs from the
+    same seed's default apartment (the drawn colours change how the generator's stream is
+    consumed).
+    """
 
     seed: int = 0
     style: str = "A"
+    appearance: str = "style"
 
     def __post_init__(self) -> None:
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ConfigError(f"seed must be an int >= 0, got {self.seed!r}")
         if self.style not in STYLES:
             raise ConfigError(f"unknown style {self.style!r}; valid styles: {sorted(STYLES)}")
+        if self.appearance not in APPEARANCES:
+            raise ConfigError(
+                f"unknown appearance {self.appearance!r}; valid appearances: {list(APPEARANCES)}"
+            )
 
     @property
     def name(self) -> str:
-        return f"apartment_{self.style}_{self.seed:04d}"
+        suffix = "_rand" if self.appearance == "random" else ""
+        return f"apartment_{self.style}_{self.seed:04d}{suffix}"
 
 
 @dataclass
@@ -175,7 +191,10 @@ def generate_apartment(config: ApartmentConfig, out: Path) -> SceneMeta:
         raise ConfigError(f"config must be an ApartmentConfig, got {type(config).__name__}")
     out = Path(out)
     rng = np.random.Generator(np.random.PCG64(config.seed))
-    palette = Palette(STYLES[config.style], rng)
+    style = STYLES[config.style]
+    if config.appearance == "random":
+        style = randomized_style(style, appearance_rng(config.seed))
+    palette = Palette(style, rng)
     furnished = None
     for _ in range(MAX_PLAN_TRIES):
         plan = make_plan(rng)
@@ -225,11 +244,18 @@ def generate_apartment(config: ApartmentConfig, out: Path) -> SceneMeta:
         doors=doors,
         style=config.style,
         seed=config.seed,
-        extra={"wall_height": WALL_HEIGHT, "generator": "sim.apartment"},
+        extra=_extra(config),
     )
     palette.book.write_images(out / "assets")
     write_scene_dir(out, _xml(config.name, palette, structure, bodies), meta)
     return meta
+
+
+def _extra(config: ApartmentConfig) -> dict[str, object]:
+    extra: dict[str, object] = {"wall_height": WALL_HEIGHT, "generator": "sim.apartment"}
+    if config.appearance != "style":  # default scene.json files stay as they were
+        extra["appearance"] = config.appearance
+    return extra
 
 
 def _room_meta(plan: FloorPlan) -> tuple[Room, ...]:

@@ -1,0 +1,71 @@
+"""Randomised appearance: a style family's furniture shapes with colours drawn at random.
+
+Training data for a learned grounder needs appearance variety, or the grounder learns one
+style's wall, floor and tile colours as the room signal. ``randomized_style`` keeps the base
+style's geometry (legs, arms, panels, and every ``style.name`` branch of the furniture code)
+and redraws every colour and surface from the full colour table (:data:`COLOURS`) and every
+tile pattern :func:`sim.apartment.textures.tiles` knows. Object colour words still follow
+the colour actually drawn, so captions stay true.
+
+Opt-in only (``ApartmentConfig(appearance="random")``): default apartments never call this.
+It draws from its own generator, seeded from the apartment seed, so a seed gives the same
+randomised apartment every time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from sim.apartment.styles import COLOURS, RGB, Style
+
+TILE_PATTERNS: tuple[str, ...] = ("grid", "checker", "offset")
+APPEARANCE_STREAM = 0xA44E
+"""Second word of the appearance generator's seed, ``PCG64([seed, APPEARANCE_STREAM])``."""
+
+
+def appearance_rng(seed: int) -> np.random.Generator:
+    """The generator of ``randomized_style`` for an apartment seed (independent of the plan's)."""
+    return np.random.Generator(np.random.PCG64([seed, APPEARANCE_STREAM]))
+
+
+def _names(rng: np.random.Generator, k: int) -> tuple[str, ...]:
+    names = sorted(COLOURS)
+    return tuple(names[int(i)] for i in rng.integers(0, len(names), k))
+
+
+def _rgb(rng: np.random.Generator) -> RGB:
+    """A colour of the table with a little brightness jitter (surfaces carry no words)."""
+    base = COLOURS[_names(rng, 1)[0]].rgb
+    f = float(rng.uniform(0.85, 1.1))
+    r, g, b = (min(1.0, max(0.0, c * f)) for c in base)
+    return (round(r, 4), round(g, 4), round(b, 4))
+
+
+def _pattern(rng: np.random.Generator) -> str:
+    return TILE_PATTERNS[int(rng.integers(0, len(TILE_PATTERNS)))]
+
+
+def randomized_style(base: Style, rng: np.random.Generator) -> Style:
+    """``base`` with paints, woods, fabrics, accents, carpets, floor, tiles, appliance,
+    counter top and sky redrawn from ``rng``; name and furniture geometry flags kept."""
+    return replace(
+        base,
+        paints=_names(rng, 6),
+        woods=_names(rng, 2),
+        fabrics=_names(rng, 7),
+        accents=_names(rng, 5),
+        floor_wood=_rgb(rng),
+        parquet=bool(rng.random() < 0.5),
+        kitchen_tiles=(_rgb(rng), _rgb(rng)),
+        kitchen_pattern=_pattern(rng),
+        bath_floor=(_rgb(rng), _rgb(rng)),
+        bath_floor_pattern=_pattern(rng),
+        bath_wall=(_rgb(rng), _rgb(rng)),
+        bath_wall_pattern=_pattern(rng),
+        carpets=_names(rng, 3),
+        appliance=("steel", "white", "cream", "black", "charcoal")[int(rng.integers(0, 5))],
+        counter_top=_names(rng, 1)[0],
+        sky=_rgb(rng),
+    )

@@ -1,0 +1,62 @@
+"""Randomised appearance is opt-in: default apartments stay byte-identical."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from sim.apartment import ApartmentConfig, generate_apartment
+from sim.apartment.appearance import appearance_rng, randomized_style
+from sim.apartment.styles import COLOURS, STYLES
+from sim.errors import ConfigError
+
+DEFAULT_A0_SHA256 = "f61ae74c3b748980669025788c9b1b4262433b7034014dd0be2beb21e06bfbc8"
+"""Hash of apartment A/0's files as built before appearance randomisation existed (the
+fixed benchmark's first scene): a change here changes the benchmark."""
+
+
+def _digest(directory: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(p for p in directory.rglob("*") if p.is_file()):
+        h.update(p.relative_to(directory).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def test_default_apartment_is_byte_identical_to_the_benchmark_build(tmp_path):
+    generate_apartment(ApartmentConfig(seed=0, style="A"), tmp_path / "a0")
+    assert _digest(tmp_path / "a0") == DEFAULT_A0_SHA256
+    assert "appearance" not in json.loads((tmp_path / "a0" / "scene.json").read_text())["extra"]
+
+
+def test_random_appearance_is_deterministic_and_redraws_colours(tmp_path):
+    plain = generate_apartment(ApartmentConfig(seed=3, style="A"), tmp_path / "plain")
+    rand = generate_apartment(ApartmentConfig(seed=3, appearance="random"), tmp_path / "rand")
+    again = generate_apartment(ApartmentConfig(seed=3, appearance="random"), tmp_path / "again")
+    assert rand.name == "apartment_A_0003_rand"
+    assert rand.extra["appearance"] == "random"
+    assert {"living room", "kitchen", "bedroom", "bathroom"} <= {r.type for r in rand.rooms}
+    assert plain.name == "apartment_A_0003" and "appearance" not in plain.extra
+    assert (tmp_path / "rand" / "scene.xml").read_text() != (
+        tmp_path / "plain" / "scene.xml"
+    ).read_text()
+    assert _digest(tmp_path / "rand") == _digest(tmp_path / "again")  # deterministic
+    assert rand.to_json() == again.to_json()
+
+
+def test_randomized_style_draws_named_colours_and_keeps_geometry():
+    a = STYLES["A"]
+    s = randomized_style(a, appearance_rng(5))
+    assert (s.name, s.slim_legs, s.rolled_arms, s.panelled) == ("A", True, False, False)
+    assert all(c in COLOURS for c in (*s.paints, *s.woods, *s.fabrics, *s.accents, *s.carpets))
+    assert s.kitchen_pattern in ("grid", "checker", "offset")
+    assert s != randomized_style(a, appearance_rng(6))
+    assert s == randomized_style(a, appearance_rng(5))
+
+
+def test_unknown_appearance_names_the_choices():
+    with pytest.raises(ConfigError, match=r"unknown appearance 'fancy'; valid appearances: "):
+        ApartmentConfig(appearance="fancy")
