@@ -1,0 +1,87 @@
+"""Captions and ground truth of a hand-built view."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tools.grounding.captions import captions, content_of, sample_caption
+from tools.grounding.labels import Query, Thing, ViewRecord, label_shares, shows
+
+THINGS = {
+    "room_1": Thing("room_1", "room", "bedroom"),
+    "room_2": Thing("room_2", "room", "office"),
+    "obj_1": Thing("obj_1", "object", "bed", ("blue",)),
+    "obj_2": Thing("obj_2", "object", "plant", ("green",)),
+    "obj_3": Thing("obj_3", "object", "sofa", ("orange",)),
+}
+
+
+def _view(room: str | None, shares: dict[str, float]) -> ViewRecord:
+    return ViewRecord("s", "front", (0.0, 0.0, 0.0), room, shares)
+
+
+def test_captions_of_a_bedroom_view_equal_the_hand_written_ones():
+    view = _view("room_1", {"room_1": 0.3, "obj_1": 0.2, "obj_2": 0.01})
+    content = content_of(view, THINGS)
+    assert content.room == "bedroom"
+    assert content.objects == (("bed", ("blue",)),)  # the plant covers 1 %: too little
+    assert captions(content) == [
+        "the bedroom",
+        "a bedroom",
+        "bedroom",
+        "a photo of the bedroom",
+        "inside the bedroom",
+        "the bed",
+        "a bed",
+        "a bedroom with a bed",
+        "the bed in the bedroom",
+        "make the bed",
+        "the blue bed",
+        "a blue bed",
+        "a bedroom with a blue bed",
+        "the blue bed in the bedroom",
+        "make the blue bed",
+    ]
+
+
+def test_articles_and_the_room_seen_through_a_door():
+    view = _view(None, {"room_2": 0.4, "obj_3": 0.1})  # camera outside every room polygon
+    content = content_of(view, THINGS)
+    assert content.room == "office"
+    texts = captions(content)
+    assert (
+        "an office" in texts
+        and "an orange sofa" in texts
+        and "an office with an orange sofa" in texts
+    )
+    rng = np.random.default_rng(0)
+    drawn = {sample_caption(content, rng) for _ in range(200)}
+    assert drawn <= set(texts) and len(drawn) > 5
+
+
+def test_a_view_with_nothing_labelled_has_no_caption():
+    content = content_of(_view(None, {}), THINGS)
+    assert captions(content) == []
+    assert sample_caption(content, np.random.default_rng(0)) is None
+
+
+def test_ground_truth_is_three_valued():
+    view = _view("room_1", {"room_1": 0.3, "room_2": 0.01, "obj_1": 0.2, "obj_2": 0.01})
+    assert shows(view, THINGS, Query("room", "bedroom")) is True  # the camera's room
+    assert shows(view, THINGS, Query("room", "office")) is None  # a glimpse: neither
+    assert shows(view, THINGS, Query("room", "kitchen")) is False
+    assert shows(view, THINGS, Query("object", "bed", "blue")) is True
+    assert shows(view, THINGS, Query("object", "bed", "red")) is False
+    assert shows(view, THINGS, Query("object", "plant")) is None
+    assert shows(view, THINGS, Query("object", "sofa")) is False
+
+
+def test_label_shares_count_pixels_per_thing():
+    seg = np.full((1, 4, 5), -1, dtype=np.int32)
+    seg[0, :2, :] = 7  # 10 of 20 pixels: geom 7 (room_1)
+    seg[0, 2, :2] = 3  # 2 pixels: geom 3 (obj_1)
+    seg[0, 3, 0] = 4  # 1 pixel: geom 4, also obj_1
+    seg[0, 3, 1] = 9  # unlabelled geom
+    assert label_shares(seg, {7: "room_1", 3: "obj_1", 4: "obj_1"}) == [
+        {"obj_1": 0.15, "room_1": 0.5}
+    ]

@@ -1,0 +1,54 @@
+"""Rendering grounding data: labels from the segmentation, deterministic, resumable."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.errors import ConfigError
+from tests.scenes import write_house
+from tools.grounding.data import DataConfig, build_data, parse_apartments, scene_sources
+from tools.grounding.shards import DataError, load_data, read_manifest
+
+CONFIG = DataConfig(views_per_scene=8, size=32, render_size=64, val_scenes=0)
+
+
+@pytest.fixture(scope="module")
+def house(tmp_path_factory):
+    return write_house(tmp_path_factory.mktemp("house") / "house")
+
+
+def test_views_carry_true_labels_and_rebuild_identically(house, tmp_path):
+    build_data(scene_sources([house], CONFIG), tmp_path / "a", CONFIG, progress=False)
+    build_data(scene_sources([house], CONFIG), tmp_path / "b", CONFIG, progress=False)
+    a, b = load_data(tmp_path / "a"), load_data(tmp_path / "b")
+    assert a.images.shape == (8, 32, 32, 3)
+    np.testing.assert_array_equal(a.images, b.images)
+    assert a.records == b.records
+    assert [r.camera for r in a.records[:4]] == ["front", "left", "back", "right"]
+    for r in a.records:  # the camera stands in the room its x says (kitchen x < 4 < bedroom)
+        assert r.camera_room == ("room_1" if r.pose[0] < 4.0 else "room_2")
+        assert set(r.shares) <= {"room_1", "room_2", "obj_1", "obj_2", "obj_3"}
+    assert any(r.shares for r in a.records)
+    assert read_manifest(tmp_path / "a")["views"] == 8
+
+
+def test_a_finished_scene_is_not_rendered_again(house, tmp_path):
+    build_data(scene_sources([house], CONFIG), tmp_path, CONFIG, progress=False)
+    shard = tmp_path / "shards" / "house.npz"
+    before = shard.stat().st_mtime_ns
+    build_data(scene_sources([house], CONFIG), tmp_path, CONFIG, progress=False)
+    assert shard.stat().st_mtime_ns == before
+    other = DataConfig(views_per_scene=12, size=32, render_size=64, val_scenes=0)
+    with pytest.raises(DataError, match="holds data made with"):
+        build_data(scene_sources([house], other), tmp_path, other, progress=False)
+
+
+def test_training_apartments_exclude_style_b_and_benchmark_seeds():
+    assert parse_apartments("A:1000-1002") == [("A", 1000), ("A", 1001), ("A", 1002)]
+    with pytest.raises(ConfigError, match="style B is the unseen style and is never trained on"):
+        parse_apartments("B:1000-1001")
+    with pytest.raises(ConfigError, match=r"seeds \[8, 9\] are the benchmark's style-A seeds"):
+        parse_apartments("A:8-12")
+    with pytest.raises(ConfigError, match="must look like 'A:1000-1023'"):
+        parse_apartments("1000")

@@ -1,0 +1,46 @@
+"""Shards round-trip; empty and corrupt data give clear errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.grounding_fixtures import write_tiny_data
+from tools.grounding.shards import DataError, load_data, read_manifest, read_shard, write_shard
+
+
+def test_shard_round_trip(tmp_path):
+    write_tiny_data(tmp_path)
+    data = load_data(tmp_path)
+    images, records = read_shard(tmp_path / "shards/t.npz")
+    assert data.images.shape == (24, 32, 32, 3) and data.size == 32
+    np.testing.assert_array_equal(data.images[:16], images)
+    assert data.records[:16] == records
+    assert data.records[5].shares == {"obj_5": 0.2} and data.records[5].camera == "left"
+    assert list(data.split_indices("val")) == list(range(16, 24))
+    manifest = read_manifest(tmp_path)
+    assert manifest["views"] == 24
+    assert manifest["counts"]["object:sofa"] == 3  # views 0, 8, 16
+
+
+def test_empty_directory_names_the_command(tmp_path):
+    with pytest.raises(DataError, match=r"holds no grounding data \(no manifest.json\); make it"):
+        load_data(tmp_path)
+
+
+def test_corrupt_shard_is_named(tmp_path):
+    write_tiny_data(tmp_path)
+    shard = tmp_path / "shards/t.npz"
+    shard.write_bytes(shard.read_bytes()[:200])
+    with pytest.raises(DataError, match=r"shard .*t.npz is corrupt .*delete it and rerun"):
+        load_data(tmp_path)
+
+
+def test_mismatched_records_are_refused(tmp_path):
+    with pytest.raises(DataError, match="3 images but 0 records"):
+        write_shard(tmp_path / "x.npz", np.zeros((3, 8, 8, 3), np.uint8), [])
+    write_tiny_data(tmp_path)
+    with pytest.raises(
+        DataError, match=r"no scenes of splits \('seen',\); it has \['train', 'val'\]"
+    ):
+        load_data(tmp_path, splits=("seen",))

@@ -1,0 +1,148 @@
+"""Training: the loss falls, kill-and-resume equals an uninterrupted run, the run loads
+through the CLIP scorer, bad inputs fail clearly. Every run here lasts well under seconds."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import open_clip
+import pytest
+import torch
+
+from navigator.scorers.clip import ClipConfig, ClipScorer
+from navigator.scorers.learned import LearnedRunError, run_thresholds
+from tests.grounding_fixtures import write_tiny_config, write_tiny_data
+from tools.grounding.model import build_model
+from tools.grounding.shards import load_data
+from tools.grounding.train import (
+    Batcher,
+    TrainConfig,
+    TrainError,
+    lr_at,
+    tokenizer_for,
+    train,
+    train_steps,
+)
+
+
+def _config(tmp_path, **kw):
+    cfg = write_tiny_config(tmp_path / "tiny.json")
+    base = dict(model=str(cfg), minutes=None, steps=6, batch=8, checkpoint_every=3, threads=None)
+    return TrainConfig(**{**base, **kw})
+
+
+def test_twenty_steps_on_a_fixed_batch_lower_the_loss(tmp_path):
+    data = load_data(write_tiny_data(tmp_path / "data", train_views=8, val_views=0))
+    cfg_file = write_tiny_config(tmp_path / "m.json")
+    torch.manual_seed(0)
+    model = build_model(cfg_file, "m", None)
+    tok = tokenizer_for(cfg_file, "m", None)
+    batcher = Batcher(data, data.split_indices("train"), model, 32)
+    rows = np.arange(8)
+    images = batcher.images(rows, None)
+    texts = tok(
+        [f"the {c}" for c in ("sofa", "bed", "plant", "sink", "lamp", "tv", "fridge", "stove")]
+    )
+    loss_fn = open_clip.ClipLoss()
+
+    def loss() -> float:
+        with torch.no_grad():
+            i, t, s = model(images, texts)[:3]
+            return float(loss_fn(i, t, s))
+
+    before = loss()
+    config = TrainConfig(minutes=None, steps=20, batch=8, augment=False, threads=None, warmup=0.0)
+    train_steps(
+        model,
+        torch.optim.AdamW(model.parameters(), lr=1e-3),
+        batcher,
+        config,
+        {"step": 0, "elapsed": 0.0, "losses": []},
+        tok,
+    )
+    model.eval()
+    assert loss() < before - 0.3
+
+
+def test_kill_and_resume_equals_an_uninterrupted_run(tmp_path):
+    data = write_tiny_data(tmp_path / "data")
+    config = _config(tmp_path)
+    whole = train(data, tmp_path / "whole", config, progress=False)
+    train(data, tmp_path / "split", config, progress=False, stop_at=3)  # "killed" after 3
+    state = torch.load(tmp_path / "split" / "state.pt", weights_only=False)
+    assert state["state"]["step"] == 3
+    resumed = train(data, tmp_path / "split", config, progress=False)
+    assert whole["steps"] == resumed["steps"] == 6
+    a = torch.load(tmp_path / "whole" / "model.pt")
+    b = torch.load(tmp_path / "split" / "model.pt")
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert [v for _, v in state["state"]["losses"]] == [
+        v
+        for _, v in torch.load(tmp_path / "whole" / "state.pt", weights_only=False)["state"][
+            "losses"
+        ][:3]
+    ]
+    assert (tmp_path / "whole" / "loss.png").stat().st_size > 1000
+    card = json.loads((tmp_path / "whole" / "card.json").read_text())
+    assert card["kind"] == "learned" and card["val_views"] == 8
+    assert set(card["validation"]) == {"room", "object", "object+colour", "activity"}
+
+
+def test_resume_with_another_config_is_refused(tmp_path):
+    data = write_tiny_data(tmp_path / "data")
+    train(data, tmp_path / "run", _config(tmp_path), progress=False, stop_at=3)
+    with pytest.raises(TrainError, match="holds a run started with"):
+        train(data, tmp_path / "run", _config(tmp_path, lr=1e-4), progress=False)
+
+
+def test_the_run_loads_through_the_clip_scorer_and_scores(tmp_path):
+    data = write_tiny_data(tmp_path / "data")
+    train(data, tmp_path / "run", _config(tmp_path, steps=2), progress=False)
+    scorer = ClipScorer.load(ClipConfig(pretrained=str(tmp_path / "run")))
+    assert scorer.name == "learned:run"
+
+    class V:
+        rgb = load_data(data).images[:4]
+
+    scores = scorer.score(V(), ["the sofa", "the bed"])  # type: ignore[arg-type]
+    assert scores.shape == (4, 2) and ((scores > 0) & (scores < 1)).all()
+    assert run_thresholds(str(tmp_path / "run")) == {}
+    (tmp_path / "run" / "thresholds.json").write_text('{"kgs_threshold": 0.7, "rule": "x"}')
+    assert run_thresholds(str(tmp_path / "run")) == {"kgs_threshold": 0.7}
+
+
+def test_checkpoint_of_another_architecture_is_a_clear_error(tmp_path):
+    data = write_tiny_data(tmp_path / "data")
+    train(data, tmp_path / "run", _config(tmp_path, steps=1), progress=False)
+    shutil.copytree(tmp_path / "run", tmp_path / "other")
+    write_tiny_config(tmp_path / "other" / "model.json", width=64)
+    with pytest.raises(
+        LearnedRunError,
+        match=r"model.pt does not fit the architecture in .*"
+        r"model.json \(a checkpoint of another model\?\): size mismatch",
+    ):
+        ClipScorer.load(ClipConfig(pretrained=str(tmp_path / "other")))
+    (tmp_path / "other" / "model.pt").unlink()
+    with pytest.raises(LearnedRunError, match=r"is not a grounder run: it lacks model.pt"):
+        ClipScorer.load(ClipConfig(pretrained=str(tmp_path / "other")))
+
+
+def test_benchmark_style_data_is_not_trained_on(tmp_path):
+    data = write_tiny_data(tmp_path / "data")
+    manifest = json.loads((data / "manifest.json").read_text())
+    for s in manifest["scenes"]:
+        s["split"] = "unseen"
+    (data / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(TrainError, match=r"has no 'train' split \(it has \['unseen'\]\)"):
+        train(data, tmp_path / "run", _config(tmp_path), progress=False)
+
+
+def test_schedule_warms_up_then_decays():
+    c = TrainConfig(lr=1e-3, warmup=0.1)
+    assert lr_at(0.0, c) == 0.0
+    assert lr_at(0.05, c) == pytest.approx(5e-4)
+    assert lr_at(0.1, c) == pytest.approx(1e-3)
+    assert lr_at(0.55, c) == pytest.approx(5e-4)
+    assert lr_at(1.0, c) == pytest.approx(0.0)

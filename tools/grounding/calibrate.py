@@ -1,0 +1,131 @@
+"""Choose CLIP-Nav's thresholds for a grounder on seen-style training scenes (never on the
+benchmark), and store them with the run (``RUN/thresholds.json``).
+
+The rule, on grounding data of style-A scenes with the training apartments' seeds and the
+seen style's own appearance (``--scene`` data of ``clipnav apartment --seed 1000..
+--episodes K`` scenes), per pose the best of the four views' scores, as the navigator
+compares them:
+
+- ``kgs_threshold`` (a keyphrase is grounded: move on): keyphrases "<nav verb> the <room>"
+  with the episodes' navigation verbs; a pose is positive when the robot stands in a room
+  of that type. The threshold maximising F1.
+- ``ac_threshold`` (the activity is grounded: stop): "<verb> the <colour> <category>";
+  positive when a view shows that object (``labels.shows``), negative when no view shows
+  any of it. The threshold maximising F0.5: a false stop ends the episode, a miss only
+  costs steps, so precision weighs double.
+- ``sgs_threshold`` keeps the defaults' ratio to ``kgs_threshold`` (0.25 / 0.6).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from navigator.policies import ClipNavConfig
+from tools.apartment_episodes import ACTIVITIES, NAV_VERBS
+from tools.grounding.evaluate import clip_score_fn, phrases_for
+from tools.grounding.labels import Query, shows
+from tools.grounding.shards import DataError, GroundingData, load_data
+
+DEFAULTS = ClipNavConfig()
+SGS_RATIO = DEFAULTS.sgs_threshold / DEFAULTS.kgs_threshold
+
+
+def best_threshold(scores: np.ndarray, positive: np.ndarray, beta: float) -> tuple[float, float]:
+    """(threshold, F-beta) maximising F-beta of ``scores >= threshold`` over candidate
+    thresholds at the observed scores. F_beta = (1 + b^2) P R / (b^2 P + R)."""
+    s = np.asarray(scores, dtype=np.float64)
+    y = np.asarray(positive, dtype=bool)
+    if not y.any() or y.all():
+        raise DataError(f"calibration needs positives and negatives, got {int(y.sum())}/{len(y)}")
+    order = np.argsort(-s, kind="stable")
+    s, y = s[order], y[order]
+    tp = np.cumsum(y)
+    fp = np.cumsum(~y)
+    last = np.r_[s[1:] != s[:-1], True]  # thresholds between distinct scores
+    tp, fp, cand = tp[last], fp[last], s[last]
+    precision = tp / (tp + fp)
+    recall = tp / y.sum()
+    b2 = beta * beta
+    f = np.where(tp > 0, (1 + b2) * precision * recall / (b2 * precision + recall + 1e-12), 0.0)
+    k = int(np.argmax(f))
+    return float(cand[k]), float(f[k])
+
+
+def _pose_rows(data: GroundingData, idx: np.ndarray) -> list[list[int]]:
+    groups: dict[tuple[str, tuple[float, float, float]], list[int]] = {}
+    for i in idx:
+        r = data.records[int(i)]
+        groups.setdefault((r.scene, r.pose), []).append(int(i))
+    return [g for g in groups.values() if len(g) == 4]
+
+
+def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
+    """Thresholds by the module's rule from a score function on calibration data."""
+    idx = np.arange(len(data.records))
+    poses = _pose_rows(data, idx)
+    flat = np.array([i for g in poses for i in g], dtype=np.int64)
+    rooms = sorted({p.query.name for p in phrases_for(data) if p.type == "room"})
+    room_phrases = [(f"{v.lower()} the {r}", r) for r in rooms for v in NAV_VERBS]
+    acts = [p for p in phrases_for(data) if p.type == "activity"]
+    texts = [t for t, _ in room_phrases] + [p.text for p in acts]
+    scores = score_fn(flat, texts).reshape(len(poses), 4, len(texts)).max(axis=1)
+    k_s, k_y = [], []
+    for col, (_, room) in enumerate(room_phrases):
+        for row, g in enumerate(poses):
+            rec, things = data.records[g[0]], data.things(g[0])
+            here = things.get(rec.camera_room or "")
+            k_s.append(scores[row, col])
+            k_y.append(here is not None and here.name == room)
+    a_s, a_y = [], []
+    for j, p in enumerate(acts):
+        col = len(room_phrases) + j
+        anything = Query("object", p.query.name)
+        for row, g in enumerate(poses):
+            truth = [shows(data.records[i], data.things(i), p.query) for i in g]
+            if any(t is True for t in truth):
+                a_s.append(scores[row, col])
+                a_y.append(True)
+            elif all(shows(data.records[i], data.things(i), anything) is False for i in g):
+                a_s.append(scores[row, col])
+                a_y.append(False)
+    kgs, f1 = best_threshold(np.array(k_s), np.array(k_y), beta=1.0)
+    ac, f05 = best_threshold(np.array(a_s), np.array(a_y), beta=0.5)
+    return {
+        "kgs_threshold": round(kgs, 4),
+        "ac_threshold": round(ac, 4),
+        "sgs_threshold": round(kgs * SGS_RATIO, 4),
+        "kgs_f1": round(f1, 4),
+        "ac_f05": round(f05, 4),
+        "kgs_cases": [int(np.sum(k_y)), len(k_y)],
+        "ac_cases": [int(np.sum(a_y)), len(a_y)],
+        "rule": "tools.grounding.calibrate: kgs max F1 (robot in the room), ac max F0.5 "
+        "(a view shows the object), sgs = kgs * 0.25 / 0.6; best of four views per pose",
+    }
+
+
+def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
+    """Calibrate a run directory's grounder on ``data_dir`` and write RUN/thresholds.json."""
+    from navigator.scorers.clip import ClipConfig, ClipScorer
+
+    data = load_data(Path(data_dir))
+    styles = sorted({e.style for e in data.scenes.values()})
+    if styles != ["A"]:
+        raise DataError(
+            f"calibration data must be seen-style (style A) scenes only, got styles {styles}"
+        )
+    bench = [e.name for e in data.scenes.values() if e.split in ("seen", "unseen")]
+    if bench:
+        raise DataError(f"calibration data holds benchmark scenes {bench}; use training seeds")
+    scorer = ClipScorer.load(ClipConfig(pretrained=str(run), image_cache_size=0))
+    result = calibrate(clip_score_fn(scorer, data), data)
+    result["data"] = str(Path(data_dir).resolve())
+    result["scenes"] = sorted(data.scenes)
+    (Path(run) / "thresholds.json").write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+__all__ = ["ACTIVITIES", "best_threshold", "calibrate", "calibrate_run"]

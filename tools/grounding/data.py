@@ -1,0 +1,317 @@
+"""Render grounding data: the four cameras at poses over navigable space, with labels.
+
+Sources: generated training apartments (``A:1000-1023``; random appearance by default,
+never the benchmark's seeds, never style B), scene directories (apartments or imported
+scans with ``.house`` semantics), or a benchmark directory (its seen / unseen scenes, for
+evaluation only). Poses are drawn uniformly over the navigable cells, plus a share near
+the starts and goals of the scene's episodes when it has ``episodes.json``; yaw uniform.
+Views are rendered at the navigation resolution with segmentation and downscaled with
+the same antialiased bicubic resize the CLIP scorer uses.
+
+Deterministic for a seed: scene ``k`` draws its poses from ``PCG64([seed, k])``.
+Resumable: a scene whose shard exists is not rendered again.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from sim.errors import ConfigError
+from tools.grounding.labels import ViewRecord, label_shares, room_at, things_of
+from tools.grounding.shards import (
+    DataError,
+    SceneEntry,
+    label_counts,
+    read_manifest,
+    read_shard,
+    write_manifest,
+    write_shard,
+)
+
+BENCHMARK_SEEDS: dict[str, frozenset[int]] = {
+    "A": frozenset(range(10)),
+    "B": frozenset(range(100, 110)),
+}
+"""Seeds of the fixed benchmark (tools.benchmark.BenchmarkConfig): never training data."""
+TRAIN_STYLES = ("A",)
+"""Styles generated apartments may have: B is the unseen style and is never trained on."""
+_SPEC = re.compile(r"^([A-Za-z]):(\d+)(?:-(\d+))?$")
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """views_per_scene: camera images per scene (four per pose), rounded up to a multiple
+    of 4. size: stored image side, pixels. render_size: rendered side, pixels (the
+    navigation resolution). seed: pose sampling. episode_share: fraction of poses near
+    episode starts and goals (when the scene has episodes). appearance: of generated
+    apartments, "random" or "style". val_scenes: the last K scenes of a training source
+    form the held-out "val" split."""
+
+    views_per_scene: int = 800
+    size: int = 64
+    render_size: int = 224
+    seed: int = 0
+    episode_share: float = 0.25
+    appearance: str = "random"
+    val_scenes: int = 2
+
+    def __post_init__(self) -> None:
+        if self.views_per_scene < 4:
+            raise ConfigError(f"views_per_scene must be >= 4, got {self.views_per_scene}")
+        if not 16 <= self.size <= self.render_size:
+            raise ConfigError(f"size must be in [16, render_size], got {self.size}")
+        if not 0.0 <= self.episode_share <= 1.0:
+            raise ConfigError(f"episode_share must be in [0, 1], got {self.episode_share}")
+        if self.appearance not in ("random", "style"):
+            raise ConfigError(f"appearance must be 'random' or 'style', got {self.appearance!r}")
+        if self.val_scenes < 0:
+            raise ConfigError(f"val_scenes must be >= 0, got {self.val_scenes}")
+
+    @property
+    def poses_per_scene(self) -> int:
+        return math.ceil(self.views_per_scene / 4)
+
+
+def parse_apartments(spec: str) -> list[tuple[str, int]]:
+    """``"A:1000-1023"`` -> [("A", 1000), ..., ("A", 1023)]; ``"A:7"`` -> [("A", 7)].
+
+    Refuses style B (the unseen style) and the benchmark's seeds."""
+    m = _SPEC.match(spec.strip())
+    if m is None:
+        raise ConfigError(f"apartments must look like 'A:1000-1023' or 'A:7', got {spec!r}")
+    style, lo = m.group(1).upper(), int(m.group(2))
+    hi = int(m.group(3)) if m.group(3) else lo
+    if hi < lo:
+        raise ConfigError(f"apartment seed range {spec!r} is empty")
+    if style not in TRAIN_STYLES:
+        raise ConfigError(
+            f"training apartments must have style {list(TRAIN_STYLES)}, got {style!r}: style B "
+            "is the unseen style and is never trained on (evaluate on it with --benchmark)"
+        )
+    clash = sorted(set(range(lo, hi + 1)) & BENCHMARK_SEEDS.get(style, frozenset()))
+    if clash:
+        raise ConfigError(
+            f"seeds {clash} are the benchmark's style-{style} seeds and must not be trained "
+            f"on; use seeds outside {sorted(BENCHMARK_SEEDS[style])}, e.g. A:1000-1023"
+        )
+    return [(style, s) for s in range(lo, hi + 1)]
+
+
+@dataclass(frozen=True)
+class SceneSource:
+    """A scene to render: its directory, split, and, for generated apartments, how to
+    make it (style, seed) when the directory does not exist yet."""
+
+    directory: Path
+    split: str
+    style: str | None = None
+    seed: int | None = None
+    read_only: bool = False
+
+
+def apartment_sources(spec: str, out: Path, config: DataConfig) -> list[SceneSource]:
+    plan = parse_apartments(spec)
+    n_val = min(config.val_scenes, max(0, len(plan) - 1))
+    suffix = "_rand" if config.appearance == "random" else ""
+    return [
+        SceneSource(
+            out / "scenes" / f"apartment_{style}_{seed:04d}{suffix}",
+            "val" if i >= len(plan) - n_val else "train",
+            style,
+            seed,
+        )
+        for i, (style, seed) in enumerate(plan)
+    ]
+
+
+def scene_sources(
+    directories: list[Path], config: DataConfig, split: str | None = None
+) -> list[SceneSource]:
+    """Scene directories as training data (the last ``val_scenes`` held out as "val"), or
+    all of them in ``split`` (e.g. "calibration")."""
+    if split is not None:
+        return [SceneSource(Path(d), split) for d in directories]
+    n_val = min(config.val_scenes, max(0, len(directories) - 1))
+    return [
+        SceneSource(Path(d), "val" if i >= len(directories) - n_val else "train")
+        for i, d in enumerate(directories)
+    ]
+
+
+def benchmark_sources(benchmark: Path) -> list[SceneSource]:
+    """The benchmark's scenes with splits "seen" / "unseen" (evaluation only; read-only)."""
+    path = Path(benchmark) / "benchmark.json"
+    if not path.is_file():
+        raise DataError(
+            f"no benchmark.json in {benchmark}; build one with `clipnav benchmark-build`"
+        )
+    entries = json.loads(path.read_text())["scenes"]
+    return [SceneSource(Path(benchmark) / e["dir"], e["split"], read_only=True) for e in entries]
+
+
+def _downscale(rgb: np.ndarray, size: int) -> np.ndarray:
+    """(N, H, W, 3) uint8 -> (N, size, size, 3) uint8, antialiased bicubic (as the scorer)."""
+    if rgb.shape[1] == size and rgb.shape[2] == size:
+        return rgb
+    x = torch.from_numpy(rgb).permute(0, 3, 1, 2).float().div_(255.0)
+    x = F.interpolate(x, size=(size, size), mode="bicubic", align_corners=False, antialias=True)
+    x = x.clamp_(0.0, 1.0).mul_(255.0).round_().to(torch.uint8)
+    return x.permute(0, 2, 3, 1).contiguous().numpy()
+
+
+def _episode_points(directory: Path) -> np.ndarray:
+    """(K, 2) episode start and goal points of a scene directory, metres (empty if none)."""
+    path = directory / "episodes.json"
+    if not path.is_file():
+        return np.zeros((0, 2))
+    from tools.episodes import load_episodes
+
+    pts = []
+    for ep in load_episodes(path):
+        pts.append((ep.start.x, ep.start.y))
+        if ep.goal.point is not None:
+            pts.append(ep.goal.point)
+    return np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+
+
+def sample_poses(
+    free: np.ndarray, anchors: np.ndarray, count: int, share: float, rng: np.random.Generator
+) -> np.ndarray:
+    """(count, 3) poses (x, y, yaw): ``share`` of them at free cells within 1 m of an
+    anchor (when there are anchors), the rest uniform over ``free`` (K, 2) cells."""
+    n_near = round(count * share) if len(anchors) else 0
+    idx = list(rng.integers(0, len(free), count - n_near))
+    for _ in range(n_near):
+        a = anchors[int(rng.integers(len(anchors)))]
+        near = np.flatnonzero(np.linalg.norm(free - a, axis=1) <= 1.0)
+        idx.append(
+            int(near[int(rng.integers(len(near)))]) if len(near) else int(rng.integers(len(free)))
+        )
+    xy = free[np.asarray(idx, dtype=np.int64)]
+    yaw = rng.uniform(-math.pi, math.pi, count)
+    return np.column_stack([xy, yaw])
+
+
+def shard_name(source: SceneSource) -> str:
+    """Shard path of a source, relative to the data directory."""
+    return f"shards/{source.directory.name}.npz"
+
+
+def render_scene(
+    source: SceneSource, index: int, config: DataConfig
+) -> tuple[SceneEntry, np.ndarray, list[ViewRecord]]:
+    """Render one scene's views: (entry, images (N, S, S, 3) uint8, records)."""
+    from sim.env import NAVMAP_CACHE, EnvConfig, NavEnv
+    from sim.geometry import Pose2D
+    from sim.navmap import NavMap, NavMapConfig, NavMapError
+    from sim.robot import CAMERA_NAMES, RobotConfig
+    from sim.scene import load_scene
+
+    robot = RobotConfig(width=config.render_size, height=config.render_size, segmentation=True)
+    scene = load_scene(source.directory, robot)
+    navmap = None
+    if source.read_only:  # never write into a benchmark: read its cache or build in memory
+        try:
+            navmap = NavMap.load(
+                source.directory / NAVMAP_CACHE, model=scene.model, config=NavMapConfig()
+            )
+        except NavMapError:
+            navmap = NavMap.from_model(scene.model, NavMapConfig())
+    env = NavEnv(scene, EnvConfig(robot=robot, navmap_cache=not source.read_only), navmap=navmap)
+    try:
+        meta = scene.meta
+        geom_label = {}
+        things = things_of(meta)
+        for g in range(scene.model.ngeom):
+            prefix = scene.label_of_geom(g)
+            if prefix in things:
+                geom_label[g] = prefix
+        rng = np.random.Generator(np.random.PCG64([config.seed, index]))
+        poses = sample_poses(
+            env.navmap.free_points(),
+            _episode_points(source.directory),
+            config.poses_per_scene,
+            config.episode_share,
+            rng,
+        )
+        env.reset(seed=config.seed)
+        images, records = [], []
+        for x, y, yaw in poses:
+            obs = env.teleport(Pose2D(float(x), float(y), float(yaw)))
+            seg = obs.views.segmentation
+            if seg is None:
+                raise DataError("the renderer returned no segmentation")
+            images.append(_downscale(obs.views.rgb, config.size))
+            room = room_at(meta, np.array([x, y]))
+            pose = (round(float(x), 4), round(float(y), 4), round(float(yaw), 5))
+            for cam, shares in zip(CAMERA_NAMES, label_shares(seg, geom_label), strict=True):
+                records.append(ViewRecord(meta.name, cam, pose, room, shares))
+    finally:
+        env.close()
+    entry = SceneEntry(
+        meta.name, source.split, shard_name(source), len(records), meta.style or "", things
+    )
+    return entry, np.concatenate(images), records
+
+
+def _ensure_scene(source: SceneSource, config: DataConfig) -> None:
+    if source.seed is None or (source.directory / "scene.json").is_file():
+        return
+    from sim.apartment import ApartmentConfig, generate_apartment
+
+    generate_apartment(
+        ApartmentConfig(seed=source.seed, style=source.style or "A", appearance=config.appearance),
+        source.directory,
+    )
+
+
+def build_data(
+    sources: list[SceneSource], out: Path, config: DataConfig = DataConfig(), progress: bool = True
+) -> Path:
+    """Render every source into ``out`` (resuming), write the manifest; returns its path.
+
+    A directory that already holds data made with another config is refused. Rendering
+    imports mujoco: call ``sim.gl.configure()`` before anything imports it (the CLI does)."""
+    if not sources:
+        raise ConfigError("no scenes to render: give scenes, a benchmark or apartments")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = asdict(config)
+    entries: dict[str, SceneEntry] = {}
+    if (out / "manifest.json").is_file():
+        old = read_manifest(out)
+        if old["config"] != cfg:
+            raise DataError(
+                f"{out} holds data made with {old['config']}, not {cfg}; use another --out"
+            )
+        entries = {s["name"]: SceneEntry.from_json(s) for s in old["scenes"]}
+    done = {e.shard for e in entries.values()}
+    bar = tqdm(total=len(sources), desc="grounding data", unit="scene", disable=not progress)
+    t0, views = time.perf_counter(), 0
+    for k, source in enumerate(sources):
+        if shard_name(source) in done and (out / shard_name(source)).is_file():
+            bar.update(1)
+            continue
+        _ensure_scene(source, config)
+        entry, images, records = render_scene(source, k, config)
+        write_shard(out / entry.shard, images, records)
+        entries[entry.name] = entry
+        views += len(records)
+        write_manifest(out, config.size, cfg, list(entries.values()), {})
+        bar.update(1)
+        bar.set_postfix(views=views, views_per_s=f"{views / (time.perf_counter() - t0):.0f}")
+    bar.close()
+    ordered = list(entries.values())
+    counts = label_counts((e, read_shard(out / e.shard)[1]) for e in ordered)
+    write_manifest(out, config.size, cfg, ordered, counts)
+    return out / "manifest.json"

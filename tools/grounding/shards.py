@@ -1,0 +1,197 @@
+"""Grounding data on disk: one compressed ``.npz`` shard per scene and a ``manifest.json``.
+
+    DATA/manifest.json          format, image size, config, per scene: split, shard file,
+                                view count and its things; counts per label
+    DATA/shards/<scene>.npz     images (N, S, S, 3) uint8 and records: UTF-8 JSON of the
+                                N :class:`~tools.grounding.labels.ViewRecord` s
+
+A shard is written to a temporary name and renamed, and the manifest is rewritten after
+each scene, so an interrupted run resumes at the first scene without a shard.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from collections import Counter
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sim.errors import ClipNavError
+from tools.grounding.captions import content_of
+from tools.grounding.labels import Thing, ViewRecord
+
+DATA_FORMAT = "clipnav-grounding-data"
+DATA_VERSION = 1
+MANIFEST = "manifest.json"
+
+
+class DataError(ClipNavError):
+    """A grounding data directory or shard is missing, corrupt or inconsistent."""
+
+
+@dataclass(frozen=True)
+class SceneEntry:
+    """One scene of a data directory: its split ("train", "val", "seen", "unseen", ...),
+    shard path relative to the data directory, view count and labelled things."""
+
+    name: str
+    split: str
+    shard: str
+    views: int
+    style: str
+    things: dict[str, Thing]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "split": self.split,
+            "shard": self.shard,
+            "views": self.views,
+            "style": self.style,
+            "things": {
+                k: {"kind": t.kind, "name": t.name, "colors": list(t.colors)}
+                for k, t in self.things.items()
+            },
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> SceneEntry:
+        things = {
+            k: Thing(k, v["kind"], v["name"], tuple(v["colors"])) for k, v in d["things"].items()
+        }
+        return cls(d["name"], d["split"], d["shard"], int(d["views"]), d["style"], things)
+
+
+def write_shard(path: Path, images: np.ndarray, records: list[ViewRecord]) -> None:
+    """Write (N, S, S, 3) uint8 images and their N records to ``path`` atomically."""
+    if images.ndim != 4 or images.shape[-1] != 3 or images.dtype != np.uint8:
+        raise DataError(f"images must be (N, S, S, 3) uint8, got {images.shape} {images.dtype}")
+    if len(images) != len(records):
+        raise DataError(f"{len(images)} images but {len(records)} records")
+    payload = json.dumps([r.to_json() for r in records]).encode()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        np.savez_compressed(f, images=images, records=np.frombuffer(payload, dtype=np.uint8))
+    os.replace(tmp, path)
+
+
+def read_shard(path: Path) -> tuple[np.ndarray, list[ViewRecord]]:
+    """(images (N, S, S, 3) uint8, records) of one shard; DataError if it is corrupt."""
+    if not path.is_file():
+        raise DataError(f"shard {path} does not exist; rerun `clipnav grounding-data` to resume")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            images = z["images"]
+            raw = z["records"].tobytes()
+        records = [ViewRecord.from_json(d) for d in json.loads(raw.decode())]
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as exc:
+        raise DataError(
+            f"shard {path} is corrupt ({type(exc).__name__}: {exc}); delete it and rerun "
+            "`clipnav grounding-data` to render that scene again"
+        ) from None
+    if images.ndim != 4 or images.dtype != np.uint8 or len(images) != len(records):
+        raise DataError(
+            f"shard {path} holds images {images.shape} {images.dtype} and {len(records)} records"
+        )
+    return images, records
+
+
+def label_counts(entries: Iterable[tuple[SceneEntry, list[ViewRecord]]]) -> dict[str, int]:
+    """Views per caption label: ``room:<type>`` and ``object:<category>``."""
+    counts: Counter[str] = Counter()
+    for entry, records in entries:
+        for r in records:
+            c = content_of(r, entry.things)
+            if c.room is not None:
+                counts[f"room:{c.room}"] += 1
+            for cat in dict.fromkeys(cat for cat, _ in c.objects):
+                counts[f"object:{cat}"] += 1
+    return dict(sorted(counts.items()))
+
+
+def write_manifest(
+    directory: Path,
+    size: int,
+    config: Mapping[str, Any],
+    scenes: list[SceneEntry],
+    counts: Mapping[str, int],
+) -> None:
+    manifest = {
+        "format": DATA_FORMAT,
+        "version": DATA_VERSION,
+        "size": size,
+        "config": dict(config),
+        "views": sum(s.views for s in scenes),
+        "scenes": [s.to_json() for s in scenes],
+        "counts": dict(counts),
+    }
+    tmp = directory / (MANIFEST + ".tmp")
+    tmp.write_text(json.dumps(manifest, indent=1) + "\n")
+    os.replace(tmp, directory / MANIFEST)
+
+
+def read_manifest(directory: Path) -> dict[str, Any]:
+    path = Path(directory) / MANIFEST
+    if not path.is_file():
+        raise DataError(
+            f"{directory} holds no grounding data (no {MANIFEST}); make it with "
+            "`clipnav grounding-data --apartments A:1000-1023 --out DIR`"
+        )
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise DataError(f"{path} is not valid JSON: {exc}") from None
+    if data.get("format") != DATA_FORMAT:
+        raise DataError(f"{path} is not clipnav grounding data (format {DATA_FORMAT!r})")
+    return dict(data)
+
+
+@dataclass
+class GroundingData:
+    """A data directory in memory: images (N, S, S, 3) uint8, their records, and per view
+    its scene entry (things, split)."""
+
+    images: np.ndarray
+    records: list[ViewRecord]
+    scenes: dict[str, SceneEntry]
+
+    @property
+    def size(self) -> int:
+        return int(self.images.shape[1])
+
+    def split_indices(self, *splits: str) -> np.ndarray:
+        """Indices of the views whose scene is in one of ``splits``."""
+        return np.array(
+            [i for i, r in enumerate(self.records) if self.scenes[r.scene].split in splits],
+            dtype=np.int64,
+        )
+
+    def things(self, index: int) -> dict[str, Thing]:
+        return self.scenes[self.records[index].scene].things
+
+
+def load_data(directory: Path, splits: tuple[str, ...] | None = None) -> GroundingData:
+    """Read every shard of a data directory (or only the scenes of ``splits``)."""
+    directory = Path(directory)
+    manifest = read_manifest(directory)
+    entries = [SceneEntry.from_json(s) for s in manifest["scenes"]]
+    if splits is not None:
+        entries = [e for e in entries if e.split in splits]
+    if not entries:
+        have = sorted({s["split"] for s in manifest["scenes"]})
+        raise DataError(f"{directory} has no scenes of splits {splits}; it has {have}")
+    images, records = [], []
+    for e in entries:
+        im, rec = read_shard(directory / e.shard)
+        if im.shape[1] != manifest["size"]:
+            raise DataError(f"shard {e.shard} has size {im.shape[1]}, manifest {manifest['size']}")
+        images.append(im)
+        records += rec
+    return GroundingData(np.concatenate(images), records, {e.name: e for e in entries})

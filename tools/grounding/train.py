@@ -1,0 +1,363 @@
+"""Train an open_clip grounder on grounding data with ``open_clip.ClipLoss``.
+
+AdamW (no weight decay on gains, biases and the logit scale), linear warm-up then cosine
+decay, driven by elapsed training time when training for ``minutes`` (step-time estimates
+from the first steps are wrong on a loaded machine) or by the step when for ``steps``.
+Captions are re-drawn from the templates every step; images get colour-safe augmentation
+(brightness and contrast, horizontal flips; never a hue change, which would falsify colour
+words). Step ``k`` draws its batch from ``PCG64([seed, k])``, so a run killed and resumed
+from its checkpoint continues exactly as an uninterrupted one.
+
+The run directory:
+
+    RUN/model.json    open_clip model config (load with --clip-model RUN/model.json)
+    RUN/model.pt      open_clip-loadable state dict (--clip-pretrained RUN/model.pt)
+    RUN/state.pt      training state for resuming (model, optimiser, step, losses)
+    RUN/card.json     data, steps, wall time, validation numbers
+    RUN/loss.png      the loss curve
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import open_clip
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from sim.errors import ClipNavError, ConfigError
+from tools.grounding.captions import ViewContent, content_of, sample_caption
+from tools.grounding.model import DEFAULT_MODEL, build_model, image_size, model_config
+from tools.grounding.shards import GroundingData, load_data
+
+RUN_FORMAT = "clipnav-grounder"
+
+
+class TrainError(ClipNavError):
+    """Training cannot start or resume."""
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """model: DEFAULT_MODEL, an open_clip name or a model-config JSON. init: pretrained tag
+    or checkpoint to fine-tune (None: from scratch). minutes: training-time budget (the
+    schedule follows elapsed time), or None to run ``steps`` steps. batch: pairs per step.
+    precision: "bf16" (CPU autocast) or "fp32". lr, weight_decay, warmup (fraction of the
+    run). checkpoint_every: steps between checkpoints. threads: torch CPU threads (None:
+    leave torch's setting; on the shared 2-core machine one thread ran 3x faster than two).
+    seed: batches, augmentation and initialisation."""
+
+    model: str = DEFAULT_MODEL
+    init: str | None = None
+    minutes: float | None = 9.0
+    steps: int | None = None
+    batch: int = 128
+    precision: str = "bf16"
+    lr: float = 1e-3
+    weight_decay: float = 0.1
+    warmup: float = 0.05
+    checkpoint_every: int = 50
+    threads: int | None = 1
+    seed: int = 0
+    augment: bool = True
+
+    def __post_init__(self) -> None:
+        if (self.minutes is None) == (self.steps is None):
+            raise ConfigError(
+                f"give exactly one of minutes and steps, got minutes={self.minutes} "
+                f"steps={self.steps}"
+            )
+        if self.minutes is not None and self.minutes <= 0:
+            raise ConfigError(f"minutes must be > 0, got {self.minutes}")
+        if self.steps is not None and self.steps < 1:
+            raise ConfigError(f"steps must be >= 1, got {self.steps}")
+        if self.batch < 2:
+            raise ConfigError(f"batch must be >= 2 (contrastive pairs), got {self.batch}")
+        if self.precision not in ("bf16", "fp32"):
+            raise ConfigError(f"precision must be 'bf16' or 'fp32', got {self.precision!r}")
+        if not 0.0 <= self.warmup < 1.0:
+            raise ConfigError(f"warmup must be a fraction in [0, 1), got {self.warmup}")
+        if self.lr <= 0 or self.checkpoint_every < 1:
+            raise ConfigError("need lr > 0 and checkpoint_every >= 1")
+
+
+def lr_at(progress: float, config: TrainConfig) -> float:
+    """Learning rate at ``progress`` in [0, 1]: linear warm-up to ``lr``, cosine to 0."""
+    p = min(max(progress, 0.0), 1.0)
+    if config.warmup > 0 and p < config.warmup:
+        return config.lr * p / config.warmup
+    q = (p - config.warmup) / (1.0 - config.warmup)
+    return config.lr * 0.5 * (1.0 + math.cos(math.pi * q))
+
+
+class Batcher:
+    """Image tensors and re-drawn captions for training steps (views without a caption
+    are left out)."""
+
+    def __init__(self, data: GroundingData, indices: np.ndarray, model: Any, size: int) -> None:
+        self.data = data
+        contents = [content_of(data.records[i], data.things(int(i))) for i in indices]
+        keep = [k for k, c in enumerate(contents) if c.room is not None or c.objects]
+        if not keep:
+            raise TrainError("no training view has a caption (no room or object in view)")
+        self.indices = indices[keep]
+        self.contents: list[ViewContent] = [contents[k] for k in keep]
+        self.size = size
+        cfg = open_clip.get_model_preprocess_cfg(model)
+        self.mean = torch.tensor(cfg.get("mean", open_clip.OPENAI_DATASET_MEAN)).view(1, 3, 1, 1)
+        self.std = torch.tensor(cfg.get("std", open_clip.OPENAI_DATASET_STD)).view(1, 3, 1, 1)
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def images(self, rows: np.ndarray, rng: np.random.Generator | None) -> torch.Tensor:
+        """[B, 3, s, s] float32 model input for data rows; augmented when ``rng`` is given."""
+        x = torch.from_numpy(self.data.images[self.indices[rows]]).permute(0, 3, 1, 2).float()
+        x = x.div_(255.0)  # [B, 3, S, S] in [0, 1]
+        if rng is not None:
+            b = len(rows)
+            gain = torch.from_numpy(rng.uniform(0.75, 1.25, (b, 1, 1, 1))).float()
+            contrast = torch.from_numpy(rng.uniform(0.75, 1.25, (b, 1, 1, 1))).float()
+            mean = x.mean(dim=(1, 2, 3), keepdim=True)
+            x = ((x - mean) * contrast + mean) * gain
+            flip = torch.from_numpy(rng.random(b) < 0.5)
+            x[flip] = x[flip].flip(-1)
+            x = x.clamp_(0.0, 1.0)
+        if x.shape[-1] != self.size:
+            x = F.interpolate(x, size=(self.size, self.size), mode="bicubic", antialias=True)
+            x = x.clamp_(0.0, 1.0)
+        return (x - self.mean) / self.std
+
+    def captions(self, rows: np.ndarray, rng: np.random.Generator) -> list[str]:
+        out = []
+        for r in rows:
+            c = sample_caption(self.contents[int(r)], rng)
+            out.append(c if c is not None else "a photo of a room")
+        return out
+
+
+def _param_groups(model: torch.nn.Module, weight_decay: float) -> list[dict[str, Any]]:
+    decay: list[torch.nn.Parameter] = []
+    no_decay: list[torch.nn.Parameter] = []
+    for name, p in model.named_parameters():
+        if not p.requires_grad:
+            continue
+        exclude = p.ndim < 2 or "logit_scale" in name or "bn" in name or "ln" in name
+        (no_decay if exclude else decay).append(p)
+    return [
+        {"params": no_decay, "weight_decay": 0.0},
+        {"params": decay, "weight_decay": weight_decay},
+    ]
+
+
+def _atomic_save(obj: Any, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def _autocast(precision: str) -> Any:
+    return torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16")
+
+
+def train_steps(
+    model: Any,
+    optimizer: torch.optim.Optimizer,
+    batcher: Batcher,
+    config: TrainConfig,
+    state: dict[str, Any],
+    tokenizer: Any,
+    stop: int | None = None,
+    progress: bool = False,
+    on_checkpoint: Any = None,
+) -> dict[str, Any]:
+    """Run steps from ``state["step"]`` until the budget (or step ``stop``) is spent.
+
+    state: step, elapsed (training seconds), losses [(step, loss)]; updated in place."""
+    loss_fn = open_clip.ClipLoss()
+    tokens: dict[str, torch.Tensor] = {}
+    budget = None if config.minutes is None else config.minutes * 60.0
+    total = config.steps
+    bar = tqdm(total=total, initial=state["step"], unit="step", disable=not progress)
+    model.train()
+    while True:
+        step = state["step"]
+        if stop is not None and step >= stop:
+            break
+        if total is not None and step >= total:
+            break
+        if budget is not None and state["elapsed"] >= budget:
+            break
+        t0 = time.perf_counter()
+        done = step / total if total is not None else state["elapsed"] / (budget or 1.0)
+        for g in optimizer.param_groups:
+            g["lr"] = lr_at(done, config)
+        rng = np.random.Generator(np.random.PCG64([config.seed, step]))
+        rows = rng.choice(len(batcher), size=min(config.batch, len(batcher)), replace=False)
+        images = batcher.images(rows, rng if config.augment else None)
+        texts = batcher.captions(rows, rng)
+        missing = [t for t in dict.fromkeys(texts) if t not in tokens]
+        if missing:
+            for t, tok in zip(missing, tokenizer(missing), strict=True):
+                tokens[t] = tok
+        text = torch.stack([tokens[t] for t in texts])  # [B, context_length] int64
+        with _autocast(config.precision):
+            out = model(images, text)
+            if isinstance(out, dict):
+                img_f, txt_f, scale = (
+                    out["image_features"],
+                    out["text_features"],
+                    out["logit_scale"],
+                )
+            else:
+                img_f, txt_f, scale = out[:3]
+            loss = loss_fn(img_f.float(), txt_f.float(), scale.float())
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        with torch.no_grad():  # as CLIP: the temperature is clamped at 100
+            model.logit_scale.clamp_(0, math.log(100))
+        state["step"] = step + 1
+        state["elapsed"] += time.perf_counter() - t0
+        value = float(loss.detach())
+        state["losses"].append((step, value))
+        bar.update(1)
+        bar.set_postfix(
+            loss=f"{value:.3f}", images_per_s=f"{len(rows) / (time.perf_counter() - t0):.0f}"
+        )
+        if on_checkpoint is not None and state["step"] % config.checkpoint_every == 0:
+            on_checkpoint(state)
+    bar.close()
+    return state
+
+
+def tokenizer_for(cfg_file: Path, arch: str, init: str | None) -> Any:
+    """The tokenizer of the run's model (a tag's architecture when fine-tuning from a tag)."""
+    name = arch if init is not None and not Path(init).is_file() else cfg_file.stem
+    return open_clip.get_tokenizer(name)
+
+
+def _card_json(path: Path) -> dict[str, Any]:
+    return dict(json.loads(path.read_text())) if path.is_file() else {}
+
+
+def train(
+    data_dir: Path,
+    out: Path,
+    config: TrainConfig = TrainConfig(),
+    progress: bool = True,
+    stop_at: int | None = None,
+) -> dict[str, Any]:
+    """Train (or resume) into run directory ``out``; returns the card.
+
+    Resuming needs the same config and data as the run in ``out`` was started with.
+    stop_at: leave off after that step, checkpointed, as a killed run would (a later call
+    resumes there)."""
+    from tools.grounding.evaluate import validate
+
+    wall0 = time.perf_counter()
+    if config.threads is not None:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+    data = load_data(Path(data_dir))
+    train_idx = data.split_indices("train")
+    val_idx = data.split_indices("val")
+    if len(train_idx) == 0:
+        splits = sorted({e.split for e in data.scenes.values()})
+        raise TrainError(
+            f"{data_dir} has no 'train' split (it has {splits}); benchmark data is for "
+            "evaluation only: make training data with --apartments or --scene"
+        )
+    styles = sorted({data.scenes[data.records[i].scene].style for i in train_idx} - {""})
+    if "B" in styles:
+        raise TrainError("the training data holds style-B scenes; style B is never trained on")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    name, model_cfg = model_config(config.model)
+    cfg_file = out / "model.json"
+    settings = {"config": asdict(config), "data": str(Path(data_dir).resolve())}
+    state_file = out / "state.pt"
+    if state_file.is_file():
+        saved = torch.load(state_file, weights_only=False)
+        if saved["settings"] != settings:
+            raise TrainError(
+                f"{out} holds a run started with {saved['settings']}, not {settings}; "
+                "use another --out to start a new run"
+            )
+    cfg_file.write_text(json.dumps(model_cfg, indent=1) + "\n")
+    model: Any = build_model(cfg_file, name, config.init)
+    optimizer = torch.optim.AdamW(_param_groups(model, config.weight_decay), lr=config.lr)
+    state: dict[str, Any] = {"step": 0, "elapsed": 0.0, "losses": []}
+    if state_file.is_file():
+        model.load_state_dict(saved["model"])
+        optimizer.load_state_dict(saved["optimizer"])
+        state = saved["state"]
+    batcher = Batcher(data, train_idx, model, image_size(model_cfg))
+
+    def checkpoint(st: dict[str, Any]) -> None:
+        _atomic_save(
+            {
+                "settings": settings,
+                "model": model.state_dict(),
+                "optimizer": optimizer.state_dict(),
+                "state": st,
+            },
+            state_file,
+        )
+
+    tokenizer = tokenizer_for(cfg_file, name, config.init)
+    train_steps(
+        model,
+        optimizer,
+        batcher,
+        config,
+        state,
+        tokenizer,
+        stop=stop_at,
+        progress=progress,
+        on_checkpoint=checkpoint,
+    )
+    checkpoint(state)
+    model.eval()
+    _atomic_save(model.state_dict(), out / "model.pt")
+    val = validate(model, tokenizer, data, val_idx) if len(val_idx) else {}
+    from tools.grounding.plots import plot_loss
+
+    plot_loss(state["losses"], out / "loss.png", title=f"{name} on {Path(data_dir).name}")
+    previous = _card_json(out / "card.json")
+    card = {
+        "format": RUN_FORMAT,
+        "kind": "learned",
+        "model": name,
+        "init": config.init,
+        "data": settings["data"],
+        "data_scenes": sorted(e.name for e in data.scenes.values() if e.split == "train"),
+        "train_views": len(batcher),
+        "val_views": int(len(val_idx)),
+        "steps": state["step"],
+        "samples_seen": state["step"] * min(config.batch, len(batcher)),
+        "train_seconds": round(state["elapsed"], 1),
+        "wall_seconds": round(previous.get("wall_seconds", 0.0) + time.perf_counter() - wall0, 1),
+        "final_loss": round(float(np.mean([v for _, v in state["losses"][-20:]])), 4),
+        "validation": val,
+        "config": asdict(config),
+        "parameters": sum(p.numel() for p in model.parameters()),
+        "machine": {
+            "cpus": os.cpu_count(),
+            "torch": torch.__version__,
+            "cpu": platform.processor(),
+        },
+    }
+    if "thresholds" in previous:
+        card["thresholds"] = previous["thresholds"]
+    (out / "card.json").write_text(json.dumps(card, indent=1) + "\n")
+    return card
