@@ -70,6 +70,10 @@ def test_ground_truth_is_three_valued():
     assert shows(view, THINGS, Query("room", "bedroom")) is True  # the camera's room
     assert shows(view, THINGS, Query("room", "office")) is None  # a glimpse: neither
     assert shows(view, THINGS, Query("room", "kitchen")) is False
+    wall = _view("room_1", {"room_1": 0.02})  # a bare wall of the bedroom: shows no room
+    assert shows(wall, THINGS, Query("room", "bedroom")) is None
+    assert shows(wall, THINGS, Query("room", "office")) is False
+    assert content_of(wall, THINGS).room is None
     assert shows(view, THINGS, Query("object", "bed", "blue")) is True
     assert shows(view, THINGS, Query("object", "bed", "red")) is False
     assert shows(view, THINGS, Query("object", "plant")) is None

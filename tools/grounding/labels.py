@@ -27,6 +27,10 @@ ABSENT_SHARE = 0.002
 """Below this share a thing counts as absent (in between: neither shown nor absent)."""
 ROOM_OTHER_SHARE = 0.15
 """Another room seen through a door counts as shown at this share of floor and ceiling."""
+ROOM_MIN_SHARE = 0.05
+"""The camera's own room counts as shown when its floor and ceiling cover this share (a
+close-up of a bare wall shows no room: walls carry no room label, and in one style every
+room type draws its paint from the same colours)."""
 KEEP_SHARE = 0.0005
 """Shares below this are not stored."""
 
@@ -158,17 +162,19 @@ def shows(
 ) -> bool | None:
     """Ground truth: True, False, or None (shows a little, counts as neither).
 
-    Rooms: True when the camera stands in a room of that type, or that type's floor and
-    ceiling cover ``ROOM_OTHER_SHARE`` of the view; False when neither and they cover
-    less than ``absent_share``. Objects (with colour: an object of that category that has
+    Rooms: True when the camera stands in a room of that type and its floor and ceiling
+    cover ``ROOM_MIN_SHARE`` of the view, or that type's floor and ceiling cover
+    ``ROOM_OTHER_SHARE`` (seen through a door); False when the camera is not in a room of
+    that type and they cover less than ``absent_share``. Objects (with colour: an object of that category that has
     the colour): True at ``min_share`` or more, False below ``absent_share``.
     """
     share = _share(view, things, query)
     if query.kind == "room":
         here = things.get(view.camera_room or "")
-        if (here is not None and here.name == query.name) or share >= ROOM_OTHER_SHARE:
+        inside = here is not None and here.name == query.name
+        if share >= ROOM_OTHER_SHARE or (inside and share >= ROOM_MIN_SHARE):
             return True
-        return False if share < absent_share else None
+        return False if share < absent_share and not inside else None
     if share >= min_share:
         return True
     return False if share < absent_share else None
