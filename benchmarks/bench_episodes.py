@@ -25,8 +25,8 @@ def main() -> None:
     p.add_argument("--episodes", default="3", help="first N episodes per scene")
     a = p.parse_args()
     gl.configure()
-    from tools.evaluate import evaluate, jobs_from_benchmark
-    from tools.navigators import NavigatorSpec
+    from navigator.spec import NavigatorSpec
+    from tools.evaluation.evaluate import evaluate, jobs_from_benchmark
 
     jobs = jobs_from_benchmark(Path(a.benchmark), a.episodes)
     spec = NavigatorSpec(navigator=a.navigator, scorer=a.scorer)

@@ -37,8 +37,13 @@ def main() -> None:
     if a.scorer == "clip":
         import open_clip  # noqa: F401 - before any GL context (see tools.evaluate.open_env)
     from navigator.policies import ClipNavConfig
-    from tools.evaluate import ParallelConfig, evaluate, jobs_from_benchmark, jobs_from_scenes
-    from tools.navigators import NavigatorSpec
+    from navigator.spec import NavigatorSpec
+    from tools.evaluation.evaluate import (
+        ParallelConfig,
+        evaluate,
+        jobs_from_benchmark,
+        jobs_from_scenes,
+    )
 
     spec = NavigatorSpec(
         navigator=a.navigator,
@@ -53,7 +58,7 @@ def main() -> None:
         else:
             scene = Path(a.scene) if a.scene else Path(tmp) / "apartment"
             if not a.scene:
-                from tools.benchmark import build_scene
+                from tools.episodes.benchmark_set import build_scene
 
                 build_scene(0, "A", scene, episodes=a.episodes)
             jobs = jobs_from_scenes([scene], str(a.episodes))

@@ -61,7 +61,7 @@ def room_scene(directory: Path) -> tuple[Any, Any]:
     from sim.geometry import Pose2D
     from sim.robot import RobotConfig
     from sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
-    from tools.episodes import Episode, Goal
+    from tools.episodes.episode import Episode, Goal
 
     objects = (
         SceneObject("obj_1", "sofa", "room_1", (2.8, 2.3, 0.4), (1.8, 0.8, 0.8)),
@@ -88,8 +88,8 @@ def apartment_scene(directory: Path, seed: int, style: str) -> tuple[Any, Any]:
     from sim.env import NavEnv
     from sim.geometry import polyline_length
     from sim.scene import load_scene
-    from tools.benchmark import build_scene
-    from tools.episodes import Episode, Goal
+    from tools.episodes.benchmark_set import build_scene
+    from tools.episodes.episode import Episode, Goal
 
     _, episodes = build_scene(seed, style, directory, episodes=1)
     scene = load_scene(directory)
@@ -136,9 +136,9 @@ def main() -> None:
     from navigator.policies import RandomWalkConfig
     from sim.env import EnvConfig, NavEnv
     from sim.robot import RobotConfig
-    from tools.runner import StepObserver, run_episode
-    from tools.success import SuccessChecker
-    from tools.trace import RerunObserver
+    from tools.evaluation.runner import StepObserver, run_episode
+    from tools.evaluation.success import SuccessChecker
+    from tools.viz.recording import RerunObserver
 
     Thinking = thinking_walk()
     settings: list[tuple[str, dict[str, Any] | None]] = [

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from navigator.base import Action, Decision, NavContext
-from navigator.instructions import BREAKDOWN_METHODS, break_down
+from navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod, break_down
 from navigator.llm import LLMConfig
 from navigator.scorers.base import GroundingScorer
 from navigator.waypoints import WaypointChooser, WaypointConfig
@@ -98,13 +98,18 @@ class ClipNavConfig:
     kgs_threshold: float = 0.6
     ac_threshold: float = 0.6
     max_steps: int = 20
-    breakdown: str = "steps"
+    """decision budget"""
+    breakdown: BreakdownMethod = "steps"
+    """keyphrase method (llm: CLIPNAV_LLM_BASE_URL, CLIPNAV_LLM_MODEL, CLIPNAV_LLM_API_KEY)"""
     max_words: int = 6
+    """keyphrase word limit"""
     stop_after_last_keyphrase: bool = True
     sequence: bool = False
     sgs_window: int = 3
+    """Seq: n nodes in the SGS"""
     sgs_threshold: float = 0.25
     backtrack_nodes: int = 2
+    """Seq: k"""
     max_backtracks: int = 3
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
 
@@ -153,7 +158,7 @@ class ClipNav:
             begin_episode()
         bd = break_down(
             instruction,
-            method=self.config.breakdown,  # type: ignore[arg-type]  # validated in ClipNavConfig
+            method=self.config.breakdown,
             max_words=self.config.max_words,
             llm=self.llm,
         )

@@ -7,7 +7,7 @@ from pathlib import Path
 from sim.geometry import Pose2D, polyline_length
 from sim.navmap import NavMap
 from sim.scene import Door, Room, SceneMeta, SceneObject, write_scene_dir
-from tools.episodes import Episode, Goal, save_episodes
+from tools.episodes.episode import Episode, Goal, save_episodes
 
 # (id, category, room, centre xyz, full size xyz, rgba)
 OBJECTS = [

@@ -14,10 +14,10 @@ from matplotlib.path import Path as MplPath
 from sim.env import EnvConfig, NavEnv
 from sim.geometry import distance_to_box, polyline_length, wrap_angle
 from sim.scene import load_scene
-from tools.apartment_episodes import ORDINALS, room_at
-from tools.benchmark import build_scene, make_episodes
-from tools.episodes import Episode, load_episodes
-from tools.success import SuccessChecker
+from tools.episodes.apartment import ORDINALS, room_at
+from tools.episodes.benchmark_set import build_scene, make_episodes
+from tools.episodes.episode import Episode, load_episodes
+from tools.evaluation.success import SuccessChecker
 
 SEED = 7  # a style-A apartment with an en-suite bathroom
 

@@ -13,7 +13,7 @@ from sim.errors import ConfigError
 from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
 from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.bench import BenchConfig, bench_command
+from tools.perf import BenchConfig, bench_command
 
 
 @pytest.fixture(scope="module")

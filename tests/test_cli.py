@@ -14,7 +14,7 @@ from sim.env import EnvConfig, NavEnv
 from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
 from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.cli import main
+from tools.cli.main import main
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests import scan_fixtures as fx
-from tools.dataset_episodes import (
+from tools.episodes.datasets import (
     DatasetError,
     habitat_rotation_to_yaw,
     habitat_to_scene,
@@ -20,7 +20,7 @@ from tools.dataset_episodes import (
     import_episodes,
     load_connectivity,
 )
-from tools.episodes import EpisodeError, load_episodes
+from tools.episodes.episode import EpisodeError, load_episodes
 
 
 @pytest.fixture()
@@ -201,8 +201,8 @@ def test_imported_episodes_run_on_the_imported_scan(files: dict[str, Path], tmp_
     from sim.importer import ImportConfig, import_scene
     from sim.navmap import NavMap
     from sim.scene import load_scene
-    from tools.evaluate import jobs_from_scenes
-    from tools.success import SuccessChecker
+    from tools.evaluation.evaluate import jobs_from_scenes
+    from tools.evaluation.success import SuccessChecker
 
     obj = fx.write_room_obj(tmp_path / "src")
     scene_dir = tmp_path / "scene"

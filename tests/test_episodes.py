@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from sim.geometry import Pose2D
-from tools.episodes import (
+from tools.episodes.episode import (
     Episode,
     EpisodeError,
     Goal,

@@ -8,15 +8,15 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
-import tools.evaluate as evaluate_mod
+import tools.evaluation.worker as worker_mod
+from navigator.spec import NavigatorSpec
 from sim.env import EnvConfig, NavEnv
 from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
-from tools.evaluate import evaluate, jobs_from_scenes
-from tools.navigators import NavigatorSpec
-from tools.report import finish_run
-from tools.results import ResultsError
-from tools.runner import run_episode as real_run_episode
+from tools.evaluation.evaluate import evaluate, jobs_from_scenes
+from tools.evaluation.runner import run_episode as real_run_episode
+from tools.results.report import finish_run
+from tools.results.store import ResultsError
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +68,13 @@ def test_resume_after_kill_skips_finished_and_loses_none(
             raise KeyboardInterrupt  # the process is killed mid-episode
         return real_run_episode(env, navigator, episode, checker, **kw)
 
-    monkeypatch.setattr(evaluate_mod, "run_episode", killed_on_second)
+    monkeypatch.setattr(worker_mod, "run_episode", killed_on_second)
     jobs = jobs_from_scenes([house])
     with pytest.raises(KeyboardInterrupt):
         evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
     first = (tmp_path / "r" / "episodes.jsonl").read_text().splitlines()
     assert [json.loads(x)["episode_id"] for x in first] == ["house_000"]
-    monkeypatch.setattr(evaluate_mod, "run_episode", real_run_episode)
+    monkeypatch.setattr(worker_mod, "run_episode", real_run_episode)
     calls.clear()
     store = evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
     assert sorted(r["episode_id"] for r in store.records()) == ["house_000", "house_001"]
@@ -89,7 +89,7 @@ def test_failing_episode_is_recorded_and_run_goes_on(
             raise RuntimeError("simulated controller crash")
         return real_run_episode(env, navigator, episode, checker, **kw)
 
-    monkeypatch.setattr(evaluate_mod, "run_episode", fail_first)
+    monkeypatch.setattr(worker_mod, "run_episode", fail_first)
     store = evaluate(jobs_from_scenes([house]), RANDOM, tmp_path / "r", progress=False)
     by_id = {r["episode_id"]: r for r in store.records()}
     assert by_id["house_000"]["status"] == "failed"

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tools.metrics import (
+from tools.evaluation.metrics import (
     MetricError,
     aggregate,
     dtw,

@@ -16,32 +16,24 @@ import torch
 from navigator.base import NavContext
 from navigator.policies import ClipNav, ClipNavConfig
 from navigator.scorers.clip import ClipConfig, ClipScorer
+from navigator.spec import NavigatorSpec
 from sim.env import EnvConfig, NavEnv, Observation
 from sim.errors import ConfigError, SceneError
 from sim.geometry import Pose2D
 from sim.render import Views
 from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
-from tools.episodes import save_episodes
-from tools.evaluate import (
-    EpisodeTask,
-    ParallelConfig,
-    SceneJob,
-    evaluate,
-    jobs_from_scenes,
-    pending_tasks,
-)
-from tools.navigators import NavigatorSpec
-from tools.parallel import (
-    TEST_EXIT_CODE,
-    TEST_EXIT_ENV,
+from tests.worker_kill import EXIT_CODE, KillWorkers
+from tools.episodes.episode import save_episodes
+from tools.evaluation.backends.queue import (
     TaskQueue,
     WorkerDiedError,
-    _test_exit_attempts,
     describe_exit,
     worker_init,
 )
-from tools.parallel_ray import describe_actor_death, import_ray
+from tools.evaluation.backends.ray import describe_actor_death, import_ray
+from tools.evaluation.evaluate import evaluate, jobs_from_scenes
+from tools.evaluation.tasks import EpisodeTask, ParallelConfig, SceneJob, pending_tasks
 
 RANDOM = NavigatorSpec(navigator="random", random_steps=3)
 ORACLE = NavigatorSpec(
@@ -94,28 +86,34 @@ def test_parallel_run_records_what_a_serial_run_does(
 
 
 def test_dead_workers_are_retried_then_recorded_and_the_run_completes(
-    house: tuple[Path, NavEnv], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    house: tuple[Path, NavEnv], tmp_path: Path
 ) -> None:
     jobs = jobs_from_scenes([house[0]])
     serial = comparable(evaluate(jobs, RANDOM, tmp_path / "s", progress=False).records())
     # house_001's worker dies once (retried on a fresh worker), house_002's on both attempts
-    monkeypatch.setenv(TEST_EXIT_ENV, "house_001,house_002:2")
+    kill = KillWorkers(tmp_path / "attempts", {"house_001": 1, "house_002": 2})
+    kill.directory.mkdir()
     store = evaluate(
-        jobs, RANDOM, tmp_path / "p", progress=False, parallel=ParallelConfig(workers=2)
+        jobs,
+        RANDOM,
+        tmp_path / "p",
+        progress=False,
+        parallel=ParallelConfig(workers=2),
+        observer_for=kill,
     )
     lines = (tmp_path / "p" / "episodes.jsonl").read_text().splitlines()
     by_id = {r["episode_id"]: r for r in map(json.loads, lines)}
     assert sorted(by_id) == ["house_000", "house_001", "house_002", "house_003"]
     assert len(lines) == 4  # one line per episode: a dead worker's attempt writes nothing
     retried = by_id["house_001"]
-    assert retried["status"] == "ok" and retried["worker_deaths"] == [f"exit code {TEST_EXIT_CODE}"]
+    assert retried["status"] == "ok" and retried["worker_deaths"] == [f"exit code {EXIT_CODE}"]
     key = ("house", "house_001")
     assert comparable([retried])[key] == serial[key]  # the retry ran the same episode
     failed = by_id["house_002"]
     assert failed["status"] == "failed" and failed["metrics"] is None
     assert failed["error"] == (
         "WorkerDiedError: the worker process died while running this episode, on each of 2 "
-        f"attempts (exit code {TEST_EXIT_CODE}; exit code {TEST_EXIT_CODE}); each retry ran "
+        f"attempts (exit code {EXIT_CODE}; exit code {EXIT_CODE}); each retry ran "
         "on a fresh worker"
     )
     assert by_id["house_000"]["status"] == by_id["house_003"]["status"] == "ok"
@@ -187,20 +185,15 @@ def test_exit_descriptions() -> None:
     )
 
 
-def test_test_hook_parsing(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv(TEST_EXIT_ENV, "house_001, house_002:2")
-    assert [_test_exit_attempts(i) for i in ("house_001", "house_002", "house_0")] == [1, 2, 0]
-    monkeypatch.delenv(TEST_EXIT_ENV)
-    assert _test_exit_attempts("house_001") == 0
-
-
 def test_parallel_config_is_validated() -> None:
     assert ParallelConfig().backend == "serial" and ParallelConfig(workers=1).backend == "serial"
     assert ParallelConfig(workers=3).backend == "local"
     assert ParallelConfig(ray_address="auto").backend == "ray"
-    assert ParallelConfig().threads(RANDOM) == 1
-    assert ParallelConfig().threads(replace(RANDOM, clip_threads=2)) == 2
-    assert ParallelConfig(threads_per_worker=3).threads(replace(RANDOM, clip_threads=2)) == 3
+    assert ParallelConfig().threads(RANDOM.threads) == 1
+    assert ParallelConfig().threads(replace(RANDOM, clip_threads=2).threads) == 2
+    assert (
+        ParallelConfig(threads_per_worker=3).threads(replace(RANDOM, clip_threads=2).threads) == 3
+    )
     with pytest.raises(ConfigError, match="workers must be"):
         ParallelConfig(workers=0)
     with pytest.raises(ConfigError, match=r"start_method must be one of \('spawn', 'forkserver'\)"):
@@ -212,14 +205,14 @@ def test_parallel_config_is_validated() -> None:
 def test_an_observer_factory_that_cannot_pickle_is_refused(house: tuple[Path, NavEnv]) -> None:
     with pytest.raises(ConfigError, match="observer_for must pickle"):
         worker_init(RANDOM, ParallelConfig(workers=2), lambda e: None)
-    from tools.trace import ObserverFactory
+    from tools.viz.recording import ObserverFactory
 
     init = worker_init(RANDOM, ParallelConfig(workers=2), ObserverFactory(Path("/tmp/x")))
     assert pickle.loads(pickle.dumps(init)) == init
 
 
 def test_a_prebuilt_factory_is_serial_only(house: tuple[Path, NavEnv], tmp_path: Path) -> None:
-    from tools.navigators import NavigatorFactory
+    from navigator.spec import NavigatorFactory
 
     with pytest.raises(ConfigError, match="cannot be shared with local workers"):
         evaluate(
@@ -283,14 +276,17 @@ def test_ray_missing_names_the_extra(
 
 
 def test_ray_run_with_a_dying_actor_equals_serial(
-    house: tuple[Path, NavEnv], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    house: tuple[Path, NavEnv], tmp_path: Path
 ) -> None:
     pytest.importorskip("ray")
     jobs = jobs_from_scenes([house[0]], "3")
     serial = comparable(evaluate(jobs, RANDOM, tmp_path / "s", progress=False).records())
-    monkeypatch.setenv(TEST_EXIT_ENV, "house_001")
+    kill = KillWorkers(tmp_path / "attempts", {"house_001": 1})
+    kill.directory.mkdir()
     parallel = ParallelConfig(workers=2, ray_address="local")
-    store = evaluate(jobs, RANDOM, tmp_path / "ray", progress=False, parallel=parallel)
+    store = evaluate(
+        jobs, RANDOM, tmp_path / "ray", progress=False, parallel=parallel, observer_for=kill
+    )
     assert comparable(store.records()) == serial
     [retried] = [r for r in store.records() if r["episode_id"] == "house_001"]
     assert retried["status"] == "ok"
@@ -300,7 +296,7 @@ def test_ray_run_with_a_dying_actor_equals_serial(
 
 
 def test_episode_task_key() -> None:
-    from tools.episodes import Episode, Goal
+    from tools.episodes.episode import Episode, Goal
 
     goal = Goal(None, None, None, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 1.0, (0.0, 0.0))
     e = Episode("e1", "s", "seen", "go", Pose2D(0, 0, 0), goal, ((0.0, 0.0),), 0.0)

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tools.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
-from tools.results import ResultsStore, failed_record
-from tools.summary import SummaryError, compare, summarize, write_summary
+from tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
+from tools.results.store import ResultsStore, failed_record
+from tools.results.summary import SummaryError, compare, summarize, write_summary
 
 
 def rec(eid: str, split: str, s: bool, o: bool, spl: float, ne: float, pl: float,
@@ -199,7 +199,7 @@ def test_plot_trajectories_rejects_bad_input(tmp_path: Path) -> None:
 
 def test_importing_plots_touches_no_backend() -> None:
     code = (
-        "import sys, tools.plots, tools.summary; "
+        "import sys, tools.results.plots, tools.results.summary; "
         "print('matplotlib.pyplot' in sys.modules, 'matplotlib.figure' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from sim.errors import ClipNavError
-from tools.metrics import aggregate, rcs
-from tools.results import read_records, read_run
+from tools.evaluation.metrics import aggregate, rcs
+from tools.results.store import read_records, read_run
 
 METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ne", "pl", "ndtw", "sdtw")
 LABELS: dict[str, str] = {

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -11,9 +12,9 @@ import numpy as np
 from navigator.base import NavContext, Navigator
 from sim.env import NavEnv, Stop
 from sim.errors import ConfigError, NavMapError
-from tools.episodes import Episode
-from tools.metrics import episode_metrics
-from tools.success import SuccessChecker
+from tools.episodes.episode import Episode
+from tools.evaluation.metrics import episode_metrics
+from tools.evaluation.success import SuccessChecker
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,10 @@ class StepObserver:
     def on_abort(self, env: NavEnv, error: BaseException) -> None:
         """The episode raised (or was interrupted); finish whatever was being written."""
         return None
+
+
+ObserverFor = Callable[[Episode], StepObserver | None]
+"""Makes an episode's observer (traces); must pickle to be used with workers."""
 
 
 def run_episode(

@@ -5,10 +5,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from tools.evaluate import SceneJob
-from tools.plots import plot_metrics_per_split, plot_trajectories
-from tools.results import ResultsStore
-from tools.summary import summarize, write_summary
+from tools.evaluation.tasks import SceneJob
+from tools.results.plots import plot_metrics_per_split, plot_trajectories
+from tools.results.store import ResultsStore
+from tools.results.summary import summarize, write_summary
 
 
 def finish_run(store: ResultsStore, jobs: Sequence[SceneJob]) -> str:

@@ -29,7 +29,7 @@ from sim.errors import ConfigError
 from sim.geometry import Pose2D, distance_to_box, point_in_polygon, polyline_length, wrap_angle
 from sim.navmap import NavMap
 from sim.scene import Room, SceneMeta, SceneObject
-from tools.episodes import DEFAULT_SUCCESS_RADIUS, Episode, Goal
+from tools.episodes.episode import DEFAULT_SUCCESS_RADIUS, Episode, Goal
 
 ACTIVITIES: dict[str, tuple[str, ...]] = {
     "towel rack": ("replace the towel on {o}", "hang a fresh towel on {o}"),

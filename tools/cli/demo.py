@@ -7,36 +7,39 @@ provide them, and runs the semantic scorer, labelled as the oracle it is. (`run`
 
 from __future__ import annotations
 
-import argparse
 import logging
 import os
 import socket
 from dataclasses import replace
 from pathlib import Path
 
-from tools.cli import navigator_spec, print_result
+from navigator.spec import NavigatorFactory, NavigatorSpec
+from tools.cli.console import print_result
+from tools.episodes.benchmark_set import build_scene
+from tools.episodes.episode import load_episodes, select_episodes
+from tools.evaluation.runner import run_episode
+from tools.evaluation.tasks import episode_seed
+from tools.evaluation.worker import open_env
+from tools.viz.figures import compose, topdown_map, views_strip
+from tools.viz.recording import RerunObserver
+
+DEFAULT_SCENE = Path("scenes/apartment_A_0000")
 
 
-def run_demo(scene_dir: Path, out: Path, a: argparse.Namespace) -> int:
-    spec = navigator_spec(a)
-    if spec.scorer == "clip" and not Path(spec.clip_pretrained).is_file() and not hub_reachable():
+def run_demo(
+    scene_dir: Path, out: Path, spec: NavigatorSpec, episode_id: str | None, seed: int
+) -> int:
+    if spec.scorer == "clip" and not _local_file(spec.clip_pretrained) and not hub_reachable():
         # Only a local cache can help: skip the hub's minute of retries. Read by
         # huggingface_hub at import, so set before open_clip is imported.
         os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    from navigator.scorers.clip import ClipWeightsError
-    from tools.benchmark import build_scene
-    from tools.episodes import load_episodes, select_episodes
-    from tools.evaluate import episode_seed, open_env
-    from tools.figures import compose, topdown_map, views_strip
-    from tools.navigators import NavigatorFactory
-    from tools.runner import run_episode
-    from tools.trace import RerunObserver
+    from navigator.scorers.clip import ClipWeightsError  # imports open_clip: after the above
 
     if not (scene_dir / "episodes.json").is_file():
         print(f"building the default apartment in {scene_dir} ...")
         build_scene(0, "A", scene_dir, episodes=10)
     episodes = load_episodes(scene_dir / "episodes.json")
-    [episode] = select_episodes(episodes, a.episode) if a.episode else episodes[:1]
+    [episode] = select_episodes(episodes, episode_id) if episode_id else episodes[:1]
     factory = NavigatorFactory(spec)
     if spec.scorer == "clip":
         quiet = logging.getLogger("open_clip")  # the message below says it in one line
@@ -59,12 +62,18 @@ def run_demo(scene_dir: Path, out: Path, a: argparse.Namespace) -> int:
     rrd = out / f"{episode.id}.rrd"
     png = out / f"{episode.id}.png"
     try:
-        navigator = factory.for_scene(scene)
-        print(f"navigator {navigator.name}, scorer {navigator.scorer.name}")  # type: ignore[attr-defined]
-        seed = episode_seed(a.seed, episode.scene, episode.id)
+        navigator = factory.clip_nav(scene)
+        print(f"navigator {navigator.name}, scorer {navigator.scorer.name}")
         observer = RerunObserver(rrd, scene)
-        result = run_episode(env, navigator, episode, checker, seed=seed, observer=observer)
-        bd = navigator.breakdown  # type: ignore[attr-defined]
+        result = run_episode(
+            env,
+            navigator,
+            episode,
+            checker,
+            seed=episode_seed(seed, episode.scene, episode.id),
+            observer=observer,
+        )
+        bd = navigator.breakdown
         obs = env.teleport(env.pose)
         trajectory_map = topdown_map(
             env.navmap, scene.meta, env.pose, result.trajectory, episode.goal.point
@@ -76,6 +85,10 @@ def run_demo(scene_dir: Path, out: Path, a: argparse.Namespace) -> int:
     print_result(result)
     print(f"wrote {rrd} (open it with `clipnav replay {rrd}`) and {png}")
     return 0
+
+
+def _local_file(pretrained: str | None) -> bool:
+    return pretrained is not None and Path(pretrained).is_file()
 
 
 def hub_reachable(host: str = "huggingface.co", timeout: float = 2.0) -> bool:

@@ -1,9 +1,10 @@
 """Episodes on a Ray cluster: one actor per worker. The only module that imports ``ray``.
 
 Ray is an optional extra (``pip install 'clipnav[ray]'``). Each actor is a worker of
-:mod:`tools.parallel` (threads limited, GL configured, one simulator per scene and one
-model, kept across episodes) and returns records to this process, which writes them. An
-actor that dies has its episode retried on a fresh actor, as local workers do.
+:mod:`tools.evaluation.backends.local` (threads limited, GL configured, one simulator per
+scene and one model, kept across episodes) and returns records to this process, which
+writes them. An actor that dies has its episode retried on a fresh actor, as local
+workers do.
 
 Every node must have clipnav installed and see the scene directories at the same paths
 (a shared filesystem). ``ray_address="local"`` starts a private local cluster.
@@ -19,20 +20,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from sim.errors import ClipNavError, ConfigError
-from tools.parallel import (
-    TEST_EXIT_ENV,
-    Record,
+from tools.evaluation.backends.queue import (
     TaskQueue,
     WorkerInit,
     WorkerSetupError,
     make_worker,
-    run_task,
     worker_init,
 )
+from tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record
 
-if TYPE_CHECKING:
-    from tools.evaluate import EpisodeTask, ObserverFor, ParallelConfig
-    from tools.navigators import NavigatorSpec
+if TYPE_CHECKING:  # it imports mujoco, which must wait for sim.gl.configure()
+    from navigator.spec import NavigatorSpec
+    from tools.evaluation.runner import ObserverFor
 
 INSTALL_HINT = "Ray is an optional extra of clipnav: pip install 'clipnav[ray]'"
 LOCAL_OBJECT_STORE_BYTES = 256 * 1024 * 1024
@@ -58,7 +57,7 @@ class EpisodeActor:
         return os.getpid()
 
     def run(self, task: EpisodeTask) -> Record:
-        return run_task(self.worker, task)
+        return self.worker.run(task)
 
 
 def describe_actor_death(exc: BaseException) -> str:
@@ -126,8 +125,6 @@ def run_ray(
     address = parallel.ray_address or "auto"
     started = _connect(ray, address)
     options: dict[str, Any] = {"num_cpus": init.threads, "max_restarts": 0, "max_task_retries": 0}
-    if os.environ.get(TEST_EXIT_ENV):
-        options["runtime_env"] = {"env_vars": {TEST_EXIT_ENV: os.environ[TEST_EXIT_ENV]}}
     actor_cls = ray.remote(EpisodeActor).options(**options)
     cpus = int(ray.cluster_resources().get("CPU", 1))
     size = min(parallel.workers or max(1, cpus // init.threads), len(tasks))

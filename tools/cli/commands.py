@@ -1,34 +1,57 @@
-"""The `clipnav` command. Heavy imports happen inside each command, after the GL backend
-is chosen (MuJoCo reads MUJOCO_GL at import)."""
+"""Every `clipnav` command: its parser and the function that runs it, side by side.
+
+Imported by :func:`tools.cli.main.main` after the GL backend is chosen (MuJoCo reads
+``MUJOCO_GL`` at import), so this module imports what the commands use at its top.
+"""
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
+import time
+import warnings
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
 
-from sim.errors import ClipNavError
-
-DEFAULT_SCENE = Path("scenes/apartment_A_0000")
+from navigator.policies import BREAKDOWNS, ClipNav, ClipNavConfig
+from navigator.spec import NAVIGATORS, SCORERS, NavigatorFactory, NavigatorSpec
+from sim.env import EnvConfig, NavEnv
+from sim.geometry import Pose2D
+from sim.importer import (
+    DEFAULT_MAX_FACES,
+    DEFAULT_MAX_TEXTURE,
+    ImportConfig,
+    ScanImportWarning,
+    import_scene,
+)
+from sim.robot import RobotConfig
+from sim.scene import load_scene
+from tools.cli.console import print_result
+from tools.cli.demo import DEFAULT_SCENE, run_demo
+from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build_scene
+from tools.episodes.datasets import import_episodes
+from tools.episodes.episode import load_episodes, select_episodes
+from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
+from tools.evaluation.runner import run_episode
+from tools.evaluation.tasks import ParallelConfig, episode_seed
+from tools.evaluation.worker import open_env
+from tools.perf import bench_command
+from tools.results.report import finish_run
+from tools.results.summary import compare
+from tools.viz.figures import compose, topdown_map, views_strip
+from tools.viz.recording import RerunObserver, observer_factory
+from tools.viz.replay import replay
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
     try:
         return version("clipnav")
     except PackageNotFoundError:
         return "unknown"
 
 
-# ---------------------------------------------------------------- navigator options
 def add_navigator_args(p: argparse.ArgumentParser, default_navigator: str = "seq-clip-nav") -> None:
     """Options that map one-to-one onto NavigatorSpec / ClipNavConfig fields."""
-    from navigator.policies import BREAKDOWNS, ClipNavConfig
-    from tools.navigators import NAVIGATORS, SCORERS, NavigatorSpec
-
     spec, cfg = NavigatorSpec(), ClipNavConfig()
     g = p.add_argument_group("navigator")
     g.add_argument("--navigator", choices=NAVIGATORS, default=default_navigator)
@@ -62,10 +85,7 @@ def add_navigator_args(p: argparse.ArgumentParser, default_navigator: str = "seq
     g.add_argument("--random-steps", type=int, default=spec.random_steps, help="random walk budget")
 
 
-def navigator_spec(a: argparse.Namespace) -> Any:
-    from navigator.policies import ClipNavConfig
-    from tools.navigators import NavigatorSpec
-
+def navigator_spec(a: argparse.Namespace) -> NavigatorSpec:
     cfg = ClipNavConfig(
         kgs_threshold=a.kgs_threshold,
         ac_threshold=a.ac_threshold,
@@ -91,10 +111,6 @@ def navigator_spec(a: argparse.Namespace) -> Any:
 
 # ---------------------------------------------------------------- commands
 def cmd_apartment(a: argparse.Namespace) -> int:
-    import time
-
-    from tools.benchmark import build_scene
-
     t0 = time.perf_counter()
     meta, eps = build_scene(a.seed, a.style, Path(a.out), episodes=a.episodes)
     area = sum(r.area for r in meta.rooms)
@@ -112,12 +128,6 @@ def cmd_apartment(a: argparse.Namespace) -> int:
 
 
 def cmd_render(a: argparse.Namespace) -> int:
-    from sim.env import EnvConfig, NavEnv
-    from sim.geometry import Pose2D
-    from sim.robot import RobotConfig
-    from sim.scene import load_scene
-    from tools.figures import compose, topdown_map, views_strip
-
     robot = RobotConfig(width=a.width, height=a.height)
     scene = load_scene(Path(a.scene), robot)
     env = NavEnv(scene, EnvConfig(robot=robot))
@@ -133,41 +143,14 @@ def cmd_render(a: argparse.Namespace) -> int:
     return 0
 
 
-def print_result(result: Any) -> None:
-    m = result.metrics
-    print(f"episode {result.episode.id}: {result.episode.instruction}")
-    for d in result.decisions:
-        kgs = d.get("kgs")
-        scores = " ".join(f"{v:.2f}" for v in kgs) if kgs else ""
-        wp = d.get("waypoint")
-        wps = f"({wp[0]:.2f}, {wp[1]:.2f})" if wp else ""
-        kp = d.get("keyphrase", "")
-        extra = f" sgs={d['sgs']:.2f}" if "sgs" in d else ""
-        reason = f" [{d['stop_reason']}]" if d.get("stop_reason") else ""
-        view = d.get("chosen_view", "")
-        head = f"  {d['step']:2d} {d['action']:9s} {kp[:28]:28s}"
-        print(f"{head} kgs[{scores}] {view:5s} -> {wps}{extra}{reason}")
-    print("  " + "  ".join(f"{k}={v:.2f}" for k, v in m.items()))
-
-
 def cmd_run(a: argparse.Namespace) -> int:
-    from tools.episodes import load_episodes, select_episodes
-    from tools.evaluate import episode_seed, open_env
-    from tools.navigators import NavigatorFactory
-    from tools.runner import run_episode
-
-    spec = navigator_spec(a)
-    factory = NavigatorFactory(spec)
+    factory = NavigatorFactory(navigator_spec(a))
     path = Path(a.episodes_file) if a.episodes_file else Path(a.scene) / "episodes.json"
     [episode] = select_episodes(load_episodes(path), a.episode)
     scene, env, checker = open_env(Path(a.scene), factory)
-    observer = None
     try:
         navigator = factory.for_scene(scene)
-        if a.rerun:
-            from tools.trace import RerunObserver
-
-            observer = RerunObserver(Path(a.rerun), scene)
+        observer = RerunObserver(Path(a.rerun), scene) if a.rerun else None
         result = run_episode(
             env,
             navigator,
@@ -178,7 +161,7 @@ def cmd_run(a: argparse.Namespace) -> int:
         )
     finally:
         env.close()
-    scorer = getattr(getattr(navigator, "scorer", None), "name", None)
+    scorer = navigator.scorer.name if isinstance(navigator, ClipNav) else None
     print(f"navigator {navigator.name}" + (f", scorer {scorer}" if scorer else ""))
     print_result(result)
     if a.rerun:
@@ -187,19 +170,12 @@ def cmd_run(a: argparse.Namespace) -> int:
 
 
 def cmd_eval(a: argparse.Namespace) -> int:
-    from tools.evaluate import ParallelConfig, evaluate, jobs_from_benchmark, jobs_from_scenes
-    from tools.report import finish_run
-
     spec = navigator_spec(a)
     if a.benchmark:
         jobs = jobs_from_benchmark(Path(a.benchmark), a.episodes)
     else:
         jobs = jobs_from_scenes([Path(s) for s in a.scene], a.episodes, a.episodes_file)
-    observer_for = None
-    if a.rerun_dir:
-        from tools.trace import observer_factory
-
-        observer_for = observer_factory(Path(a.rerun_dir), jobs)
+    observer_for = observer_factory(Path(a.rerun_dir), jobs) if a.rerun_dir else None
     store = evaluate(
         jobs,
         spec,
@@ -214,21 +190,15 @@ def cmd_eval(a: argparse.Namespace) -> int:
 
 
 def cmd_bench(a: argparse.Namespace) -> int:
-    from tools.bench import bench_command
-
     return bench_command(Path(a.out) if a.out else None)
 
 
 def cmd_summarize(a: argparse.Namespace) -> int:
-    from tools.summary import compare
-
     print(compare([Path(d) for d in a.results]))
     return 0
 
 
 def cmd_benchmark_build(a: argparse.Namespace) -> int:
-    from tools.benchmark import BenchmarkConfig, build_benchmark
-
     cfg = BenchmarkConfig(
         seen_seeds=tuple(range(a.seen)),
         unseen_seeds=tuple(range(100, 100 + a.unseen)),
@@ -241,22 +211,14 @@ def cmd_benchmark_build(a: argparse.Namespace) -> int:
 
 
 def cmd_replay(a: argparse.Namespace) -> int:
-    from tools.replay import replay
-
     return replay(Path(a.file), spawn=not a.no_spawn)
 
 
 def cmd_demo(a: argparse.Namespace) -> int:
-    from tools.demo import run_demo
-
-    return run_demo(Path(a.scene), Path(a.out), a)
+    return run_demo(Path(a.scene), Path(a.out), navigator_spec(a), a.episode, a.seed)
 
 
 def cmd_import(a: argparse.Namespace) -> int:
-    import warnings
-
-    from sim.importer import ImportConfig, ScanImportWarning, import_scene
-
     config = ImportConfig(
         mesh=Path(a.mesh),
         out=Path(a.out),
@@ -280,8 +242,6 @@ def cmd_import(a: argparse.Namespace) -> int:
 
 
 def cmd_episodes_import(a: argparse.Namespace) -> int:
-    from tools.dataset_episodes import import_episodes
-
     episodes = import_episodes(
         scan=a.scan,
         out=Path(a.out),
@@ -304,6 +264,7 @@ def cmd_episodes_import(a: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="clipnav",
@@ -393,7 +354,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     add_navigator_args(s)
     s.set_defaults(func=cmd_demo)
-    from sim.importer import DEFAULT_MAX_FACES, DEFAULT_MAX_TEXTURE
 
     s = sub.add_parser(
         "import",
@@ -433,30 +393,3 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
     e.set_defaults(func=cmd_episodes_import)
     return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    from sim import gl
-    from sim.errors import RenderError
-
-    # Before anything imports mujoco; a failure is reported, with the Debian packages to
-    # install, when a renderer is first made.
-    with contextlib.suppress(RenderError):
-        gl.configure()
-    parser = build_parser()
-    a = parser.parse_args(argv)
-    try:
-        return int(a.func(a))
-    except ClipNavError as exc:
-        print(f"clipnav {a.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(
-            "interrupted; finished episodes are saved, re-run the same command to resume",
-            file=sys.stderr,
-        )
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

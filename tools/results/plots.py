@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sim.errors import ClipNavError
-from tools.summary import LABELS, OVERALL, Summary
+from tools.results.summary import LABELS, OVERALL, Summary
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -16,7 +16,7 @@ import numpy as np
 from sim.geometry import distance_to_box
 from sim.scene import Scene
 from sim.visibility import geom_ids_by_label, object_visible
-from tools.episodes import Goal
+from tools.episodes.episode import Goal
 
 
 class SuccessChecker:

@@ -266,13 +266,13 @@ def bench_decision(env: Any, scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
 
 def _clip_spec(cfg: BenchConfig, threads: int) -> Any:
     from navigator.policies import ClipNavConfig
-    from tools.navigators import NavigatorSpec
+    from navigator.spec import NavigatorSpec
 
     return NavigatorSpec(
         navigator="seq-clip-nav",
         scorer="clip",
         clip_model=cfg.clip_model,
-        clip_pretrained=None,  # type: ignore[arg-type]  # random weights: timing only
+        clip_pretrained=None,  # random weights: timing only
         clip_threads=threads,
         clipnav=ClipNavConfig(max_steps=cfg.episode_steps, sequence=True),
     )
@@ -282,7 +282,8 @@ def bench_episodes(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
     """Seq CLIP-Nav episodes per hour: serial with 1 and with ``workers`` torch threads,
     and on ``workers`` processes (1 thread each). Wall time includes model loading and
     worker start; "steady" is workers / mean seconds per episode (start-up excluded)."""
-    from tools.evaluate import ParallelConfig, evaluate, jobs_from_scenes
+    from tools.evaluation.evaluate import evaluate, jobs_from_scenes
+    from tools.evaluation.tasks import ParallelConfig
 
     jobs = jobs_from_scenes([scene_dir], str(cfg.episodes))
     n = sum(len(j.episodes) for j in jobs)
@@ -323,9 +324,10 @@ def bench_memory(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
     import psutil
 
     from navigator.policies import ClipNavConfig
-    from tools.episodes import load_episodes
-    from tools.evaluate import EpisodeTask, EpisodeWorker, episode_seed
-    from tools.navigators import NavigatorFactory, NavigatorSpec
+    from navigator.spec import NavigatorFactory, NavigatorSpec
+    from tools.episodes.episode import load_episodes
+    from tools.evaluation.tasks import EpisodeTask, episode_seed
+    from tools.evaluation.worker import EpisodeWorker
 
     spec = NavigatorSpec(
         navigator="seq-clip-nav",
@@ -387,7 +389,7 @@ def run_bench(
     scorer = load_scorer(cfg)
     with tempfile.TemporaryDirectory() as tmp:
         if scene_dir is None:
-            from tools.benchmark import build_scene
+            from tools.episodes.benchmark_set import build_scene
 
             log("building an apartment ...")
             scene_dir = Path(tmp) / "apartment"

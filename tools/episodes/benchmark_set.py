@@ -14,7 +14,7 @@ from tqdm import tqdm
 from sim.apartment import ApartmentConfig, generate_apartment
 from sim.errors import ClipNavError, ConfigError
 from sim.scene import SceneMeta, SceneObject, load_scene
-from tools.episodes import Episode, save_episodes
+from tools.episodes.episode import Episode, save_episodes
 
 BENCHMARK_FORMAT = "clipnav-benchmark"
 SPLIT_OF_STYLE = {"A": "seen", "B": "unseen"}
@@ -41,7 +41,7 @@ def make_episodes(scene_dir: Path, count: int, seed: int, split: str) -> list[Ep
     """REVERIE-style episodes for a scene directory, written to ``episodes.json``."""
     from sim.env import EnvConfig, NavEnv
     from sim.visibility import geom_ids_by_label, object_visible
-    from tools.apartment_episodes import ApartmentEpisodeGenerator, EpisodeGenConfig
+    from tools.episodes.apartment import ApartmentEpisodeGenerator, EpisodeGenConfig
 
     env = NavEnv(load_scene(scene_dir), EnvConfig())
     try:

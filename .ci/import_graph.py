@@ -1,0 +1,70 @@
+"""Import rules of clipnav, checked over the source (no imports run).
+
+- no import circles among modules of sim/, navigator/ and tools/ (every import counts,
+  also those inside functions and under TYPE_CHECKING);
+- sim/ imports neither navigator/ nor tools/; navigator/ does not import tools/;
+- only tools/viz/ imports rerun; only tools/evaluation/backends/ray.py imports ray.
+
+Prints the module graph's size and any violation; exits 1 on a violation.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+
+import networkx as nx
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("sim", "navigator", "tools")
+
+
+def module_name(path: Path) -> str:
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports(path: Path) -> list[str]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.append(node.module)
+            out += [f"{node.module}.{a.name}" for a in node.names]
+    return out
+
+
+def main() -> int:
+    files = [p for pkg in PACKAGES for p in sorted((ROOT / pkg).rglob("*.py"))]
+    modules = {module_name(p): p for p in files}
+    graph = nx.DiGraph()
+    problems = []
+    for name, path in modules.items():
+        graph.add_node(name)
+        for target in imports(path):
+            top = target.split(".")[0]
+            if top == "rerun" and not name.startswith("tools.viz"):
+                problems.append(f"{name} imports rerun (only tools/viz/ may)")
+            if top == "ray" and name != "tools.evaluation.backends.ray":
+                problems.append(f"{name} imports ray (only tools/evaluation/backends/ray.py may)")
+            if target in modules and target != name:
+                graph.add_edge(name, target)
+    for a, b in graph.edges:
+        if a.startswith("sim") and b.split(".")[0] in ("navigator", "tools"):
+            problems.append(f"{a} imports {b} (sim/ imports neither navigator/ nor tools/)")
+        if a.startswith("navigator") and b.startswith("tools"):
+            problems.append(f"{a} imports {b} (navigator/ does not import tools/)")
+    # a package's __init__ importing its submodules is not a circle of concepts
+    plain = graph.subgraph(n for n in graph if not modules[n].name == "__init__.py")
+    cycles = [sorted(c) for c in nx.strongly_connected_components(plain) if len(c) > 1]
+    problems += [f"import circle: {' <-> '.join(c)}" for c in cycles]
+    print(f"{graph.number_of_nodes()} modules, {graph.number_of_edges()} imports between them")
+    for p in problems:
+        print(p)
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

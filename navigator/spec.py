@@ -1,0 +1,141 @@
+"""Build navigators from one frozen spec, the same for `clipnav run`, `eval` and `demo`.
+
+A :class:`NavigatorSpec` answers what a run needs to know before any navigator exists
+(does it load CLIP, must the cameras render segmentation, how many torch threads) and is
+the results-file fingerprint (:meth:`NavigatorSpec.to_json`). Its fields are the
+command-line options of the navigator (``tools/cli/options.py`` reads their docs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+from typing import TYPE_CHECKING, Any, Literal, get_args
+
+from navigator.base import Navigator
+from navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from navigator.scorers.base import GroundingScorer
+from sim.errors import ConfigError
+from sim.scene import Scene
+
+if TYPE_CHECKING:  # open_clip (torch) loads on first use only
+    from navigator.scorers.clip import ClipScorer
+
+NavigatorName = Literal["random", "clip-nav", "seq-clip-nav"]
+ScorerName = Literal["clip", "semantic"]
+NAVIGATORS: tuple[str, ...] = get_args(NavigatorName)
+SCORERS: tuple[str, ...] = get_args(ScorerName)
+
+
+@dataclass(frozen=True)
+class NavigatorSpec:
+    """Which navigator and scorer, with every setting that changes results.
+
+    ``clipnav.sequence`` is not read: the navigator name says whether it is Seq CLIP-Nav
+    (:attr:`policy_config` is the config the policy gets).
+    """
+
+    navigator: NavigatorName = "seq-clip-nav"
+    scorer: ScorerName = "clip"
+    """clip: open_clip model; semantic: segmentation oracle (upper bound, not CLIP)"""
+    clip_model: str = "ViT-B-32"
+    """open_clip model name"""
+    clip_pretrained: str | None = "laion2b_s34b_b79k"
+    """open_clip pretrained tag, or a path to a local checkpoint file"""
+    clip_threads: int | None = None
+    """torch CPU threads for CLIP"""
+    semantic_reference_share: float = 0.05
+    """Pixel share that counts as full grounding for the semantic oracle."""
+    clipnav: ClipNavConfig = field(default_factory=ClipNavConfig)
+    random_steps: int = 8
+    """random walk budget"""
+
+    def __post_init__(self) -> None:
+        if self.navigator not in NAVIGATORS:
+            raise ConfigError(f"unknown navigator {self.navigator!r}; choose from {NAVIGATORS}")
+        if self.scorer not in SCORERS:
+            raise ConfigError(f"unknown scorer {self.scorer!r}; choose from {SCORERS}")
+
+    @property
+    def uses_clip(self) -> bool:
+        """Whether the navigator scores views with a CLIP model."""
+        return self.navigator != "random" and self.scorer == "clip"
+
+    @property
+    def needs_segmentation(self) -> bool:
+        """Whether the cameras must render segmentation (the semantic oracle reads it)."""
+        return self.navigator != "random" and self.scorer == "semantic"
+
+    @property
+    def threads(self) -> int:
+        """Torch CPU threads a worker process gives this navigator (1 unless set)."""
+        return self.clip_threads or 1
+
+    @property
+    def policy_config(self) -> ClipNavConfig:
+        """``clipnav`` with ``sequence`` set from the navigator name."""
+        return replace(self.clipnav, sequence=self.navigator == "seq-clip-nav")
+
+    def to_json(self) -> dict[str, Any]:
+        """The settings that matter for this navigator (the results-file fingerprint)."""
+        d = asdict(self)
+        d["clipnav"] = asdict(self.policy_config)
+        if self.navigator == "random":
+            return {
+                "navigator": "random",
+                "random_steps": self.random_steps,
+                "waypoints": d["clipnav"]["waypoints"],
+            }
+        if self.scorer == "semantic":
+            for k in ("clip_model", "clip_pretrained", "clip_threads"):
+                d.pop(k)
+        else:
+            d.pop("semantic_reference_share")
+            d.pop("clip_threads")  # speed only
+        d.pop("random_steps")
+        return d
+
+
+class NavigatorFactory:
+    """Makes a navigator per scene; the CLIP model is loaded once and shared."""
+
+    def __init__(self, spec: NavigatorSpec) -> None:
+        self.spec = spec
+        self._clip: ClipScorer | None = None
+
+    def clip_scorer(self) -> ClipScorer:
+        """The CLIP scorer, loaded once on first use (ClipWeightsError says how to fix)."""
+        if self._clip is None:
+            from navigator.scorers.clip import ClipConfig, ClipScorer
+
+            self._clip = ClipScorer.load(
+                ClipConfig(
+                    model_name=self.spec.clip_model,
+                    pretrained=self.spec.clip_pretrained,
+                    threads=self.spec.clip_threads,
+                )
+            )
+        return self._clip
+
+    def scorer_for(self, scene: Scene) -> GroundingScorer:
+        """The spec's grounding scorer for ``scene``."""
+        if self.spec.scorer == "semantic":
+            from navigator.scorers.semantic import SemanticScorer
+
+            return SemanticScorer.from_scene(
+                scene, reference_share=self.spec.semantic_reference_share
+            )
+        return self.clip_scorer()
+
+    def clip_nav(self, scene: Scene) -> ClipNav:
+        """The CLIP-Nav policy of the spec; ConfigError for the random walk."""
+        if self.spec.navigator == "random":
+            raise ConfigError("the random walk has no scorer; choose clip-nav or seq-clip-nav")
+        return ClipNav(self.scorer_for(scene), self.spec.policy_config)
+
+    def for_scene(self, scene: Scene) -> Navigator:
+        spec = self.spec
+        if spec.navigator == "random":
+            return RandomWalk(
+                RandomWalkConfig(steps=spec.random_steps, waypoints=spec.clipnav.waypoints)
+            )
+        return self.clip_nav(scene)

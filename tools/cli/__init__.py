@@ -1,0 +1,1 @@
+"""The `clipnav` command: parser, commands, options derived from config dataclasses."""

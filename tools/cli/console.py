@@ -1,0 +1,14 @@
+"""What `clipnav run` and `clipnav demo` print about an episode."""
+
+from __future__ import annotations
+
+from tools.evaluation.runner import EpisodeResult
+from tools.results.decisions import decision_row
+
+
+def print_result(result: EpisodeResult) -> None:
+    """The instruction, one row per decision, and the metrics."""
+    print(f"episode {result.episode.id}: {result.episode.instruction}")
+    for d in result.decisions:
+        print(decision_row(d))
+    print("  " + "  ".join(f"{k}={v:.2f}" for k, v in result.metrics.items()))

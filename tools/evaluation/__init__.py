@@ -1,0 +1,1 @@
+"""Running episodes: one episode, success and metrics, many episodes resumable, in parallel."""

@@ -1,0 +1,135 @@
+"""`clipnav eval`: run a navigator over many episodes with resumable results.
+
+Each finished episode is one fsync'ed line of ``RESULTS_DIR/episodes.jsonl``; re-running
+the same command skips finished episodes; a different configuration in the same directory
+is refused. An episode that raises is recorded as failed and the run goes on. At the end a
+summary table, ``summary.json``/``summary.md``, and plots are written.
+
+Episodes run in this process (the default), in local worker processes
+(``ParallelConfig(workers=N)``, :mod:`tools.evaluation.backends.local`) or on a Ray
+cluster (``ParallelConfig(ray_address=...)``, :mod:`tools.evaluation.backends.ray`).
+Every backend runs :class:`EpisodeTask` s through the same :class:`EpisodeWorker`, and
+only this process writes the results file, so a parallel run records what a serial one
+does (in the order episodes finish rather than the order they were listed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from navigator.spec import NavigatorFactory, NavigatorSpec
+from sim.errors import ConfigError
+from tools.episodes.benchmark_set import load_benchmark
+from tools.episodes.episode import load_episodes, select_episodes
+from tools.evaluation.backends.local import run_local
+from tools.evaluation.backends.ray import run_ray
+from tools.evaluation.runner import ObserverFor, RunnerConfig
+from tools.evaluation.tasks import ParallelConfig, Record, SceneJob, pending_tasks
+from tools.evaluation.worker import EpisodeWorker
+from tools.results.store import ResultsStore
+
+
+def jobs_from_scenes(
+    scene_dirs: Sequence[Path], selector: str | None = None, episodes_file: Path | None = None
+) -> list[SceneJob]:
+    """Episodes from each scene's ``episodes.json`` (or one given file), filtered."""
+    jobs = []
+    for d in scene_dirs:
+        d = Path(d)
+        path = Path(episodes_file) if episodes_file else d / "episodes.json"
+        eps = select_episodes(load_episodes(path), selector)
+        jobs.append(SceneJob(d, tuple(eps)))
+    return jobs
+
+
+def jobs_from_benchmark(benchmark: Path, selector: str | None = None) -> list[SceneJob]:
+    return jobs_from_scenes(load_benchmark(benchmark), selector)
+
+
+def run_config(
+    spec: NavigatorSpec,
+    seed: int,
+    jobs: Sequence[SceneJob],
+    parallel: ParallelConfig = ParallelConfig(),
+) -> dict[str, Any]:
+    """What identifies a run: navigator settings and seed (episode choice may grow).
+    ``workers`` is recorded but ignored by the fingerprint (it does not change results)."""
+    serial = parallel.backend == "serial"
+    return {
+        "navigator": {"name": spec.navigator, **spec.to_json()},
+        "seed": seed,
+        "runner": dict(RunnerConfig().__dict__),
+        "workers": {
+            "backend": parallel.backend,
+            "count": parallel.workers,
+            "threads": spec.clip_threads if serial else parallel.threads(spec.threads),
+        },
+    }
+
+
+class _Recorder:
+    """The parent's side of every backend: append each record, advance the progress bar."""
+
+    def __init__(self, store: ResultsStore, bar: tqdm) -> None:  # type: ignore[type-arg]
+        self.store, self.bar = store, bar
+        self.ok = self.failed = 0
+
+    def __call__(self, record: Record) -> None:
+        self.store.append(record)
+        if record["status"] == "ok":
+            self.ok += 1
+        else:
+            self.failed += 1
+        self.bar.update(1)
+        self.bar.set_postfix_str(f"{record['scene']} ok={self.ok} failed={self.failed}")
+
+
+def evaluate(
+    jobs: Sequence[SceneJob],
+    spec: NavigatorSpec,
+    out: Path,
+    *,
+    seed: int = 0,
+    progress: bool = True,
+    observer_for: ObserverFor | None = None,
+    factory: NavigatorFactory | None = None,
+    parallel: ParallelConfig = ParallelConfig(),
+) -> ResultsStore:
+    """Run every not-yet-finished episode of ``jobs``; returns the results store.
+
+    ``factory`` (a preloaded model) is used by the serial backend only; workers build
+    their own. ``observer_for`` must pickle for the parallel backends.
+    """
+    backend = parallel.backend
+    if factory is not None and backend != "serial":
+        raise ConfigError(
+            f"a prebuilt factory cannot be shared with {backend} workers; "
+            "leave factory=None (each worker loads the model once)"
+        )
+    store = ResultsStore(Path(out), run_config(spec, seed, jobs, parallel))
+    tasks = pending_tasks(jobs, seed, store.done_ids())
+    bar = tqdm(total=len(tasks), disable=not progress, unit="ep", desc=f"eval {spec.navigator}")
+    record = _Recorder(store, bar)
+    try:
+        if backend == "serial":
+            worker = EpisodeWorker(
+                factory or NavigatorFactory(spec),
+                observer_for,
+                max_open_scenes=parallel.max_open_scenes,
+            )
+            try:
+                for task in tasks:
+                    record(worker.run(task))
+            finally:
+                worker.close()
+        elif backend == "local":
+            run_local(tasks, spec, parallel, record, observer_for=observer_for)
+        else:
+            run_ray(tasks, spec, parallel, record, observer_for=observer_for)
+    finally:
+        bar.close()
+    return store

@@ -1,0 +1,1 @@
+"""Results directories: the resumable store, summaries, the end-of-run report and plots."""

@@ -1,0 +1,1 @@
+"""Pictures and recordings: Rerun traces and replay, figures of views and maps."""
