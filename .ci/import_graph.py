@@ -57,7 +57,7 @@ def main() -> int:
         if a.startswith("navigator") and b.startswith("tools"):
             problems.append(f"{a} imports {b} (navigator/ does not import tools/)")
     # a package's __init__ importing its submodules is not a circle of concepts
-    plain = graph.subgraph(n for n in graph if not modules[n].name == "__init__.py")
+    plain = graph.subgraph(n for n in graph if modules[n].name != "__init__.py")
     cycles = [sorted(c) for c in nx.strongly_connected_components(plain) if len(c) > 1]
     problems += [f"import circle: {' <-> '.join(c)}" for c in cycles]
     print(f"{graph.number_of_nodes()} modules, {graph.number_of_edges()} imports between them")

@@ -2,6 +2,8 @@
 
 Imported by :func:`tools.cli.main.main` after the GL backend is chosen (MuJoCo reads
 ``MUJOCO_GL`` at import), so this module imports what the commands use at its top.
+Options that configure a component come from its config dataclass (:mod:`.options`);
+options that only a command uses are ``add_argument`` calls here.
 """
 
 from __future__ import annotations
@@ -13,21 +15,16 @@ import warnings
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from navigator.policies import BREAKDOWNS, ClipNav, ClipNavConfig
-from navigator.spec import NAVIGATORS, SCORERS, NavigatorFactory, NavigatorSpec
+from navigator.policies import ClipNav
+from navigator.spec import NavigatorFactory, NavigatorSpec
 from sim.env import EnvConfig, NavEnv
 from sim.geometry import Pose2D
-from sim.importer import (
-    DEFAULT_MAX_FACES,
-    DEFAULT_MAX_TEXTURE,
-    ImportConfig,
-    ScanImportWarning,
-    import_scene,
-)
+from sim.importer import ImportConfig, ScanImportWarning, import_scene
 from sim.robot import RobotConfig
 from sim.scene import load_scene
 from tools.cli.console import print_result
 from tools.cli.demo import DEFAULT_SCENE, run_demo
+from tools.cli.options import Options
 from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build_scene
 from tools.episodes.datasets import import_episodes
 from tools.episodes.episode import load_episodes, select_episodes
@@ -42,6 +39,52 @@ from tools.viz.figures import compose, topdown_map, views_strip
 from tools.viz.recording import RerunObserver, observer_factory
 from tools.viz.replay import replay
 
+NAVIGATOR = Options(
+    NavigatorSpec,
+    (
+        "navigator",
+        "scorer",
+        "clip_model",
+        "clip_pretrained",
+        "clip_threads",
+        "clipnav.breakdown",
+        "clipnav.kgs_threshold",
+        "clipnav.ac_threshold",
+        "clipnav.max_steps",
+        "clipnav.max_words",
+        "clipnav.sgs_window",
+        "clipnav.sgs_threshold",
+        "clipnav.backtrack_nodes",
+        "clipnav.max_backtracks",
+        "random_steps",
+    ),
+)
+"""`run`, `eval` and `demo`: the navigator group."""
+PARALLEL = Options(
+    ParallelConfig,
+    ("workers", "ray_address"),
+    flags={"ray_address": "--ray"},
+    metavars={"ray_address": "ADDRESS"},
+)
+IMAGE_SIZE = Options(RobotConfig, ("width", "height"))
+IMPORT = Options(
+    ImportConfig,
+    (
+        "mesh",
+        "out",
+        "up",
+        "house",
+        "max_faces",
+        "scale",
+        "level",
+        "name",
+        "max_texture_size",
+        "overwrite",
+        "check_up",
+    ),
+    flags={"mesh": "mesh", "max_texture_size": "--max-texture", "check_up": "--no-up-check"},
+)
+
 
 def _version() -> str:
     try:
@@ -50,63 +93,12 @@ def _version() -> str:
         return "unknown"
 
 
-def add_navigator_args(p: argparse.ArgumentParser, default_navigator: str = "seq-clip-nav") -> None:
-    """Options that map one-to-one onto NavigatorSpec / ClipNavConfig fields."""
-    spec, cfg = NavigatorSpec(), ClipNavConfig()
-    g = p.add_argument_group("navigator")
-    g.add_argument("--navigator", choices=NAVIGATORS, default=default_navigator)
-    g.add_argument(
-        "--scorer",
-        choices=SCORERS,
-        default=spec.scorer,
-        help="clip: open_clip model; semantic: segmentation oracle (upper bound, not CLIP)",
-    )
-    g.add_argument("--clip-model", default=spec.clip_model, help="open_clip model name")
-    g.add_argument(
-        "--clip-pretrained",
-        default=spec.clip_pretrained,
-        help="open_clip pretrained tag, or a path to a local checkpoint file",
-    )
-    g.add_argument("--clip-threads", type=int, default=None, help="torch CPU threads for CLIP")
-    g.add_argument(
-        "--breakdown",
-        choices=BREAKDOWNS,
-        default=cfg.breakdown,
-        help="keyphrase method (llm: CLIPNAV_LLM_BASE_URL, CLIPNAV_LLM_MODEL, CLIPNAV_LLM_API_KEY)",
-    )
-    g.add_argument("--kgs-threshold", type=float, default=cfg.kgs_threshold)
-    g.add_argument("--ac-threshold", type=float, default=cfg.ac_threshold)
-    g.add_argument("--max-steps", type=int, default=cfg.max_steps, help="decision budget")
-    g.add_argument("--max-words", type=int, default=cfg.max_words, help="keyphrase word limit")
-    g.add_argument("--sgs-window", type=int, default=cfg.sgs_window, help="Seq: n nodes in the SGS")
-    g.add_argument("--sgs-threshold", type=float, default=cfg.sgs_threshold)
-    g.add_argument("--backtrack-nodes", type=int, default=cfg.backtrack_nodes, help="Seq: k")
-    g.add_argument("--max-backtracks", type=int, default=cfg.max_backtracks)
-    g.add_argument("--random-steps", type=int, default=spec.random_steps, help="random walk budget")
+def add_navigator_args(p: argparse.ArgumentParser) -> None:
+    NAVIGATOR.add(p.add_argument_group("navigator"))
 
 
 def navigator_spec(a: argparse.Namespace) -> NavigatorSpec:
-    cfg = ClipNavConfig(
-        kgs_threshold=a.kgs_threshold,
-        ac_threshold=a.ac_threshold,
-        max_steps=a.max_steps,
-        breakdown=a.breakdown,
-        max_words=a.max_words,
-        sequence=a.navigator == "seq-clip-nav",
-        sgs_window=a.sgs_window,
-        sgs_threshold=a.sgs_threshold,
-        backtrack_nodes=a.backtrack_nodes,
-        max_backtracks=a.max_backtracks,
-    )
-    return NavigatorSpec(
-        navigator=a.navigator,
-        scorer=a.scorer,
-        clip_model=a.clip_model,
-        clip_pretrained=a.clip_pretrained,
-        clip_threads=a.clip_threads,
-        random_steps=a.random_steps,
-        clipnav=cfg,
-    )
+    return NAVIGATOR.build(a)
 
 
 # ---------------------------------------------------------------- commands
@@ -128,7 +120,7 @@ def cmd_apartment(a: argparse.Namespace) -> int:
 
 
 def cmd_render(a: argparse.Namespace) -> int:
-    robot = RobotConfig(width=a.width, height=a.height)
+    robot = IMAGE_SIZE.build(a)
     scene = load_scene(Path(a.scene), robot)
     env = NavEnv(scene, EnvConfig(robot=robot))
     try:
@@ -183,7 +175,7 @@ def cmd_eval(a: argparse.Namespace) -> int:
         seed=a.seed,
         progress=not a.no_progress,
         observer_for=observer_for,
-        parallel=ParallelConfig(workers=a.workers, ray_address=a.ray),
+        parallel=PARALLEL.build(a),
     )
     print(finish_run(store, jobs))
     return 0
@@ -219,22 +211,9 @@ def cmd_demo(a: argparse.Namespace) -> int:
 
 
 def cmd_import(a: argparse.Namespace) -> int:
-    config = ImportConfig(
-        mesh=Path(a.mesh),
-        out=Path(a.out),
-        up=a.up,
-        house=Path(a.house) if a.house else None,
-        max_faces=a.max_faces,
-        scale=a.scale,
-        level=a.level,
-        name=a.name,
-        max_texture_size=a.max_texture,
-        overwrite=a.overwrite,
-        check_up=not a.no_up_check,
-    )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ScanImportWarning)
-        summary = import_scene(config, progress=not a.no_progress)
+        summary = import_scene(IMPORT.build(a), progress=not a.no_progress)
     for w in caught:
         print(f"clipnav import: warning: {w.message}", file=sys.stderr)
     print(summary.text())
@@ -285,8 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scene", required=True)
     s.add_argument("--pose", required=True, help="X,Y,YAW (metres, metres, radians)")
     s.add_argument("--out", required=True)
-    s.add_argument("--width", type=int, default=224)
-    s.add_argument("--height", type=int, default=224)
+    IMAGE_SIZE.add(s)
     s.set_defaults(func=cmd_render)
 
     s = sub.add_parser("run", help="run one episode and print its decisions and metrics")
@@ -308,21 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--rerun-dir", default=None, help="write one Rerun recording per episode")
     s.add_argument("--no-progress", action="store_true")
-    s.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="episodes in parallel: local worker processes (default 1: this process), or "
-        "Ray actors with --ray (default: the cluster's CPUs); --clip-threads sets each "
-        "worker's torch threads (default 1)",
-    )
-    s.add_argument(
-        "--ray",
-        default=None,
-        metavar="ADDRESS",
-        help="run on a Ray cluster: auto, HOST:PORT, ray://HOST:10001, or local "
-        "(a private local cluster); needs pip install 'clipnav[ray]'",
-    )
+    PARALLEL.add(s)
     add_navigator_args(s)
     s.set_defaults(func=cmd_eval)
 
@@ -359,23 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
         "import",
         help="convert a scan mesh (Matterport OBJ, habitat/HM3D GLB, OBJ/GLB/PLY/DAE) to a scene",
     )
-    s.add_argument("mesh", help="OBJ / GLB / glTF / PLY / DAE / STL / OFF file")
-    s.add_argument("--out", required=True, help="scene directory to create")
-    s.add_argument(
-        "--up",
-        choices=("z", "y"),
-        default=None,
-        help="the file's up axis: z (Matterport OBJ, habitat mp3d .glb) or y (Y-up glTF); "
-        "default: detected from the geometry",
-    )
-    s.add_argument("--house", default=None, help="Matterport .house: rooms and objects")
-    s.add_argument("--max-faces", type=int, default=DEFAULT_MAX_FACES, help="triangle budget")
-    s.add_argument("--scale", type=float, default=1.0, help="multiply coordinates (0.01: cm)")
-    s.add_argument("--level", type=int, default=None, help="import floor level K only (0 = lowest)")
-    s.add_argument("--name", default=None, help="scene name (default: .house or mesh file stem)")
-    s.add_argument("--max-texture", type=int, default=DEFAULT_MAX_TEXTURE, help="longest side, px")
-    s.add_argument("--overwrite", action="store_true", help="replace an existing --out")
-    s.add_argument("--no-up-check", action="store_true", help="skip the up-axis plausibility check")
+    IMPORT.add(s)
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_import)
 
