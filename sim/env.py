@@ -20,12 +20,11 @@ import numpy as np
 from sim.control import ControlConfig, DriveResult, RobotHandles, drive_to
 from sim.errors import ConfigError, ControlError, NavMapError
 from sim.geometry import Pose2D
-from sim.navmap import NavMap, NavMapConfig
+from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
 from sim.render import CameraRig, RenderConfig, Views
 from sim.robot import RobotConfig
 from sim.scene import Scene, load_scene
 
-NAVMAP_CACHE = "navmap.npz"
 """File name of the navmap cache inside a scene directory."""
 
 RESET_OPTIONS = ("pose",)
@@ -146,7 +145,7 @@ class NavEnv:
 
     def _navmap(self) -> NavMap:
         cfg = self.config.navmap
-        path = self.scene.directory / NAVMAP_CACHE
+        path = self.scene.directory / NAVMAP_FILE
         if self.config.navmap_cache and path.is_file():
             try:
                 return NavMap.load(path, model=self.model, config=cfg)

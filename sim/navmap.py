@@ -33,6 +33,9 @@ from sim.occupancy import (
     occupancy_grid,
 )
 
+NAVMAP_FILE = "navmap.npz"
+"""The cached map in a scene directory (written by NavEnv and the scan importer)."""
+
 __all__ = ["NAVMAP_FORMAT_VERSION", "Bounds", "NavMap", "NavMapConfig", "model_fingerprint"]
 
 

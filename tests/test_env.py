@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from sim.control import ControlConfig
-from sim.env import NAVMAP_CACHE, STOP, EnvConfig, NavEnv, Observation, Stop, Waypoint
+from sim.env import STOP, EnvConfig, NavEnv, Observation, Stop, Waypoint
 from sim.errors import ConfigError, ControlError
 from sim.geometry import Pose2D
-from sim.navmap import NavMap, NavMapConfig
+from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
 from sim.robot import RobotConfig
 from sim.scene import Scene, SceneMeta, load_scene, write_scene_dir
 
@@ -148,7 +148,7 @@ def test_navmap_cache_is_written_and_reused(
     scene = make_scene(tmp_path / "cached")
     config = EnvConfig(robot=ROBOT)
     NavEnv(scene, config).close()
-    cache = scene.directory / NAVMAP_CACHE
+    cache = scene.directory / NAVMAP_FILE
     assert cache.is_file()
     built = NavMap.load(cache).fingerprint
 

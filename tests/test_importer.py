@@ -92,10 +92,9 @@ def test_scene_directory_layout_and_metadata(imported: tuple[Path, ImportSummary
 
 
 def test_navmap_cache_matches_the_scene(imported: tuple[Path, ImportSummary], scene: Scene) -> None:
-    from sim.env import NAVMAP_CACHE
-    from sim.navmap import NavMapConfig
+    from sim.navmap import NAVMAP_FILE, NavMapConfig
 
-    cached = NavMap.load(imported[0] / NAVMAP_CACHE, model=scene.model, config=NavMapConfig())
+    cached = NavMap.load(imported[0] / NAVMAP_FILE, model=scene.model, config=NavMapConfig())
     assert cached.area_m2 == pytest.approx(imported[1].navigable_area_m2)
 
 

@@ -48,7 +48,7 @@ from sim.importer.semantics import (
     house_rooms,
 )
 from sim.importer.summary import ImportSummary
-from sim.navmap import NavMap, NavMapConfig
+from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
 from sim.scene import Door, Room, SceneMeta, SceneObject, load_scene, write_scene_dir
 
 DEFAULT_MAX_FACES = 150_000
@@ -56,8 +56,6 @@ DEFAULT_MAX_FACES = 150_000
 give ~18 four-camera 224 px steps/s (MUJOCO_NOTES: 200k -> ~13/s, 1M -> ~2.7/s)."""
 DEFAULT_MAX_TEXTURE = 1024
 """Longest texture side, pixels: plenty for 224 px cameras (scan textures are 2048 px)."""
-NAVMAP_CACHE = "navmap.npz"
-"""Same name as ``sim.env.NAVMAP_CACHE``: NavEnv finds the map built here."""
 
 
 @dataclass(frozen=True)
@@ -357,7 +355,7 @@ def _import(config: ImportConfig, progress: bool, stages: _Stages) -> ImportSumm
             navmap = NavMap.from_model(load_scene(tmp).model, nav)
         except NavMapError as exc:
             raise ScanImportError(f"no navigable space in the imported scan: {exc}") from exc
-        navmap.save(tmp / NAVMAP_CACHE)
+        navmap.save(tmp / NAVMAP_FILE)
         stages.lap()
         _finish(tmp, config.out, config.overwrite)
     except BaseException:

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from sim.navmap import NAVMAP_FILE, NavMap
+from sim.scene import load_meta
 from tools.evaluation.tasks import SceneJob
 from tools.results.plots import plot_metrics_per_split, plot_trajectories
 from tools.results.store import ResultsStore
@@ -31,9 +33,6 @@ def finish_run(store: ResultsStore, jobs: Sequence[SceneJob]) -> str:
 
 def plot_scene_maps(store: ResultsStore, jobs: Sequence[SceneJob]) -> list[Path]:
     """One top-down map per scene with its episodes' trajectories, starts and goals."""
-    from sim.navmap import NavMap
-    from sim.scene import load_meta
-
     by_id = {(e.scene, e.id): e for j in jobs for e in j.episodes}
     records = store.ok_records()
     out = []
@@ -43,7 +42,7 @@ def plot_scene_maps(store: ResultsStore, jobs: Sequence[SceneJob]) -> list[Path]
         if not recs:
             continue
         meta = load_meta(job.scene_dir)
-        navmap = NavMap.load(job.scene_dir / "navmap.npz")  # written when the env first ran
+        navmap = NavMap.load(job.scene_dir / NAVMAP_FILE)  # written when the env first ran
         eps = []
         for r in recs:
             e = by_id[(r["scene"], r["episode_id"])]
