@@ -12,9 +12,9 @@ import pytest
 from matplotlib.path import Path as MplPath
 
 from sim.env import EnvConfig, NavEnv
-from sim.geometry import distance_to_box, polyline_length, wrap_angle
-from sim.scene import load_scene
-from tools.episodes.apartment import ORDINALS, room_at
+from sim.geometry import distance_to_box, point_in_polygon, polyline_length, wrap_angle
+from sim.scene import Room, SceneMeta, load_scene
+from tools.episodes.apartment import ORDINALS
 from tools.episodes.benchmark_set import build_scene, make_episodes
 from tools.episodes.episode import Episode, load_episodes
 from tools.evaluation.success import SuccessChecker
@@ -34,6 +34,12 @@ def env(built: tuple[Path, list[Episode]]) -> Iterator[NavEnv]:
     with NavEnv(load_scene(built[0]), EnvConfig()) as e:
         e.reset(seed=0)
         yield e
+
+
+def room_at(meta: SceneMeta, xy: np.ndarray) -> Room | None:
+    """The innermost room whose polygon contains ``xy`` (en-suites before their parent)."""
+    hits = [r for r in meta.rooms if point_in_polygon(xy, r.polygon_array)]
+    return min(hits, key=lambda r: r.area) if hits else None
 
 
 def test_episodes_file_round_trips_and_is_deterministic(

@@ -129,7 +129,7 @@ def test_failed_episode_is_recorded_and_counted(tmp_path: Path) -> None:
     assert "Traceback" in stored["traceback"] and "explode" in stored["traceback"]
     assert store.counts() == {"ok": 1, "failed": 1}
     assert [r["episode_id"] for r in store.ok_records()] == ["e1"]
-    assert [r["episode_id"] for r in store.failed_records()] == ["e2"]
+    assert [r["episode_id"] for r in store.records() if r["status"] == "failed"] == ["e2"]
     # not retried by default ...
     assert ResultsStore(d, CONFIG).done_ids() == {("apt_0", "e1"), ("apt_0", "e2")}
     # ... but with retry_failed, and a successful retry replaces the failure

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.errors import ConfigError
-from sim.geometry import Pose2D, distance_to_box, point_in_polygon, polyline_length, wrap_angle
+from sim.geometry import Pose2D, distance_to_box, polyline_length, wrap_angle
 from sim.navmap import NavMap
 from sim.scene import Room, SceneMeta, SceneObject
 from tools.episodes.episode import DEFAULT_SUCCESS_RADIUS, Episode, Goal
@@ -88,14 +88,6 @@ class EpisodeGenConfig:
             raise ConfigError(f"need 0 < min_path < max_path, got {self.min_path}, {self.max_path}")
         if self.success_radius <= 0:
             raise ConfigError(f"success_radius must be positive, got {self.success_radius}")
-
-
-def room_at(meta: SceneMeta, xy: np.ndarray) -> Room | None:
-    """The innermost room whose polygon contains ``xy`` (en-suites before their parent)."""
-    hits = [r for r in meta.rooms if point_in_polygon(xy, r.polygon_array)]
-    if not hits:
-        return None
-    return min(hits, key=lambda r: r.area)
 
 
 def door_neighbours(meta: SceneMeta) -> dict[str, set[str]]:

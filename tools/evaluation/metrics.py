@@ -124,7 +124,12 @@ def ndtw(query: Any, reference: Any, d_th: float) -> float:
     if threshold == 0.0:
         raise MetricError("d_th must be > 0 metres (it is the success distance)")
     r = _points(reference, "reference", dims=(2,))
-    return math.exp(-dtw(query, r) / (len(r) * threshold))
+    return _ndtw(dtw(query, r), len(r), threshold)
+
+
+def _ndtw(cost: float, n_reference: int, d_th: float) -> float:
+    """nDTW from a DTW cost (metres), the reference's point count and ``d_th`` metres."""
+    return math.exp(-cost / (n_reference * d_th))
 
 
 def sdtw(success: bool, ndtw_value: float) -> float:
@@ -227,7 +232,7 @@ def episode_metrics(
         if threshold == 0.0:
             raise MetricError("success_distance must be > 0 metres (it is nDTW's d_th)")
         out["dtw"] = cost
-        out["ndtw"] = math.exp(-cost / (len(r) * threshold))
+        out["ndtw"] = _ndtw(cost, len(r), threshold)
         out["sdtw"] = sdtw(success, out["ndtw"])
     return out
 

@@ -369,9 +369,6 @@ class ResultsStore:
     def ok_records(self) -> list[dict[str, Any]]:
         return [r for r in self._latest.values() if r["status"] == "ok"]
 
-    def failed_records(self) -> list[dict[str, Any]]:
-        return [r for r in self._latest.values() if r["status"] == "failed"]
-
     def done_ids(self) -> set[EpisodeKey]:
         """Episode keys the runner should skip: ok ones, and failed ones unless retrying."""
         return {
