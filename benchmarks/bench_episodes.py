@@ -10,8 +10,6 @@ prints episodes per hour and seconds per episode. Noisy machines: compare rows o
 from __future__ import annotations
 
 import argparse
-import tempfile
-import time
 from pathlib import Path
 
 from sim import gl
@@ -26,18 +24,16 @@ def main() -> None:
     a = p.parse_args()
     gl.configure()
     from navigator.spec import NavigatorSpec
-    from tools.evaluation.evaluate import evaluate, jobs_from_benchmark
+    from tools.evaluation.evaluate import jobs_from_benchmark
+    from tools.perf.throughput import time_evaluation
 
     jobs = jobs_from_benchmark(Path(a.benchmark), a.episodes)
-    spec = NavigatorSpec(navigator=a.navigator, scorer=a.scorer)
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        store = evaluate(jobs, spec, Path(tmp), progress=False)
-        dt = time.perf_counter() - t0
-        n = len(store.records())
+    rate = time_evaluation(jobs, NavigatorSpec(navigator=a.navigator, scorer=a.scorer))
+    n, dt = rate.episodes, rate.wall_s
     print(
         f"{a.navigator} ({a.scorer}): {n} episodes in {dt:.1f} s = "
-        f"{3600 * n / dt:,.0f} episodes/hour ({dt / n:.2f} s/episode, scene loading included)"
+        f"{rate.episodes_per_hour:,.0f} episodes/hour ({dt / n:.2f} s/episode, "
+        "scene loading included)"
     )
 
 

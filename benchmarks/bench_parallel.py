@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
 
 from sim import gl
@@ -35,20 +34,17 @@ def main() -> None:
     a = p.parse_args()
     gl.configure()
     if a.scorer == "clip":
-        import open_clip  # noqa: F401 - before any GL context (see tools.evaluate.open_env)
+        import open_clip  # noqa: F401 - before any GL context (see tools.evaluation.worker.open_env)
     from navigator.policies import ClipNavConfig
     from navigator.spec import NavigatorSpec
-    from tools.evaluation.evaluate import (
-        ParallelConfig,
-        evaluate,
-        jobs_from_benchmark,
-        jobs_from_scenes,
-    )
+    from tools.evaluation.evaluate import jobs_from_benchmark, jobs_from_scenes
+    from tools.evaluation.tasks import ParallelConfig
+    from tools.perf.throughput import time_evaluation
 
     spec = NavigatorSpec(
         navigator=a.navigator,
         scorer=a.scorer,
-        clip_pretrained=None,  # type: ignore[arg-type]  # random weights: timing only
+        clip_pretrained=None,  # random weights: timing only
         random_steps=a.max_steps,
         clipnav=ClipNavConfig(max_steps=a.max_steps),
     )
@@ -66,15 +62,13 @@ def main() -> None:
         base = None
         print(f"{a.navigator} ({a.scorer}), {n} episodes, max {a.max_steps} decisions")
         for w in a.workers:
-            out = Path(tmp) / f"results_{w}"
-            t0 = time.perf_counter()
-            store = evaluate(jobs, spec, out, progress=False, parallel=ParallelConfig(workers=w))
-            dt = time.perf_counter() - t0
-            eph = 3600 * n / dt
+            rate = time_evaluation(jobs, spec, ParallelConfig(workers=w))
+            eph = rate.episodes_per_hour
             base = base or eph
+            counts = {"ok": rate.ok, "failed": rate.failed}
             print(
-                f"  workers {w:2d}: {eph:8,.0f} episodes/hour  {dt:6.1f} s  "
-                f"x{eph / base:.2f}  {store.counts()}"
+                f"  workers {w:2d}: {eph:8,.0f} episodes/hour  {rate.wall_s:6.1f} s  "
+                f"x{eph / base:.2f}  {counts}"
             )
 
 

@@ -1,4 +1,4 @@
-"""`clipnav bench` (tools/bench.py) in a tiny configuration: rows and keys, not speed."""
+"""`clipnav bench` (tools/perf/) in a tiny configuration: rows and keys, not speed."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from sim.errors import ConfigError
 from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
 from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.perf import BenchConfig, bench_command
+from tools.perf.floors import BenchConfig
+from tools.perf.report import bench_command
 
 
 @pytest.fixture(scope="module")

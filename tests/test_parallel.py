@@ -1,4 +1,4 @@
-"""Parallel evaluation (tools/parallel.py, tools/parallel_ray.py) on the test house."""
+"""Parallel evaluation (tools/evaluation/backends/) on the test house."""
 
 from __future__ import annotations
 

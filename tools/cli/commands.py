@@ -32,7 +32,7 @@ from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_s
 from tools.evaluation.runner import run_episode
 from tools.evaluation.tasks import ParallelConfig, episode_seed
 from tools.evaluation.worker import open_env
-from tools.perf import bench_command
+from tools.perf.report import bench_command
 from tools.results.report import finish_run
 from tools.results.summary import compare
 from tools.viz.figures import compose, topdown_map, views_strip

@@ -3,7 +3,7 @@
 The viewer's gRPC server listens on 0.0.0.0:9876 unless told otherwise, so it is always
 started with ``--bind 127.0.0.1``. Where no window can open (no display), the command
 says how to watch the file instead and returns 1. This module runs the ``rerun`` binary
-that rerun-sdk installs; it does not import ``rerun`` (only ``tools/trace.py`` does).
+that rerun-sdk installs; it does not import ``rerun``.
 """
 
 from __future__ import annotations
