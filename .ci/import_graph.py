@@ -1,7 +1,8 @@
 """Import rules of clipnav, checked over the source (no imports run).
 
 - no import circles among modules of sim/, navigator/ and tools/ (every import counts,
-  also those inside functions and under TYPE_CHECKING);
+  also those inside functions and under TYPE_CHECKING), nor among the folders of tools/
+  (cli, episodes, evaluation, results, viz, perf: each folder only imports those below);
 - sim/ imports neither navigator/ nor tools/; navigator/ does not import tools/;
 - only tools/viz/ imports rerun; only tools/evaluation/backends/ray.py imports ray.
 
@@ -23,6 +24,12 @@ PACKAGES = ("sim", "navigator", "tools")
 def module_name(path: Path) -> str:
     parts = path.relative_to(ROOT).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def folder(module: str) -> str:
+    """``tools.evaluation.backends.local`` -> ``tools.evaluation``; other packages whole."""
+    parts = module.split(".")
+    return ".".join(parts[:2]) if parts[0] == "tools" and len(parts) >= 2 else parts[0]
 
 
 def imports(path: Path) -> list[str]:
@@ -60,6 +67,14 @@ def main() -> int:
     plain = graph.subgraph(n for n in graph if modules[n].name != "__init__.py")
     cycles = [sorted(c) for c in nx.strongly_connected_components(plain) if len(c) > 1]
     problems += [f"import circle: {' <-> '.join(c)}" for c in cycles]
+    folders = nx.DiGraph()
+    for a, b in graph.edges:
+        fa, fb = folder(a), folder(b)
+        if fa != fb and fa.startswith("tools.") and fb.startswith("tools."):
+            folders.add_edge(fa, fb)
+    for c in nx.strongly_connected_components(folders):
+        if len(c) > 1:
+            problems.append(f"folder import circle: {' <-> '.join(sorted(c))}")
     print(f"{graph.number_of_nodes()} modules, {graph.number_of_edges()} imports between them")
     for p in problems:
         print(p)

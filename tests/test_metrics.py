@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tools.evaluation.metrics import (
+from tools.results.metrics import (
     MetricError,
     aggregate,
     dtw,

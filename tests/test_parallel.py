@@ -24,7 +24,7 @@ from sim.render import Views
 from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
 from tests.worker_kill import EXIT_CODE, KillWorkers
-from tools.episodes.episode import save_episodes
+from tools.episodes.episode import SceneJob, save_episodes
 from tools.evaluation.backends.queue import (
     TaskQueue,
     WorkerDiedError,
@@ -33,7 +33,7 @@ from tools.evaluation.backends.queue import (
 )
 from tools.evaluation.backends.ray import describe_actor_death, import_ray
 from tools.evaluation.evaluate import evaluate, jobs_from_scenes
-from tools.evaluation.tasks import EpisodeTask, ParallelConfig, SceneJob, pending_tasks
+from tools.evaluation.tasks import EpisodeTask, ParallelConfig, pending_tasks
 
 RANDOM = NavigatorSpec(navigator="random", random_steps=3)
 ORACLE = NavigatorSpec(

@@ -26,10 +26,9 @@ from sim.errors import ClipNavError, ConfigError
 from sim.geometry import Pose2D
 from sim.robot import CAMERA_NAMES, CAMERA_YAW_OFFSETS, RobotConfig
 from sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
-from tools.episodes.episode import Episode, Goal
+from tools.episodes.episode import Episode, Goal, SceneJob
 from tools.evaluation.runner import EpisodeResult, run_episode
 from tools.evaluation.success import SuccessChecker
-from tools.evaluation.tasks import SceneJob
 from tools.results.decisions import describe_decision
 from tools.viz import replay as replay_mod
 from tools.viz.recording import (

@@ -131,6 +131,14 @@ class Episode:
             ) from exc
 
 
+@dataclass(frozen=True)
+class SceneJob:
+    """One scene directory and the episodes to run in it."""
+
+    scene_dir: Path
+    episodes: tuple[Episode, ...]
+
+
 def _triple(v: Sequence[Any]) -> tuple[float, float, float]:
     if len(v) != 3:
         raise ValueError(f"expected 3 values, got {list(v)!r}")

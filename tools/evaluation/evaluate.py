@@ -24,11 +24,11 @@ from tqdm import tqdm
 from navigator.spec import NavigatorFactory, NavigatorSpec
 from sim.errors import ConfigError
 from tools.episodes.benchmark_set import load_benchmark
-from tools.episodes.episode import load_episodes, select_episodes
+from tools.episodes.episode import SceneJob, load_episodes, select_episodes
 from tools.evaluation.backends.local import run_local
 from tools.evaluation.backends.ray import run_ray
 from tools.evaluation.runner import ObserverFor, RunnerConfig
-from tools.evaluation.tasks import ParallelConfig, Record, SceneJob, pending_tasks
+from tools.evaluation.tasks import ParallelConfig, Record, pending_tasks
 from tools.evaluation.worker import EpisodeWorker
 from tools.results.store import ResultsStore
 

@@ -13,8 +13,8 @@ from navigator.base import NavContext, Navigator
 from sim.env import NavEnv, Stop
 from sim.errors import ConfigError, NavMapError
 from tools.episodes.episode import Episode
-from tools.evaluation.metrics import episode_metrics
 from tools.evaluation.success import SuccessChecker
+from tools.results.metrics import episode_metrics
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,7 @@
-"""What an evaluation runs, as plain values every backend shares: scene jobs, episode
-tasks and their seeds, where episodes run. Imports no simulator (no mujoco): a spawned
-worker process imports it before choosing the GL backend."""
+"""What an evaluation runs, as plain values every backend shares: episode tasks and
+their seeds, and where episodes run (scene jobs are ``tools.episodes.episode.SceneJob``).
+Imports no simulator (no mujoco): a spawned worker process imports it before choosing the
+GL backend."""
 
 from __future__ import annotations
 
@@ -11,20 +12,12 @@ from pathlib import Path
 from typing import Any
 
 from sim.errors import ConfigError
-from tools.episodes.episode import Episode
+from tools.episodes.episode import Episode, SceneJob
 from tools.results.store import failed_record
 
 START_METHODS = ("spawn", "forkserver")
 Record = dict[str, Any]
 """One line of a results file (``tools/results/store.py`` has the schema)."""
-
-
-@dataclass(frozen=True)
-class SceneJob:
-    """One scene directory and the episodes to run in it."""
-
-    scene_dir: Path
-    episodes: tuple[Episode, ...]
 
 
 @dataclass(frozen=True)

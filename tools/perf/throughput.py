@@ -14,9 +14,9 @@ from typing import Any
 
 from navigator.policies import ClipNavConfig
 from navigator.spec import NavigatorFactory, NavigatorSpec
-from tools.episodes.episode import load_episodes
+from tools.episodes.episode import SceneJob, load_episodes
 from tools.evaluation.evaluate import evaluate, jobs_from_scenes
-from tools.evaluation.tasks import EpisodeTask, ParallelConfig, SceneJob, episode_seed
+from tools.evaluation.tasks import EpisodeTask, ParallelConfig, episode_seed
 from tools.evaluation.worker import EpisodeWorker
 from tools.perf.floors import TARGETS, BenchConfig
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from sim.navmap import NAVMAP_FILE, NavMap
 from sim.scene import load_meta
-from tools.evaluation.tasks import SceneJob
+from tools.episodes.episode import SceneJob
 from tools.results.plots import plot_metrics_per_split, plot_trajectories
 from tools.results.store import ResultsStore
 from tools.results.summary import summarize, write_summary

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from sim.errors import ClipNavError
-from tools.evaluation.metrics import aggregate, rcs
+from tools.results.metrics import aggregate, rcs
 from tools.results.store import read_records, read_run
 
 METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ne", "pl", "ndtw", "sdtw")

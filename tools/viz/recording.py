@@ -30,9 +30,8 @@ import rerun as rr
 from sim.errors import ConfigError
 from sim.robot import CAMERA_NAMES
 from sim.scene import Scene
-from tools.episodes.episode import Episode
+from tools.episodes.episode import Episode, SceneJob
 from tools.evaluation.runner import EpisodeResult, StepObserver
-from tools.evaluation.tasks import SceneJob
 from tools.results.decisions import describe_decision
 from tools.viz.blueprint import (
     APPLICATION_ID,
