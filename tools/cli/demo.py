@@ -29,7 +29,7 @@ DEFAULT_SCENE = Path("scenes/apartment_A_0000")
 def run_demo(
     scene_dir: Path, out: Path, spec: NavigatorSpec, episode_id: str | None, seed: int
 ) -> int:
-    if spec.scorer == "clip" and not _local_file(spec.clip_pretrained) and not hub_reachable():
+    if spec.uses_clip and not _local_file(spec.clip_pretrained) and not hub_reachable():
         # Only a local cache can help: skip the hub's minute of retries. Read by
         # huggingface_hub at import, so set before open_clip is imported.
         os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -41,7 +41,7 @@ def run_demo(
     episodes = load_episodes(scene_dir / "episodes.json")
     [episode] = select_episodes(episodes, episode_id) if episode_id else episodes[:1]
     factory = NavigatorFactory(spec)
-    if spec.scorer == "clip":
+    if spec.uses_clip:
         quiet = logging.getLogger("open_clip")  # the message below says it in one line
         level = quiet.level
         quiet.setLevel(logging.CRITICAL)
