@@ -48,7 +48,7 @@ from sim.importer.semantics import (
     house_rooms,
 )
 from sim.importer.summary import ImportSummary
-from sim.navmap import NavMap, NavMapConfig
+from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
 from sim.scene import Door, Room, SceneMeta, SceneObject, load_scene, write_scene_dir
 
 DEFAULT_MAX_FACES = 150_000
@@ -56,37 +56,41 @@ DEFAULT_MAX_FACES = 150_000
 give ~18 four-camera 224 px steps/s (MUJOCO_NOTES: 200k -> ~13/s, 1M -> ~2.7/s)."""
 DEFAULT_MAX_TEXTURE = 1024
 """Longest texture side, pixels: plenty for 224 px cameras (scan textures are 2048 px)."""
-NAVMAP_CACHE = "navmap.npz"
-"""Same name as ``sim.env.NAVMAP_CACHE``: NavEnv finds the map built here."""
 
 
 @dataclass(frozen=True)
 class ImportConfig:
-    """What ``clipnav import`` does; one field per command-line option.
+    """What ``clipnav import`` does; one field per command-line option (the string under
+    each field is its help).
 
-    mesh: OBJ / GLB / glTF / PLY / DAE / STL / OFF file. out: scene directory to create.
-    up: the file's up axis, "z" (Matterport raw OBJ) or "y" (Y-up glTF:
-    ``(x, y, z)_file = (x, z, -y)_mp3d``); None: detected from the geometry (the axis most
-    surfaces face along; habitat's mp3d ``.glb`` keep Matterport's Z up).
-    house: Matterport ``.house`` with rooms and objects (else geometry only).
-    max_faces: triangle budget after decimation. scale: multiplies coordinates (use
-    0.01 for centimetres). level: import only this floor level (0 = lowest), else all
-    (the robot drives on level 0). name: scene name (default: the .house or mesh stem).
-    max_texture_size: longest texture side, pixels. overwrite: replace an existing
-    ``out``. check_up: refuse meshes whose floor does not face up.
+    up "y": ``(x, y, z)_file = (x, z, -y)_mp3d``; None: the axis most surfaces face along
+    (habitat's mp3d ``.glb`` keep Matterport's Z up). house: without it, geometry only.
+    level: None imports all levels (the robot drives on level 0). check_up: refuse meshes
+    whose floor does not face up.
     """
 
     mesh: Path
+    """OBJ / GLB / glTF / PLY / DAE / STL / OFF file"""
     out: Path
+    """scene directory to create"""
     up: UpAxis | None = None
+    """the file's up axis: z (Matterport OBJ, habitat mp3d .glb) or y (Y-up glTF); default: detected from the geometry"""  # noqa: E501
     house: Path | None = None
+    """Matterport .house: rooms and objects"""
     max_faces: int = DEFAULT_MAX_FACES
+    """triangle budget"""
     scale: float = 1.0
+    """multiply coordinates (0.01: cm)"""
     level: int | None = None
+    """import floor level K only (0 = lowest)"""
     name: str | None = None
+    """scene name (default: .house or mesh file stem)"""
     max_texture_size: int = DEFAULT_MAX_TEXTURE
+    """longest side, px"""
     overwrite: bool = False
+    """replace an existing --out"""
     check_up: bool = True
+    """skip the up-axis plausibility check"""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mesh", Path(self.mesh))
@@ -351,7 +355,7 @@ def _import(config: ImportConfig, progress: bool, stages: _Stages) -> ImportSumm
             navmap = NavMap.from_model(load_scene(tmp).model, nav)
         except NavMapError as exc:
             raise ScanImportError(f"no navigable space in the imported scan: {exc}") from exc
-        navmap.save(tmp / NAVMAP_CACHE)
+        navmap.save(tmp / NAVMAP_FILE)
         stages.lap()
         _finish(tmp, config.out, config.overwrite)
     except BaseException:
