@@ -8,7 +8,9 @@ command-line options of the navigator (``tools/cli/options.py`` reads their docs
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from navigator.base import Navigator
@@ -40,7 +42,8 @@ class NavigatorSpec:
     clip_model: str = "ViT-B-32"
     """open_clip model name"""
     clip_pretrained: str | None = "laion2b_s34b_b79k"
-    """open_clip pretrained tag, or a path to a local checkpoint file"""
+    """open_clip pretrained tag, a local checkpoint file, or a grounder run directory
+    (`clipnav grounding-train`: its model, weights and calibrated thresholds)"""
     clip_threads: int | None = None
     """torch CPU threads for CLIP"""
     semantic_reference_share: float = 0.05
@@ -74,6 +77,22 @@ class NavigatorSpec:
     def policy_config(self) -> ClipNavConfig:
         """``clipnav`` with ``sequence`` set from the navigator name."""
         return replace(self.clipnav, sequence=self.navigator == "seq-clip-nav")
+
+    def with_learned_run(self, run: str | Path, explicit: Collection[str] = ()) -> NavigatorSpec:
+        """This spec scoring with the grounder trained in run directory ``run``: its model
+        config and checkpoint, and the thresholds stored with it (``RUN/thresholds.json``)
+        for every ClipNavConfig field not in ``explicit`` (those the user set)."""
+        from navigator.scorers.learned import load_run
+
+        learned = load_run(run)
+        stored: dict[str, Any] = {k: v for k, v in learned.thresholds.items() if k not in explicit}
+        return replace(
+            self,
+            scorer="clip",
+            clip_model=str(learned.model_config),
+            clip_pretrained=str(learned.directory),
+            clipnav=replace(self.clipnav, **stored),
+        )
 
     def to_json(self) -> dict[str, Any]:
         """The settings that matter for this navigator (the results-file fingerprint)."""

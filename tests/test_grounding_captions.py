@@ -73,7 +73,7 @@ def test_ground_truth_is_three_valued():
     wall = _view("room_1", {"room_1": 0.02})  # a bare wall of the bedroom: shows no room
     assert shows(wall, THINGS, Query("room", "bedroom")) is None
     assert shows(wall, THINGS, Query("room", "office")) is False
-    assert content_of(wall, THINGS).room is None
+    assert content_of(wall, THINGS).room == "bedroom"  # captions say where the camera is
     assert shows(view, THINGS, Query("object", "bed", "blue")) is True
     assert shows(view, THINGS, Query("object", "bed", "red")) is False
     assert shows(view, THINGS, Query("object", "plant")) is None

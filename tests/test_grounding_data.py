@@ -7,7 +7,14 @@ import pytest
 
 from sim.errors import ConfigError
 from tests.scenes import write_house
-from tools.grounding.data import DataConfig, build_data, parse_apartments, scene_sources
+from tools.episodes.benchmark_set import BenchmarkConfig
+from tools.grounding.data import (
+    BENCHMARK_SEEDS,
+    DataConfig,
+    build_data,
+    parse_apartments,
+    scene_sources,
+)
 from tools.grounding.shards import DataError, load_data, read_manifest
 
 CONFIG = DataConfig(views_per_scene=8, size=32, render_size=64, val_scenes=0)
@@ -45,6 +52,8 @@ def test_a_finished_scene_is_not_rendered_again(house, tmp_path):
 
 
 def test_training_apartments_exclude_style_b_and_benchmark_seeds():
+    bench = BenchmarkConfig()
+    assert {"A": set(bench.seen_seeds), "B": set(bench.unseen_seeds)} == BENCHMARK_SEEDS
     assert parse_apartments("A:1000-1002") == [("A", 1000), ("A", 1001), ("A", 1002)]
     with pytest.raises(ConfigError, match="style B is the unseen style and is never trained on"):
         parse_apartments("B:1000-1001")

@@ -15,7 +15,8 @@ import warnings
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from navigator.policies import ClipNav
+from navigator.policies import ClipNav, ClipNavConfig
+from navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
 from navigator.spec import NavigatorFactory, NavigatorSpec
 from sim.env import EnvConfig, NavEnv
 from sim.geometry import Pose2D
@@ -23,7 +24,8 @@ from sim.importer import ImportConfig, ScanImportWarning, import_scene
 from sim.robot import RobotConfig
 from sim.scene import load_scene
 from tools.cli.console import print_result
-from tools.cli.demo import DEFAULT_SCENE, run_demo
+from tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
+from tools.cli.grounding import add_grounding_commands
 from tools.cli.options import Options
 from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build_scene
 from tools.episodes.datasets import import_episodes
@@ -95,10 +97,28 @@ def _version() -> str:
 
 def add_navigator_args(p: argparse.ArgumentParser) -> None:
     NAVIGATOR.add(p.add_argument_group("navigator"))
+    # None = not given: a grounder run's stored thresholds, else ClipNavConfig's defaults
+    p.set_defaults(**dict.fromkeys(THRESHOLD_FIELDS))
+
+
+def explicit_thresholds(a: argparse.Namespace) -> set[str]:
+    """The threshold flags given on the command line."""
+    return {name for name in THRESHOLD_FIELDS if getattr(a, name) is not None}
 
 
 def navigator_spec(a: argparse.Namespace) -> NavigatorSpec:
-    return NAVIGATOR.build(a)
+    """The spec of the navigator flags. With ``--clip-pretrained RUN`` (a grounder run
+    directory) its model, weights and stored thresholds, unless flags override them."""
+    defaults = ClipNavConfig()
+    given = explicit_thresholds(a)
+    overrides = {
+        f"clipnav.{name}": getattr(a, name) if name in given else getattr(defaults, name)
+        for name in THRESHOLD_FIELDS
+    }
+    spec = NAVIGATOR.build(a, **overrides)
+    if spec.uses_clip and spec.clip_pretrained is not None and is_run_dir(spec.clip_pretrained):
+        spec = spec.with_learned_run(spec.clip_pretrained, given)
+    return spec
 
 
 # ---------------------------------------------------------------- commands
@@ -207,7 +227,15 @@ def cmd_replay(a: argparse.Namespace) -> int:
 
 
 def cmd_demo(a: argparse.Namespace) -> int:
-    return run_demo(Path(a.scene), Path(a.out), navigator_spec(a), a.episode, a.seed)
+    return run_demo(
+        Path(a.scene),
+        Path(a.out),
+        navigator_spec(a),
+        a.episode,
+        a.seed,
+        explicit=explicit_thresholds(a),
+        grounder=Path(a.grounder),
+    )
 
 
 def cmd_import(a: argparse.Namespace) -> int:
@@ -316,6 +344,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="out/demo")
     s.add_argument("--episode", default=None, help="episode id (default: the first)")
     s.add_argument("--seed", type=int, default=0)
+    s.add_argument(
+        "--grounder",
+        default=str(DEFAULT_GROUNDER),
+        help="grounder run used when CLIP weights do not load (if it exists)",
+    )
     add_navigator_args(s)
     s.set_defaults(func=cmd_demo)
 
@@ -340,4 +373,6 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--split", default=None, help="split name (default: from the file name)")
     e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
     e.set_defaults(func=cmd_episodes_import)
+
+    add_grounding_commands(sub)
     return p

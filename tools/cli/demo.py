@@ -1,8 +1,10 @@
 """`clipnav demo`: build the default apartment if missing, run one Seq CLIP-Nav episode.
 
-It uses CLIP when CLIP's weights load; otherwise it says so in one line, with how to
-provide them, and runs the semantic scorer, labelled as the oracle it is. (`run` and
-`eval` with `--scorer clip` never fall back.)
+It uses CLIP when CLIP's weights load; otherwise it says so in one line and runs the
+grounder trained here (`clipnav grounding-train`) when one is at ``DEFAULT_GROUNDER``
+(``--grounder``), labelled ``learned:<run>``, or else the semantic scorer, labelled as the
+oracle it is, naming the commands that train a grounder. (`run` and `eval` with
+`--scorer clip` never fall back.)
 """
 
 from __future__ import annotations
@@ -10,9 +12,11 @@ from __future__ import annotations
 import logging
 import os
 import socket
+from collections.abc import Collection
 from dataclasses import replace
 from pathlib import Path
 
+from navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
 from navigator.spec import NavigatorFactory, NavigatorSpec
 from tools.cli.console import print_result
 from tools.episodes.benchmark_set import build_scene
@@ -24,11 +28,26 @@ from tools.viz.figures import compose, topdown_map, views_strip
 from tools.viz.recording import RerunObserver
 
 DEFAULT_SCENE = Path("scenes/apartment_A_0000")
+DEFAULT_GROUNDER = Path("out/grounder")
+"""Where `clipnav demo` looks for a trained grounder (the README's training commands)."""
+TRAIN_HINT = (
+    "Train a grounder with `clipnav grounding-data --apartments A:1000-1031 --out "
+    "out/grounding-data && clipnav grounding-train --data out/grounding-data "
+    f"--out {DEFAULT_GROUNDER}`."
+)
 
 
 def run_demo(
-    scene_dir: Path, out: Path, spec: NavigatorSpec, episode_id: str | None, seed: int
+    scene_dir: Path,
+    out: Path,
+    spec: NavigatorSpec,
+    episode_id: str | None,
+    seed: int,
+    explicit: Collection[str] = (),
+    grounder: Path = DEFAULT_GROUNDER,
 ) -> int:
+    """explicit: threshold fields the user set (a grounder's stored ones do not replace
+    them); grounder: the run used when CLIP's weights do not load, if it exists."""
     if spec.uses_clip and not _local_file(spec.clip_pretrained) and not hub_reachable():
         # Only a local cache can help: skip the hub's minute of retries. Read by
         # huggingface_hub at import, so set before open_clip is imported.
@@ -48,12 +67,22 @@ def run_demo(
         try:
             factory.clip_scorer()
         except ClipWeightsError:
-            print(
-                f"CLIP weights {spec.clip_model}/{spec.clip_pretrained} could not be loaded "
-                "(no network, not in the cache): running the SEMANTIC ORACLE scorer instead, "
-                "an upper bound on grounding, not CLIP. Give weights with --clip-pretrained PATH."
-            )
-            spec = replace(spec, scorer="semantic")
+            missing = f"CLIP weights {spec.clip_model}/{spec.clip_pretrained} could not be loaded"
+            if is_run_dir(grounder) and (grounder / CHECKPOINT).is_file():
+                spec = spec.with_learned_run(grounder, explicit)
+                trained_on = Path(str(load_run(grounder).card.get("data", "?"))).name
+                print(
+                    f"{missing} (no network, not in the cache): running the LEARNED grounder "
+                    f"{grounder} instead (a small open_clip model trained here on rendered "
+                    f"views, data {trained_on!r}; not CLIP)."
+                )
+            else:
+                print(
+                    f"{missing} (no network, not in the cache): running the SEMANTIC ORACLE "
+                    "scorer instead, an upper bound on grounding, not CLIP. Give weights with "
+                    f"--clip-pretrained PATH. {TRAIN_HINT}"
+                )
+                spec = replace(spec, scorer="semantic")
             factory = NavigatorFactory(spec)
         finally:
             quiet.setLevel(level)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from navigator.policies import ClipNavConfig
-from tools.apartment_episodes import ACTIVITIES, NAV_VERBS
+from tools.episodes.apartment import ACTIVITIES, NAV_VERBS
 from tools.grounding.evaluate import clip_score_fn, phrases_for
 from tools.grounding.labels import Query, shows
 from tools.grounding.shards import DataError, GroundingData, load_data

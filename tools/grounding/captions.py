@@ -15,10 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tools.apartment_episodes import ACTIVITIES
+from tools.episodes.apartment import ACTIVITIES
 from tools.grounding.labels import (
     MIN_OBJECT_SHARE,
-    ROOM_MIN_SHARE,
     ROOM_OTHER_SHARE,
     Thing,
     ViewRecord,
@@ -55,12 +54,12 @@ class ViewContent:
 def content_of(
     view: ViewRecord, things: Mapping[str, Thing], min_share: float = MIN_OBJECT_SHARE
 ) -> ViewContent:
-    """The camera's room type when its floor and ceiling cover ``ROOM_MIN_SHARE``, else the
-    room covering ``ROOM_OTHER_SHARE`` or more; objects at ``min_share`` or more (one entry
-    per category and colour set)."""
+    """The camera's room type (true of every view from inside it, even of a bare wall),
+    else the room covering ``ROOM_OTHER_SHARE`` or more; objects at ``min_share`` or more
+    (one entry per category and colour set)."""
     room = None
     here = things.get(view.camera_room or "")
-    if here is not None and view.shares.get(here.id, 0.0) >= ROOM_MIN_SHARE:
+    if here is not None and here.kind == "room":
         room = here.name
     else:
         rooms = [(s, things[t].name) for t, s in view.shares.items() if things[t].kind == "room"]

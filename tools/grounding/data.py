@@ -20,6 +20,7 @@ import re
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import torch
@@ -42,7 +43,8 @@ BENCHMARK_SEEDS: dict[str, frozenset[int]] = {
     "A": frozenset(range(10)),
     "B": frozenset(range(100, 110)),
 }
-"""Seeds of the fixed benchmark (tools.benchmark.BenchmarkConfig): never training data."""
+"""Seeds of the fixed benchmark (``BenchmarkConfig`` in tools/episodes/benchmark_set.py,
+which a test compares): never training data."""
 TRAIN_STYLES = ("A",)
 """Styles generated apartments may have: B is the unseen style and is never trained on."""
 _SPEC = re.compile(r"^([A-Za-z]):(\d+)(?:-(\d+))?$")
@@ -50,20 +52,22 @@ _SPEC = re.compile(r"^([A-Za-z]):(\d+)(?:-(\d+))?$")
 
 @dataclass(frozen=True)
 class DataConfig:
-    """views_per_scene: camera images per scene (four per pose), rounded up to a multiple
-    of 4. size: stored image side, pixels. render_size: rendered side, pixels (the
-    navigation resolution). seed: pose sampling. episode_share: fraction of poses near
-    episode starts and goals (when the scene has episodes). appearance: of generated
-    apartments, "random" or "style". val_scenes: the last K scenes of a training source
-    form the held-out "val" split."""
+    """How grounding data is rendered (`clipnav grounding-data` options)."""
 
-    views_per_scene: int = 800
+    views_per_scene: int = 400
+    """camera images per scene (four per pose)"""
     size: int = 64
+    """stored image side, pixels"""
     render_size: int = 224
+    """rendered image side, pixels (the navigation resolution)"""
     seed: int = 0
+    """seed of the pose sampling"""
     episode_share: float = 0.25
-    appearance: str = "random"
+    """fraction of poses near episode starts and goals (scenes with episodes)"""
+    appearance: Literal["random", "style"] = "random"
+    """colours of generated --apartments: random (training) or the style's own"""
     val_scenes: int = 2
+    """the last K scenes of a training source are held out as the "val" split"""
 
     def __post_init__(self) -> None:
         if self.views_per_scene < 4:
@@ -174,7 +178,7 @@ def _episode_points(directory: Path) -> np.ndarray:
     path = directory / "episodes.json"
     if not path.is_file():
         return np.zeros((0, 2))
-    from tools.episodes import load_episodes
+    from tools.episodes.episode import load_episodes
 
     pts = []
     for ep in load_episodes(path):
@@ -211,9 +215,9 @@ def render_scene(
     source: SceneSource, index: int, config: DataConfig
 ) -> tuple[SceneEntry, np.ndarray, list[ViewRecord]]:
     """Render one scene's views: (entry, images (N, S, S, 3) uint8, records)."""
-    from sim.env import NAVMAP_CACHE, EnvConfig, NavEnv
+    from sim.env import EnvConfig, NavEnv
     from sim.geometry import Pose2D
-    from sim.navmap import NavMap, NavMapConfig, NavMapError
+    from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
     from sim.robot import CAMERA_NAMES, RobotConfig
     from sim.scene import load_scene
 
@@ -223,7 +227,7 @@ def render_scene(
     if source.read_only:  # never write into a benchmark: read its cache or build in memory
         try:
             navmap = NavMap.load(
-                source.directory / NAVMAP_CACHE, model=scene.model, config=NavMapConfig()
+                source.directory / NAVMAP_FILE, model=scene.model, config=NavMapConfig()
             )
         except NavMapError:
             navmap = NavMap.from_model(scene.model, NavMapConfig())

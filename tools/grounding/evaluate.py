@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 from navigator.scorers.semantic import GeomLabel, SemanticScorer
-from tools.apartment_episodes import ACTIVITIES
+from tools.episodes.apartment import ACTIVITIES
 from tools.grounding.labels import Query, shows
 from tools.grounding.metrics import four_view_top1, roc_auc
 from tools.grounding.shards import GroundingData, load_data

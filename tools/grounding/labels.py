@@ -165,8 +165,9 @@ def shows(
     Rooms: True when the camera stands in a room of that type and its floor and ceiling
     cover ``ROOM_MIN_SHARE`` of the view, or that type's floor and ceiling cover
     ``ROOM_OTHER_SHARE`` (seen through a door); False when the camera is not in a room of
-    that type and they cover less than ``absent_share``. Objects (with colour: an object of that category that has
-    the colour): True at ``min_share`` or more, False below ``absent_share``.
+    that type and they cover less than ``absent_share``. Objects (with colour: an object
+    of that category that has the colour): True at ``min_share`` or more, False below
+    ``absent_share``.
     """
     share = _share(view, things, query)
     if query.kind == "room":

@@ -26,7 +26,7 @@ import platform
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import open_clip
@@ -48,27 +48,35 @@ class TrainError(ClipNavError):
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """model: DEFAULT_MODEL, an open_clip name or a model-config JSON. init: pretrained tag
-    or checkpoint to fine-tune (None: from scratch). minutes: training-time budget (the
-    schedule follows elapsed time), or None to run ``steps`` steps. batch: pairs per step.
-    precision: "bf16" (CPU autocast) or "fp32". lr, weight_decay, warmup (fraction of the
-    run). checkpoint_every: steps between checkpoints. threads: torch CPU threads (None:
-    leave torch's setting; on the shared 2-core machine one thread ran 3x faster than two).
-    seed: batches, augmentation and initialisation."""
+    """How a grounder is trained (`clipnav grounding-train` options). Exactly one of
+    ``minutes`` and ``steps`` is set."""
 
     model: str = DEFAULT_MODEL
+    """clipnav-grounder-s, an open_clip model name, or a model-config JSON"""
     init: str | None = None
+    """pretrained tag of --model or a checkpoint file to fine-tune (default: from scratch)"""
     minutes: float | None = 9.0
+    """training-time budget; the LR schedule follows elapsed time"""
     steps: int | None = None
+    """train this many steps instead of for --minutes"""
     batch: int = 128
-    precision: str = "bf16"
+    """image-caption pairs per step"""
+    precision: Literal["bf16", "fp32"] = "bf16"
+    """bf16: CPU autocast (1.8x faster here); fp32"""
     lr: float = 1e-3
+    """AdamW peak learning rate"""
     weight_decay: float = 0.1
+    """AdamW weight decay (not on gains, biases and the logit scale)"""
     warmup: float = 0.05
+    """fraction of the run spent warming up linearly"""
     checkpoint_every: int = 50
+    """steps between checkpoints (a killed run resumes from the last one)"""
     threads: int | None = 1
+    """torch CPU threads (on the shared 2-core machine one ran 3x faster than two)"""
     seed: int = 0
+    """seed of batches, augmentation and initialisation"""
     augment: bool = True
+    """colour-safe augmentation: brightness, contrast, horizontal flips"""
 
     def __post_init__(self) -> None:
         if (self.minutes is None) == (self.steps is None):

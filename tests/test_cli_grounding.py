@@ -1,0 +1,70 @@
+"""The grounding commands and `--clip-pretrained RUN` through the `clipnav` parser."""
+
+from __future__ import annotations
+
+import json
+
+from tests.grounding_fixtures import write_tiny_config, write_tiny_data
+from tools.cli.commands import build_parser, navigator_spec
+from tools.cli.main import main
+
+
+def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
+    data = write_tiny_data(tmp_path / "data")
+    cfg = write_tiny_config(tmp_path / "tiny.json")
+    run = tmp_path / "run"
+    argv = ["grounding-train", "--data", str(data), "--out", str(run), "--model", str(cfg)]
+    assert main([*argv, "--steps", "2", "--batch", "8", "--no-progress"]) == 0
+    assert "2 steps, 16 samples" in capsys.readouterr().out
+    assert json.loads((run / "card.json").read_text())["steps"] == 2
+    (run / "thresholds.json").write_text(
+        json.dumps({"kgs_threshold": 0.71, "ac_threshold": 0.83, "sgs_threshold": 0.3})
+    )
+    parser = build_parser()
+    spec = navigator_spec(
+        parser.parse_args(["eval", "--benchmark", "b", "--out", "o", "--clip-pretrained", str(run)])
+    )
+    assert spec.clip_model == str(run / "model.json") and spec.clip_pretrained == str(run)
+    assert (spec.clipnav.kgs_threshold, spec.clipnav.ac_threshold) == (0.71, 0.83)
+    assert spec.clipnav.sgs_threshold == 0.3
+    spec = navigator_spec(
+        parser.parse_args(
+            [
+                "eval",
+                "--benchmark",
+                "b",
+                "--out",
+                "o",
+                "--clip-pretrained",
+                str(run),
+                "--ac-threshold",
+                "0.5",
+            ]
+        )
+    )
+    assert (spec.clipnav.kgs_threshold, spec.clipnav.ac_threshold) == (0.71, 0.5)  # flag wins
+    plain = navigator_spec(parser.parse_args(["eval", "--benchmark", "b", "--out", "o"]))
+    assert (plain.clipnav.kgs_threshold, plain.clipnav.ac_threshold) == (0.6, 0.6)
+
+
+def test_both_budgets_are_refused(tmp_path, capsys):
+    data = write_tiny_data(tmp_path / "data")
+    argv = [
+        "grounding-train",
+        "--data",
+        str(data),
+        "--out",
+        str(tmp_path / "r"),
+        "--minutes",
+        "1",
+        "--steps",
+        "2",
+    ]
+    assert main(argv) == 2
+    assert "give exactly one of minutes and steps" in capsys.readouterr().err
+
+
+def test_empty_data_directory_is_a_clear_error(tmp_path, capsys):
+    argv = ["grounding-train", "--data", str(tmp_path), "--out", str(tmp_path / "r")]
+    assert main(argv) == 2
+    assert "holds no grounding data (no manifest.json)" in capsys.readouterr().err

@@ -1,0 +1,110 @@
+"""`clipnav grounding-data`, `grounding-train`, `grounding-eval`, `grounding-calibrate`:
+the learned grounder's commands (:mod:`tools.grounding`), their parsers beside them."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from tools.cli.options import Options
+from tools.grounding.calibrate import calibrate_run
+from tools.grounding.data import (
+    DataConfig,
+    apartment_sources,
+    benchmark_sources,
+    build_data,
+    scene_sources,
+)
+from tools.grounding.evaluate import evaluate_run, format_table
+from tools.grounding.train import TrainConfig, train
+
+DATA = Options(
+    DataConfig,
+    ("views_per_scene", "size", "seed", "appearance", "val_scenes"),
+)
+TRAIN = Options(TrainConfig, ("model", "init", "minutes", "steps", "batch", "precision", "threads"))
+TRAIN_MINUTES = TrainConfig().minutes
+
+
+def cmd_grounding_data(a: argparse.Namespace) -> int:
+    config = DATA.build(a)
+    out = Path(a.out)
+    if a.apartments:
+        sources = apartment_sources(a.apartments, out, config)
+    elif a.benchmark:
+        sources = benchmark_sources(Path(a.benchmark))
+    else:
+        sources = scene_sources([Path(s) for s in a.scene], config, a.split)
+    path = build_data(sources, out, config, progress=not a.no_progress)
+    manifest = json.loads(path.read_text())
+    splits = sorted({s["split"] for s in manifest["scenes"]})
+    print(f"wrote {path}: {manifest['views']} views of {len(manifest['scenes'])} scenes ({splits})")
+    return 0
+
+
+def cmd_grounding_train(a: argparse.Namespace) -> int:
+    # --steps alone replaces the default time budget; both given is an error.
+    minutes = a.minutes if a.minutes is not None else (None if a.steps else TRAIN_MINUTES)
+    config = TRAIN.build(a, minutes=minutes)
+    card = train(Path(a.data), Path(a.out), config, progress=not a.no_progress)
+    val = card["validation"]
+    aucs = ", ".join(f"{k} AUC {v['auc']}" for k, v in val.items()) if val else "no val split"
+    print(
+        f"wrote {a.out}: {card['steps']} steps, {card['samples_seen']} samples in "
+        f"{card['train_seconds']:.0f} s of training ({card['wall_seconds']:.0f} s wall); "
+        f"validation: {aucs}"
+    )
+    print(f"navigate with it: clipnav eval ... --clip-pretrained {a.out}")
+    return 0
+
+
+def cmd_grounding_eval(a: argparse.Namespace) -> int:
+    result = evaluate_run(Path(a.model), [Path(d) for d in a.data], Path(a.out))
+    print(format_table(result))
+    print(f"wrote {Path(a.out) / 'grounding.json'} and grounding.md")
+    return 0
+
+
+def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
+    result = calibrate_run(Path(a.model), Path(a.data))
+    print(
+        f"wrote {Path(a.model) / 'thresholds.json'}: kgs_threshold {result['kgs_threshold']} "
+        f"(F1 {result['kgs_f1']}), ac_threshold {result['ac_threshold']} "
+        f"(F0.5 {result['ac_f05']}), sgs_threshold {result['sgs_threshold']}"
+    )
+    return 0
+
+
+def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser("grounding-data", help="render views with captions for a grounder")
+    src = s.add_mutually_exclusive_group(required=True)
+    src.add_argument("--scene", action="append", help="scene directory (repeatable)")
+    src.add_argument("--benchmark", help="benchmark directory: seen/unseen evaluation data")
+    src.add_argument("--apartments", help="training apartments to generate, e.g. A:1000-1031")
+    s.add_argument("--out", required=True, help="data directory (resumes when it exists)")
+    s.add_argument("--split", default=None, help="split of all --scene scenes (default: train/val)")
+    DATA.add(s)
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=cmd_grounding_data)
+
+    s = sub.add_parser("grounding-train", help="train an open_clip grounder (resumable)")
+    s.add_argument("--data", required=True, help="directory from grounding-data")
+    s.add_argument("--out", required=True, help="run directory")
+    TRAIN.add(s)
+    s.set_defaults(minutes=None)  # resolved in cmd_grounding_train
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=cmd_grounding_train)
+
+    s = sub.add_parser("grounding-eval", help="AUC and four-view top-1 per phrase type")
+    s.add_argument("--model", required=True, help="run directory from grounding-train")
+    s.add_argument("--data", required=True, action="append", help="data directory (repeatable)")
+    s.add_argument("--out", required=True, help="writes grounding.json and grounding.md")
+    s.set_defaults(func=cmd_grounding_eval)
+
+    s = sub.add_parser(
+        "grounding-calibrate", help="choose a run's navigation thresholds on training scenes"
+    )
+    s.add_argument("--model", required=True, help="run directory (thresholds.json goes there)")
+    s.add_argument("--data", required=True, help="grounding data of seen-style training scenes")
+    s.set_defaults(func=cmd_grounding_calibrate)
