@@ -125,14 +125,17 @@ class NavigatorFactory:
         """The CLIP scorer, loaded once on first use (ClipWeightsError says how to fix)."""
         if self._clip is None:
             from navigator.scorers.clip import ClipConfig, ClipScorer
+            from navigator.scorers.learned import is_run_dir, load_run_scorer
 
-            self._clip = ClipScorer.load(
-                ClipConfig(
-                    model_name=self.spec.clip_model,
-                    pretrained=self.spec.clip_pretrained,
-                    threads=self.spec.clip_threads,
-                )
+            config = ClipConfig(
+                model_name=self.spec.clip_model,
+                pretrained=self.spec.clip_pretrained,
+                threads=self.spec.clip_threads,
             )
+            if config.pretrained is not None and is_run_dir(config.pretrained):
+                self._clip = load_run_scorer(config)  # a grounder trained here
+            else:
+                self._clip = ClipScorer.load(config)
         return self._clip
 
     def scorer_for(self, scene: Scene) -> GroundingScorer:

@@ -11,8 +11,8 @@ import open_clip
 import pytest
 import torch
 
-from navigator.scorers.clip import ClipConfig, ClipScorer
-from navigator.scorers.learned import LearnedRunError, run_thresholds
+from navigator.scorers.clip import ClipConfig
+from navigator.scorers.learned import LearnedRunError, load_run_scorer, run_thresholds
 from tests.grounding_fixtures import write_tiny_config, write_tiny_data
 from tools.grounding.model import build_model
 from tools.grounding.shards import load_data
@@ -100,7 +100,7 @@ def test_resume_with_another_config_is_refused(tmp_path):
 def test_the_run_loads_through_the_clip_scorer_and_scores(tmp_path):
     data = write_tiny_data(tmp_path / "data")
     train(data, tmp_path / "run", _config(tmp_path, steps=2), progress=False)
-    scorer = ClipScorer.load(ClipConfig(pretrained=str(tmp_path / "run")))
+    scorer = load_run_scorer(ClipConfig(pretrained=str(tmp_path / "run")))
     assert scorer.name == "learned:run"
 
     class V:
@@ -123,10 +123,10 @@ def test_checkpoint_of_another_architecture_is_a_clear_error(tmp_path):
         match=r"model.pt does not fit the architecture in .*"
         r"model.json \(a checkpoint of another model\?\): size mismatch",
     ):
-        ClipScorer.load(ClipConfig(pretrained=str(tmp_path / "other")))
+        load_run_scorer(ClipConfig(pretrained=str(tmp_path / "other")))
     (tmp_path / "other" / "model.pt").unlink()
     with pytest.raises(LearnedRunError, match=r"is not a grounder run: it lacks model.pt"):
-        ClipScorer.load(ClipConfig(pretrained=str(tmp_path / "other")))
+        load_run_scorer(ClipConfig(pretrained=str(tmp_path / "other")))
 
 
 def test_benchmark_style_data_is_not_trained_on(tmp_path):

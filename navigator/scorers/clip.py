@@ -230,14 +230,9 @@ class ClipScorer:
     def load(cls, config: ClipConfig = ClipConfig()) -> ClipScorer:
         """Create the open_clip model and tokenizer named by ``config``.
 
-        ``config.pretrained`` may be a grounder run directory (:mod:`navigator.scorers.learned`).
         Raises :class:`ClipModelError` for an unknown architecture (listing the valid ones)
         and :class:`ClipWeightsError`, saying how to provide weights, when they cannot load.
         """
-        if config.pretrained is not None and os.path.isdir(os.path.expanduser(config.pretrained)):
-            from navigator.scorers.learned import load_run_scorer  # a grounder trained here
-
-            return load_run_scorer(config)
         if config.threads is not None:
             torch.set_num_threads(config.threads)
         model_name = _register_config_file(config.model_name)

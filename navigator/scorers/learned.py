@@ -6,8 +6,9 @@
     RUN/thresholds.json  navigation thresholds chosen for it on seen-style training
                          scenes (``clipnav grounding-calibrate``); optional
 
-``ClipConfig(pretrained=RUN)`` (``--clip-pretrained RUN``) loads it through the CLIP
-scorer, named ``learned:<run>`` so that results never pass it off as CLIP.
+:func:`load_run_scorer` (``--clip-pretrained RUN``, through ``NavigatorFactory``) loads
+it as a :class:`~navigator.scorers.clip.ClipScorer` named ``learned:<run>``, so that
+results never pass it off as CLIP.
 """
 
 from __future__ import annotations

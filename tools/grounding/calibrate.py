@@ -109,7 +109,8 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
 
 def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     """Calibrate a run directory's grounder on ``data_dir`` and write RUN/thresholds.json."""
-    from navigator.scorers.clip import ClipConfig, ClipScorer
+    from navigator.scorers.clip import ClipConfig
+    from navigator.scorers.learned import load_run_scorer
 
     data = load_data(Path(data_dir))
     styles = sorted({e.style for e in data.scenes.values()})
@@ -120,7 +121,7 @@ def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     bench = [e.name for e in data.scenes.values() if e.split in ("seen", "unseen")]
     if bench:
         raise DataError(f"calibration data holds benchmark scenes {bench}; use training seeds")
-    scorer = ClipScorer.load(ClipConfig(pretrained=str(run), image_cache_size=0))
+    scorer = load_run_scorer(ClipConfig(pretrained=str(run), image_cache_size=0))
     result = calibrate(clip_score_fn(scorer, data), data)
     result["data"] = str(Path(data_dir).resolve())
     result["scenes"] = sorted(data.scenes)

@@ -184,10 +184,10 @@ def evaluate_run(run: Path, data_dirs: Sequence[Path], out: Path) -> dict[str, A
     """Learned, untrained and oracle metrics on every split of every data directory;
     writes ``out/grounding.json`` and ``out/grounding.md``."""
     from navigator.scorers.clip import ClipConfig, ClipScorer
-    from navigator.scorers.learned import load_run
+    from navigator.scorers.learned import load_run, load_run_scorer
 
     learned_run = load_run(run)
-    learned = ClipScorer.load(ClipConfig(pretrained=str(run), image_cache_size=0))
+    learned = load_run_scorer(ClipConfig(pretrained=str(run), image_cache_size=0))
     torch.manual_seed(0)
     untrained = ClipScorer.load(
         ClipConfig(model_name=str(learned_run.model_config), pretrained=None, image_cache_size=0)
