@@ -68,3 +68,24 @@ def test_empty_data_directory_is_a_clear_error(tmp_path, capsys):
     argv = ["grounding-train", "--data", str(tmp_path), "--out", str(tmp_path / "r")]
     assert main(argv) == 2
     assert "holds no grounding data (no manifest.json)" in capsys.readouterr().err
+
+
+def test_demo_falls_back_to_a_trained_grounder_then_to_the_oracle(tmp_path):
+    from navigator.spec import NavigatorSpec
+    from tools.cli.demo import fallback
+
+    spec = NavigatorSpec()
+    oracle, line = fallback(spec, tmp_path / "none")
+    assert oracle.scorer == "semantic"
+    assert "SEMANTIC ORACLE" in line and "clipnav grounding-train --data" in line
+    data = write_tiny_data(tmp_path / "data")
+    run = tmp_path / "grounder"
+    cfg = write_tiny_config(tmp_path / "tiny.json")
+    argv = ["grounding-train", "--data", str(data), "--out", str(run), "--model", str(cfg)]
+    assert main([*argv, "--steps", "1", "--batch", "8", "--no-progress"]) == 0
+    (run / "thresholds.json").write_text('{"kgs_threshold": 0.7, "ac_threshold": 0.9}')
+    learned, line = fallback(spec, run, explicit={"ac_threshold"})
+    assert line.startswith("CLIP weights ViT-B-32/laion2b_s34b_b79k could not be loaded")
+    assert f"running the LEARNED grounder {run} instead" in line and "'data'" in line
+    assert (learned.scorer, learned.clip_pretrained) == ("clip", str(run))
+    assert (learned.clipnav.kgs_threshold, learned.clipnav.ac_threshold) == (0.7, 0.6)

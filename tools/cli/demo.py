@@ -67,22 +67,8 @@ def run_demo(
         try:
             factory.clip_scorer()
         except ClipWeightsError:
-            missing = f"CLIP weights {spec.clip_model}/{spec.clip_pretrained} could not be loaded"
-            if is_run_dir(grounder) and (grounder / CHECKPOINT).is_file():
-                spec = spec.with_learned_run(grounder, explicit)
-                trained_on = Path(str(load_run(grounder).card.get("data", "?"))).name
-                print(
-                    f"{missing} (no network, not in the cache): running the LEARNED grounder "
-                    f"{grounder} instead (a small open_clip model trained here on rendered "
-                    f"views, data {trained_on!r}; not CLIP)."
-                )
-            else:
-                print(
-                    f"{missing} (no network, not in the cache): running the SEMANTIC ORACLE "
-                    "scorer instead, an upper bound on grounding, not CLIP. Give weights with "
-                    f"--clip-pretrained PATH. {TRAIN_HINT}"
-                )
-                spec = replace(spec, scorer="semantic")
+            spec, line = fallback(spec, grounder, explicit)
+            print(line)
             factory = NavigatorFactory(spec)
         finally:
             quiet.setLevel(level)
@@ -114,6 +100,29 @@ def run_demo(
     print_result(result)
     print(f"wrote {rrd} (open it with `clipnav replay {rrd}`) and {png}")
     return 0
+
+
+def fallback(
+    spec: NavigatorSpec, grounder: Path, explicit: Collection[str] = ()
+) -> tuple[NavigatorSpec, str]:
+    """The spec to run when CLIP's weights do not load, and the one line that says so:
+    the grounder run at ``grounder`` when it exists, else the semantic oracle."""
+    missing = (
+        f"CLIP weights {spec.clip_model}/{spec.clip_pretrained} could not be loaded "
+        "(no network, not in the cache)"
+    )
+    if is_run_dir(grounder) and (grounder / CHECKPOINT).is_file():
+        trained_on = Path(str(load_run(grounder).card.get("data", "?"))).name
+        line = (
+            f"{missing}: running the LEARNED grounder {grounder} instead (a small open_clip "
+            f"model trained here on rendered views, data {trained_on!r}; not CLIP)."
+        )
+        return spec.with_learned_run(grounder, explicit), line
+    line = (
+        f"{missing}: running the SEMANTIC ORACLE scorer instead, an upper bound on "
+        f"grounding, not CLIP. Give weights with --clip-pretrained PATH. {TRAIN_HINT}"
+    )
+    return replace(spec, scorer="semantic"), line
 
 
 def _local_file(pretrained: str | None) -> bool:
