@@ -61,3 +61,18 @@ def test_training_apartments_exclude_style_b_and_benchmark_seeds():
         parse_apartments("A:8-12")
     with pytest.raises(ConfigError, match="must look like 'A:1000-1023'"):
         parse_apartments("1000")
+
+
+def test_an_imported_scan_with_house_semantics_gives_labelled_views(tmp_path):
+    from sim.importer import ImportConfig, import_scene
+    from tests import scan_fixtures as fx
+    from tools.grounding.captions import content_of
+
+    obj = fx.write_room_obj(tmp_path / "src")
+    house = fx.write_house(tmp_path / f"{fx.SCAN}.house")
+    import_scene(ImportConfig(mesh=obj, out=tmp_path / "scan", house=house), progress=False)
+    build_data(scene_sources([tmp_path / "scan"], CONFIG), tmp_path / "d", CONFIG, progress=False)
+    data = load_data(tmp_path / "d")
+    kinds = {data.things(i)[t].kind for i, r in enumerate(data.records) for t in r.shares}
+    assert kinds == {"room", "object"}  # .house regions and objects reached the labels
+    assert any(content_of(r, data.things(i)).objects for i, r in enumerate(data.records))
