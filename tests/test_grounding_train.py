@@ -146,3 +146,15 @@ def test_schedule_warms_up_then_decays():
     assert lr_at(0.1, c) == pytest.approx(1e-3)
     assert lr_at(0.55, c) == pytest.approx(5e-4)
     assert lr_at(1.0, c) == pytest.approx(0.0)
+
+
+def test_init_from_a_checkpoint_fine_tunes_it(tmp_path):
+    data = write_tiny_data(tmp_path / "data")
+    first = train(data, tmp_path / "a", _config(tmp_path, steps=2), progress=False)
+    assert first["init"] is None
+    weights = str(tmp_path / "a" / "model.pt")
+    model = build_model(tmp_path / "a" / "model.json", "model", weights)
+    saved = torch.load(weights)
+    assert all(torch.equal(v, saved[k]) for k, v in model.state_dict().items())
+    card = train(data, tmp_path / "b", _config(tmp_path, steps=1, init=weights), progress=False)
+    assert card["init"] == weights and card["steps"] == 1

@@ -56,7 +56,7 @@ class TrainConfig:
     init: str | None = None
     """pretrained tag of --model or a checkpoint file to fine-tune (default: from scratch)"""
     minutes: float | None = 9.0
-    """training-time budget; the LR schedule follows elapsed time"""
+    """training-time budget (9 unless --steps is given); the LR schedule follows it"""
     steps: int | None = None
     """train this many steps instead of for --minutes"""
     batch: int = 128
