@@ -1,5 +1,8 @@
 """`clipnav grounding-data`, `grounding-train`, `grounding-eval`, `grounding-calibrate`:
-the learned grounder's commands (:mod:`tools.grounding`), their parsers beside them."""
+the learned grounder's commands (:mod:`tools.grounding`), their parsers beside them.
+
+The commands import torch and open_clip when they run, not at parser build: `clipnav
+demo` must set ``HF_HUB_OFFLINE`` before huggingface_hub is imported."""
 
 from __future__ import annotations
 
@@ -8,16 +11,7 @@ import json
 from pathlib import Path
 
 from tools.cli.options import Options
-from tools.grounding.calibrate import calibrate_run
-from tools.grounding.data import (
-    DataConfig,
-    apartment_sources,
-    benchmark_sources,
-    build_data,
-    scene_sources,
-)
-from tools.grounding.evaluate import evaluate_run, format_table
-from tools.grounding.train import TrainConfig, train
+from tools.grounding.config import DataConfig, TrainConfig
 
 DATA = Options(
     DataConfig,
@@ -28,6 +22,8 @@ TRAIN_MINUTES = TrainConfig().minutes
 
 
 def cmd_grounding_data(a: argparse.Namespace) -> int:
+    from tools.grounding.data import apartment_sources, benchmark_sources, build_data, scene_sources
+
     config = DATA.build(a)
     out = Path(a.out)
     if a.apartments:
@@ -44,6 +40,8 @@ def cmd_grounding_data(a: argparse.Namespace) -> int:
 
 
 def cmd_grounding_train(a: argparse.Namespace) -> int:
+    from tools.grounding.train import train
+
     # --steps alone replaces the default time budget; both given is an error.
     minutes = a.minutes if a.minutes is not None else (None if a.steps else TRAIN_MINUTES)
     config = TRAIN.build(a, minutes=minutes)
@@ -60,6 +58,8 @@ def cmd_grounding_train(a: argparse.Namespace) -> int:
 
 
 def cmd_grounding_eval(a: argparse.Namespace) -> int:
+    from tools.grounding.evaluate import evaluate_run, format_table
+
     result = evaluate_run(Path(a.model), [Path(d) for d in a.data], Path(a.out))
     print(format_table(result))
     print(f"wrote {Path(a.out) / 'grounding.json'} and grounding.md")
@@ -67,6 +67,8 @@ def cmd_grounding_eval(a: argparse.Namespace) -> int:
 
 
 def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
+    from tools.grounding.calibrate import calibrate_run
+
     result = calibrate_run(Path(a.model), Path(a.data))
     print(
         f"wrote {Path(a.model) / 'thresholds.json'}: kgs_threshold {result['kgs_threshold']} "

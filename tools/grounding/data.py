@@ -20,7 +20,6 @@ import re
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Literal
 
 import numpy as np
 import torch
@@ -28,6 +27,7 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from sim.errors import ConfigError
+from tools.grounding.config import DataConfig
 from tools.grounding.labels import ViewRecord, label_shares, room_at, things_of
 from tools.grounding.shards import (
     DataError,
@@ -48,42 +48,6 @@ which a test compares): never training data."""
 TRAIN_STYLES = ("A",)
 """Styles generated apartments may have: B is the unseen style and is never trained on."""
 _SPEC = re.compile(r"^([A-Za-z]):(\d+)(?:-(\d+))?$")
-
-
-@dataclass(frozen=True)
-class DataConfig:
-    """How grounding data is rendered (`clipnav grounding-data` options)."""
-
-    views_per_scene: int = 400
-    """camera images per scene (four per pose)"""
-    size: int = 64
-    """stored image side, pixels"""
-    render_size: int = 224
-    """rendered image side, pixels (the navigation resolution)"""
-    seed: int = 0
-    """seed of the pose sampling"""
-    episode_share: float = 0.25
-    """fraction of poses near episode starts and goals (scenes with episodes)"""
-    appearance: Literal["random", "style"] = "random"
-    """colours of generated --apartments: random (training) or the style's own"""
-    val_scenes: int = 2
-    """the last K scenes of a training source are held out as the "val" split"""
-
-    def __post_init__(self) -> None:
-        if self.views_per_scene < 4:
-            raise ConfigError(f"views_per_scene must be >= 4, got {self.views_per_scene}")
-        if not 16 <= self.size <= self.render_size:
-            raise ConfigError(f"size must be in [16, render_size], got {self.size}")
-        if not 0.0 <= self.episode_share <= 1.0:
-            raise ConfigError(f"episode_share must be in [0, 1], got {self.episode_share}")
-        if self.appearance not in ("random", "style"):
-            raise ConfigError(f"appearance must be 'random' or 'style', got {self.appearance!r}")
-        if self.val_scenes < 0:
-            raise ConfigError(f"val_scenes must be >= 0, got {self.val_scenes}")
-
-    @property
-    def poses_per_scene(self) -> int:
-        return math.ceil(self.views_per_scene / 4)
 
 
 def parse_apartments(spec: str) -> list[tuple[str, int]]:
@@ -280,7 +244,7 @@ def _ensure_scene(source: SceneSource, config: DataConfig) -> None:
 
 
 def build_data(
-    sources: list[SceneSource], out: Path, config: DataConfig = DataConfig(), progress: bool = True
+    sources: list[SceneSource], out: Path, config: DataConfig, progress: bool = True
 ) -> Path:
     """Render every source into ``out`` (resuming), write the manifest; returns its path.
 

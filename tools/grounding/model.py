@@ -11,8 +11,8 @@ import open_clip
 import torch
 
 from sim.errors import ConfigError
+from tools.grounding.config import DEFAULT_MODEL
 
-DEFAULT_MODEL = "clipnav-grounder-s"
 DEFAULT_CONFIG: dict[str, Any] = {
     "embed_dim": 128,
     "vision_cfg": {"image_size": 64, "layers": 4, "width": 128, "patch_size": 16, "head_width": 32},

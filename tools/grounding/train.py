@@ -24,9 +24,9 @@ import math
 import os
 import platform
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import open_clip
@@ -34,9 +34,10 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from sim.errors import ClipNavError, ConfigError
+from sim.errors import ClipNavError
 from tools.grounding.captions import ViewContent, content_of, sample_caption
-from tools.grounding.model import DEFAULT_MODEL, build_model, image_size, model_config
+from tools.grounding.config import TrainConfig
+from tools.grounding.model import build_model, image_size, model_config
 from tools.grounding.shards import GroundingData, load_data
 
 RUN_FORMAT = "clipnav-grounder"
@@ -44,58 +45,6 @@ RUN_FORMAT = "clipnav-grounder"
 
 class TrainError(ClipNavError):
     """Training cannot start or resume."""
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    """How a grounder is trained (`clipnav grounding-train` options). Exactly one of
-    ``minutes`` and ``steps`` is set."""
-
-    model: str = DEFAULT_MODEL
-    """clipnav-grounder-s, an open_clip model name, or a model-config JSON"""
-    init: str | None = None
-    """pretrained tag of --model or a checkpoint file to fine-tune (default: from scratch)"""
-    minutes: float | None = 9.0
-    """training-time budget (9 unless --steps is given); the LR schedule follows it"""
-    steps: int | None = None
-    """train this many steps instead of for --minutes"""
-    batch: int = 128
-    """image-caption pairs per step"""
-    precision: Literal["bf16", "fp32"] = "bf16"
-    """bf16: CPU autocast (1.8x faster here); fp32"""
-    lr: float = 1e-3
-    """AdamW peak learning rate"""
-    weight_decay: float = 0.1
-    """AdamW weight decay (not on gains, biases and the logit scale)"""
-    warmup: float = 0.05
-    """fraction of the run spent warming up linearly"""
-    checkpoint_every: int = 50
-    """steps between checkpoints (a killed run resumes from the last one)"""
-    threads: int | None = 1
-    """torch CPU threads (on the shared 2-core machine one ran 3x faster than two)"""
-    seed: int = 0
-    """seed of batches, augmentation and initialisation"""
-    augment: bool = True
-    """colour-safe augmentation: brightness, contrast, horizontal flips"""
-
-    def __post_init__(self) -> None:
-        if (self.minutes is None) == (self.steps is None):
-            raise ConfigError(
-                f"give exactly one of minutes and steps, got minutes={self.minutes} "
-                f"steps={self.steps}"
-            )
-        if self.minutes is not None and self.minutes <= 0:
-            raise ConfigError(f"minutes must be > 0, got {self.minutes}")
-        if self.steps is not None and self.steps < 1:
-            raise ConfigError(f"steps must be >= 1, got {self.steps}")
-        if self.batch < 2:
-            raise ConfigError(f"batch must be >= 2 (contrastive pairs), got {self.batch}")
-        if self.precision not in ("bf16", "fp32"):
-            raise ConfigError(f"precision must be 'bf16' or 'fp32', got {self.precision!r}")
-        if not 0.0 <= self.warmup < 1.0:
-            raise ConfigError(f"warmup must be a fraction in [0, 1), got {self.warmup}")
-        if self.lr <= 0 or self.checkpoint_every < 1:
-            raise ConfigError("need lr > 0 and checkpoint_every >= 1")
 
 
 def lr_at(progress: float, config: TrainConfig) -> float:
@@ -261,7 +210,7 @@ def _card_json(path: Path) -> dict[str, Any]:
 def train(
     data_dir: Path,
     out: Path,
-    config: TrainConfig = TrainConfig(),
+    config: TrainConfig,
     progress: bool = True,
     stop_at: int | None = None,
 ) -> dict[str, Any]:

@@ -1,0 +1,101 @@
+"""The grounding commands' configs, importable without torch or mujoco (the CLI builds
+its parser from them before anything heavy loads)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from sim.errors import ConfigError
+
+DEFAULT_MODEL = "clipnav-grounder-s"
+"""The default architecture (:data:`tools.grounding.model.DEFAULT_CONFIG`)."""
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """How grounding data is rendered (`clipnav grounding-data` options)."""
+
+    views_per_scene: int = 400
+    """camera images per scene (four per pose)"""
+    size: int = 64
+    """stored image side, pixels"""
+    render_size: int = 224
+    """rendered image side, pixels (the navigation resolution)"""
+    seed: int = 0
+    """seed of the pose sampling"""
+    episode_share: float = 0.25
+    """fraction of poses near episode starts and goals (scenes with episodes)"""
+    appearance: Literal["random", "style"] = "random"
+    """colours of generated --apartments: random (training) or the style's own"""
+    val_scenes: int = 2
+    """the last K scenes of a training source are held out as the "val" split"""
+
+    def __post_init__(self) -> None:
+        if self.views_per_scene < 4:
+            raise ConfigError(f"views_per_scene must be >= 4, got {self.views_per_scene}")
+        if not 16 <= self.size <= self.render_size:
+            raise ConfigError(f"size must be in [16, render_size], got {self.size}")
+        if not 0.0 <= self.episode_share <= 1.0:
+            raise ConfigError(f"episode_share must be in [0, 1], got {self.episode_share}")
+        if self.appearance not in ("random", "style"):
+            raise ConfigError(f"appearance must be 'random' or 'style', got {self.appearance!r}")
+        if self.val_scenes < 0:
+            raise ConfigError(f"val_scenes must be >= 0, got {self.val_scenes}")
+
+    @property
+    def poses_per_scene(self) -> int:
+        return math.ceil(self.views_per_scene / 4)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How a grounder is trained (`clipnav grounding-train` options). Exactly one of
+    ``minutes`` and ``steps`` is set."""
+
+    model: str = DEFAULT_MODEL
+    """clipnav-grounder-s, an open_clip model name, or a model-config JSON"""
+    init: str | None = None
+    """pretrained tag of --model or a checkpoint file to fine-tune (default: from scratch)"""
+    minutes: float | None = 9.0
+    """training-time budget (9 unless --steps is given); the LR schedule follows it"""
+    steps: int | None = None
+    """train this many steps instead of for --minutes"""
+    batch: int = 128
+    """image-caption pairs per step"""
+    precision: Literal["bf16", "fp32"] = "bf16"
+    """bf16: CPU autocast (1.8x faster here); fp32"""
+    lr: float = 1e-3
+    """AdamW peak learning rate"""
+    weight_decay: float = 0.1
+    """AdamW weight decay (not on gains, biases and the logit scale)"""
+    warmup: float = 0.05
+    """fraction of the run spent warming up linearly"""
+    checkpoint_every: int = 50
+    """steps between checkpoints (a killed run resumes from the last one)"""
+    threads: int | None = 1
+    """torch CPU threads (on the shared 2-core machine one ran 3x faster than two)"""
+    seed: int = 0
+    """seed of batches, augmentation and initialisation"""
+    augment: bool = True
+    """colour-safe augmentation: brightness, contrast, horizontal flips"""
+
+    def __post_init__(self) -> None:
+        if (self.minutes is None) == (self.steps is None):
+            raise ConfigError(
+                f"give exactly one of minutes and steps, got minutes={self.minutes} "
+                f"steps={self.steps}"
+            )
+        if self.minutes is not None and self.minutes <= 0:
+            raise ConfigError(f"minutes must be > 0, got {self.minutes}")
+        if self.steps is not None and self.steps < 1:
+            raise ConfigError(f"steps must be >= 1, got {self.steps}")
+        if self.batch < 2:
+            raise ConfigError(f"batch must be >= 2 (contrastive pairs), got {self.batch}")
+        if self.precision not in ("bf16", "fp32"):
+            raise ConfigError(f"precision must be 'bf16' or 'fp32', got {self.precision!r}")
+        if not 0.0 <= self.warmup < 1.0:
+            raise ConfigError(f"warmup must be a fraction in [0, 1), got {self.warmup}")
+        if self.lr <= 0 or self.checkpoint_every < 1:
+            raise ConfigError("need lr > 0 and checkpoint_every >= 1")
