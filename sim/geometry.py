@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class Pose2D:
@@ -34,9 +36,15 @@ class Pose2D:
     def parse(cls, text: str) -> Pose2D:
         """Parse ``"X,Y,YAW"`` (metres, metres, radians)."""
         parts = text.split(",")
+        how = "X,Y,YAW: three finite numbers, metres, metres, radians, e.g. 1.5,2.0,0.0"
         if len(parts) != 3:
-            raise ValueError(f"pose must be X,Y,YAW (metres, metres, radians), got {text!r}")
-        x, y, yaw = (float(p) for p in parts)
+            raise ConfigError(f"pose must be {how}; got {text!r} ({len(parts)} values)")
+        try:
+            x, y, yaw = (float(p) for p in parts)
+        except ValueError:
+            raise ConfigError(f"pose must be {how}; got {text!r}") from None
+        if not all(math.isfinite(v) for v in (x, y, yaw)):
+            raise ConfigError(f"pose must be {how}; got {text!r} (not finite)")
         return cls(x, y, yaw)
 
 

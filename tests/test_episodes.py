@@ -62,7 +62,9 @@ def test_missing_field_is_named(tmp_path: Path) -> None:
     (tmp_path / "e.json").write_text(
         json.dumps({"format": "clipnav-episodes", "version": 1, "scene": "s", "episodes": [d]})
     )
-    with pytest.raises(EpisodeError, match=r"malformed episode 's_000': missing or bad 'point'"):
+    with pytest.raises(
+        EpisodeError, match=r"episodes\[0\]: episode 's_000' lacks the field 'point'"
+    ):
         load_episodes(tmp_path / "e.json")
 
 

@@ -9,6 +9,7 @@ radians counter-clockwise from +x.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,8 +48,16 @@ class Goal:
     point: tuple[float, float]
 
     def __post_init__(self) -> None:
-        if self.radius <= 0:
-            raise EpisodeError(f"goal radius must be positive, got {self.radius}")
+        for name in ("position", "size", "point"):
+            values = getattr(self, name)
+            if not all(math.isfinite(v) for v in values):
+                raise EpisodeError(f"goal.{name} must be finite numbers, got {list(values)}")
+        if not math.isfinite(self.yaw):
+            raise EpisodeError(f"goal.yaw must be a finite angle in radians, got {self.yaw}")
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise EpisodeError(
+                f"goal.radius must be a positive number of metres, got {self.radius}"
+            )
 
 
 @dataclass(frozen=True)
@@ -68,8 +77,17 @@ class Episode:
     def __post_init__(self) -> None:
         if not self.instruction.strip():
             raise EpisodeError(f"episode {self.id!r} has an empty instruction")
-        if self.shortest_path_length < 0:
-            raise EpisodeError(f"episode {self.id!r}: negative shortest path length")
+        if not (math.isfinite(self.shortest_path_length) and self.shortest_path_length >= 0):
+            raise EpisodeError(
+                f"episode {self.id!r}: shortest_path_length must be a finite length >= 0 "
+                f"metres, got {self.shortest_path_length}"
+            )
+        bad = [i for i, p in enumerate(self.reference_path) if not all(map(math.isfinite, p))]
+        if bad:
+            raise EpisodeError(
+                f"episode {self.id!r}: reference_path point {bad[0]} is not finite "
+                f"({list(self.reference_path[bad[0]])})"
+            )
 
     @property
     def reference_array(self) -> np.ndarray:
@@ -101,34 +119,48 @@ class Episode:
 
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> Episode:
+        """The episode of one JSON object; EpisodeError names the episode and the field."""
+        if not isinstance(d, dict):
+            raise EpisodeError(f"an episode must be a JSON object, got {type(d).__name__}")
         try:
-            g = d["goal"]
-            goal = Goal(
-                object_id=g.get("object_id"),
-                category=g.get("category"),
-                room_id=g.get("room_id"),
-                position=_triple(g["position"]),
-                size=_triple(g.get("size", [0.0, 0.0, 0.0])),
-                yaw=float(g.get("yaw", 0.0)),
-                radius=float(g.get("radius", DEFAULT_SUCCESS_RADIUS)),
-                point=(float(g["point"][0]), float(g["point"][1])),
-            )
-            s = d["start"]
-            return cls(
-                id=str(d["id"]),
-                scene=str(d["scene"]),
-                split=str(d.get("split", "all")),
-                instruction=str(d["instruction"]),
-                start=Pose2D(float(s["x"]), float(s["y"]), float(s.get("yaw", 0.0))),
-                goal=goal,
-                reference_path=tuple((float(p[0]), float(p[1])) for p in d["reference_path"]),
-                shortest_path_length=float(d["shortest_path_length"]),
-                extra=tuple(sorted((str(k), str(v)) for k, v in d.get("extra", {}).items())),
-            )
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            return cls._from_json(d)
+        except EpisodeError as exc:
+            text = str(exc)
+            if text.startswith("episode "):
+                raise
+            raise EpisodeError(f"episode {d.get('id', '?')!r}: {text}") from exc
+        except KeyError as exc:
             raise EpisodeError(
-                f"malformed episode {d.get('id', '?')!r}: missing or bad {exc}"
+                f"episode {d.get('id', '?')!r} lacks the field {exc}; see Episode.to_json"
             ) from exc
+        except (TypeError, ValueError, IndexError) as exc:
+            raise EpisodeError(f"malformed episode {d.get('id', '?')!r}: bad {exc}") from exc
+
+    @classmethod
+    def _from_json(cls, d: dict[str, Any]) -> Episode:
+        g = d["goal"]
+        goal = Goal(
+            object_id=g.get("object_id"),
+            category=g.get("category"),
+            room_id=g.get("room_id"),
+            position=_triple(g["position"]),
+            size=_triple(g.get("size", [0.0, 0.0, 0.0])),
+            yaw=float(g.get("yaw", 0.0)),
+            radius=float(g.get("radius", DEFAULT_SUCCESS_RADIUS)),
+            point=(float(g["point"][0]), float(g["point"][1])),
+        )
+        s = d["start"]
+        return cls(
+            id=str(d["id"]),
+            scene=str(d["scene"]),
+            split=str(d.get("split", "all")),
+            instruction=str(d["instruction"]),
+            start=Pose2D(float(s["x"]), float(s["y"]), float(s.get("yaw", 0.0))),
+            goal=goal,
+            reference_path=tuple((float(p[0]), float(p[1])) for p in d["reference_path"]),
+            shortest_path_length=float(d["shortest_path_length"]),
+            extra=tuple(sorted((str(k), str(v)) for k, v in d.get("extra", {}).items())),
+        )
 
 
 @dataclass(frozen=True)
@@ -156,7 +188,14 @@ def save_episodes(path: Path, scene: str, episodes: Sequence[Episode]) -> None:
 
 
 def load_episodes(path: Path) -> list[Episode]:
+    """Every episode of an episodes file, each checked whole; EpisodeError names the file,
+    the episode (index and id) and the field."""
     path = Path(path)
+    if path.is_dir():
+        raise EpisodeError(
+            f"episodes file {path} is a directory; give the JSON file itself, "
+            f"e.g. {path / 'episodes.json'}"
+        )
     if not path.is_file():
         raise EpisodeError(
             f"no episodes file at {path}; make one with "
@@ -164,11 +203,28 @@ def load_episodes(path: Path) -> list[Episode]:
         )
     try:
         data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise EpisodeError(f"{path} is not valid JSON: {exc}") from exc
     if not isinstance(data, dict) or data.get("format") != EPISODES_FORMAT:
         raise EpisodeError(f"{path} is not a clipnav episodes file (format {EPISODES_FORMAT!r})")
-    return [Episode.from_json(e) for e in data.get("episodes", [])]
+    items = data.get("episodes", [])
+    if not isinstance(items, list):
+        raise EpisodeError(f"{path}: 'episodes' must be a list, got {type(items).__name__}")
+    episodes = []
+    seen: dict[str, int] = {}
+    for i, item in enumerate(items):
+        try:
+            e = Episode.from_json(item)
+        except EpisodeError as exc:
+            raise EpisodeError(f"{path}: episodes[{i}]: {exc}") from exc
+        if e.id in seen:
+            raise EpisodeError(
+                f"{path}: episodes[{i}] repeats the id {e.id!r} of episodes[{seen[e.id]}]; "
+                "episode ids must be unique (results are keyed by them)"
+            )
+        seen[e.id] = i
+        episodes.append(e)
+    return episodes
 
 
 def select_episodes(episodes: Sequence[Episode], selector: str | None) -> list[Episode]:
