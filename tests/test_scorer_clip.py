@@ -192,9 +192,9 @@ def test_corrupt_or_mismatched_checkpoint_file(tmp_path: Path) -> None:
     with pytest.raises(ClipWeightsError) as info:
         ClipScorer.load(ClipConfig(model_name=TINY, pretrained=str(bad)))
     message = str(info.value)
-    assert message.startswith(f"CLIP checkpoint {bad} could not be loaded into {TINY}: ")
+    assert message.startswith(f"{bad} is not an open_clip checkpoint: ")
     assert "\n" not in message and "--clip-pretrained PATH" in message
-    assert info.value.__cause__ is not None  # the loader's own error stays attached
+    assert "weights_only" not in message  # torch's advice to load unsafely is not passed on
     other = tmp_path / "vit.pt"  # a real state dict of another architecture
     torch.save({"logit_scale": torch.zeros(())}, other)
     with pytest.raises(ClipWeightsError, match=f"CLIP checkpoint {other} could not be loaded"):

@@ -167,6 +167,23 @@ def _resolve_pretrained(config: ClipConfig) -> tuple[str | None, str]:
     return p, p
 
 
+def _not_a_checkpoint(path: str) -> bool:
+    """Whether ``path`` cannot be read as a file of tensors at all (rather than being a
+    checkpoint that does not fit the architecture). Reads it safely: ``weights_only``
+    for torch files, safetensors' own reader; nothing in the file is ever run."""
+    try:
+        if path.endswith(".safetensors"):
+            from safetensors import safe_open
+
+            with safe_open(path, framework="pt") as f:
+                f.keys()
+        else:
+            torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:  # noqa: BLE001 - unreadable in any way: not a checkpoint
+        return True
+    return False
+
+
 def _image_key(img: np.ndarray) -> bytes:
     """128-bit hash of one (H, W, 3) uint8 image's shape and bytes."""
     h = hashlib.blake2b(str(img.shape).encode(), digest_size=16)
@@ -251,6 +268,13 @@ class ClipScorer:
                 raise  # nothing was to be loaded: not a weights problem
             lines = str(exc).strip().splitlines()
             reason = (lines[0][:300] if lines else type(exc).__name__).rstrip(".")
+            if config.pretrained_is_path and _not_a_checkpoint(str(pretrained)):
+                raise ClipWeightsError(
+                    f"{pretrained} is not an open_clip checkpoint: torch cannot read it as "
+                    "a file of tensors (it was refused without running anything in it). Give "
+                    "the checkpoint of an open_clip model (.pt, .bin or .safetensors) with "
+                    "--clip-pretrained PATH"
+                ) from None  # torch's text suggests unsafe loading: never pass it on
             if label == "hub":
                 what = f"CLIP model {config.model_name} could not be loaded"
             elif config.pretrained_is_path:
