@@ -3,7 +3,9 @@
 The viewer's gRPC server listens on 0.0.0.0:9876 unless told otherwise, so it is always
 started with ``--bind 127.0.0.1``. Where no window can open (no display), the command
 says how to watch the file instead and returns 1. This module runs the ``rerun`` binary
-that rerun-sdk installs; it does not import ``rerun``.
+that rerun-sdk installs, after reading the file with rerun's own reader: a file that is
+not a recording is refused, one whose writer stopped before the end (a killed run) is
+reported as incomplete.
 """
 
 from __future__ import annotations
@@ -15,18 +17,57 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import warnings
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+
+from rerun.chunk import RrdReader
 
 from sim.errors import ClipNavError
 
 BIND = "127.0.0.1"
 RRD_MAGIC = b"RRF2"
-"""First bytes of an .rrd file written by rerun-sdk 0.41."""
+"""First bytes of an .rrd file written by the rerun-sdk releases clipnav supports."""
 WEB_URL = "http://127.0.0.1:9090/?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A9876%2Fproxy"
 
 
 class ReplayError(ClipNavError):
     """The file to replay is missing or is not a Rerun recording, or no viewer is installed."""
+
+
+def rerun_version() -> str:
+    """The installed rerun-sdk version, e.g. ``0.46.1``."""
+    try:
+        return version("rerun-sdk")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def install_hint() -> str:
+    """``pip install rerun-sdk==X.Y.*`` for the installed version (viewer and SDK must match)."""
+    v = rerun_version()
+    if v == "unknown":
+        return "pip install rerun-sdk"
+    major_minor = ".".join(v.split(".")[:2])
+    return f"pip install rerun-sdk=={major_minor}.*"
+
+
+def is_complete(path: Path) -> bool:
+    """Whether the recording at ``path`` ends with its footer (its writer finished it);
+    ReplayError when rerun's reader finds no recording in it."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            stores = RrdReader(path).recordings()
+        except Exception as exc:  # noqa: BLE001 - the reader raises several types
+            raise ReplayError(f"{path} is not a readable Rerun recording: {exc}") from exc
+    if not stores:
+        size = path.stat().st_size
+        raise ReplayError(
+            f"{path} holds no complete recording ({size} bytes): it was cut off right after "
+            "it was started; record it again"
+        )
+    return not any("footer" in str(w.message) for w in caught)
 
 
 def check_recording(path: Path) -> Path:
@@ -50,7 +91,7 @@ def how_to_open(path: Path) -> str:
     """Where and how to watch ``path`` when this machine cannot show the viewer."""
     return (
         f"To watch {path}:\n"
-        f"  on a machine with a display (pip install rerun-sdk==0.41.*):  rerun {path}\n"
+        f"  on a machine with a display ({install_hint()}):  rerun {path}\n"
         f"  or here, in a browser:  rerun --serve-web --bind {BIND} {path}\n"
         f"    then open {WEB_URL}\n"
         f"    (from another machine, forward the ports first: "
@@ -78,7 +119,7 @@ def viewer_executable() -> str:
             return str(binary)
     found = shutil.which("rerun")
     if found is None:
-        raise ReplayError("the Rerun viewer is not installed: pip install rerun-sdk==0.41.*")
+        raise ReplayError(f"the Rerun viewer is not installed: {install_hint()}")
     return found
 
 
@@ -91,6 +132,12 @@ def replay(path: Path, *, spawn: bool = True) -> int:
     a missing or non-.rrd file.
     """
     path = check_recording(path)
+    if not is_complete(path):
+        print(
+            f"clipnav replay: warning: {path} is incomplete (no footer: the run that wrote it "
+            "stopped before finishing it); the viewer shows what was written",
+            file=sys.stderr,
+        )
     if not spawn:
         print(how_to_open(path))
         return 0
