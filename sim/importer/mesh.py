@@ -203,6 +203,16 @@ def load_mesh(path: Path, up: UpAxis, scale: float = 1.0) -> LoadedMesh:
         materials.append(spec)
     if colored:
         _quantise(colored, materials, surfaces, notes)
+    bad_vertices = sum(int((~np.isfinite(s.vertices).all(axis=1)).sum()) for s in surfaces)
+    if bad_vertices:
+        bad_faces = sum(
+            int((~np.isfinite(s.vertices).all(axis=1))[s.faces].any(axis=1).sum()) for s in surfaces
+        )
+        _warn(
+            notes,
+            f"{path.name}: {bad_vertices} vertices have NaN or infinite coordinates; the "
+            f"{bad_faces} faces that use them were left out",
+        )
     surfaces = [c for c in (compact(s) for s in surfaces) if len(c.faces)]
     missing = [m.note for m in materials if m.note]
     if compressed and missing:
