@@ -144,20 +144,7 @@ class NavEnv:
         self._total_sim_time = 0.0
 
     def _navmap(self) -> NavMap:
-        cfg = self.config.navmap
-        path = self.scene.directory / NAVMAP_FILE
-        if self.config.navmap_cache and path.is_file():
-            try:
-                return NavMap.load(path, model=self.model, config=cfg)
-            except NavMapError:
-                pass  # stale or unreadable: rebuilt and rewritten below
-        navmap = NavMap.from_model(self.model, cfg)
-        if self.config.navmap_cache:
-            try:
-                navmap.save(path)
-            except OSError as exc:
-                warnings.warn(f"could not write navmap cache {path}: {exc}", stacklevel=3)
-        return navmap
+        return scene_navmap(self.scene, self.config)
 
     # ---- Gymnasium contract
 
@@ -276,3 +263,22 @@ class NavEnv:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def scene_navmap(scene: Scene, config: EnvConfig = EnvConfig()) -> NavMap:
+    """The scene's NavMap: its directory's ``navmap.npz`` when the fingerprint matches,
+    else built from ``scene.model`` (and the cache written when ``config.navmap_cache``)."""
+    cfg = config.navmap
+    path = scene.directory / NAVMAP_FILE
+    if config.navmap_cache and path.is_file():
+        try:
+            return NavMap.load(path, model=scene.model, config=cfg)
+        except NavMapError:
+            pass  # stale or unreadable: rebuilt and rewritten below
+    navmap = NavMap.from_model(scene.model, cfg)
+    if config.navmap_cache:
+        try:
+            navmap.save(path)
+        except OSError as exc:
+            warnings.warn(f"could not write navmap cache {path}: {exc}", stacklevel=3)
+    return navmap

@@ -29,6 +29,12 @@ from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build
 from tools.episodes.datasets import import_episodes
 from tools.episodes.episode import load_episodes, select_episodes
 from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
+from tools.evaluation.preflight import (
+    UNNAVIGABLE,
+    check_out_dir,
+    check_output_file,
+    scene_directory,
+)
 from tools.evaluation.runner import run_episode
 from tools.evaluation.tasks import ParallelConfig, episode_seed
 from tools.evaluation.worker import open_env
@@ -120,11 +126,12 @@ def cmd_apartment(a: argparse.Namespace) -> int:
 
 
 def cmd_render(a: argparse.Namespace) -> int:
+    pose = Pose2D.parse(a.pose)
     robot = IMAGE_SIZE.build(a)
-    scene = load_scene(Path(a.scene), robot)
+    scene = load_scene(scene_directory(Path(a.scene)), robot)
+    check_output_file(Path(a.out))
     env = NavEnv(scene, EnvConfig(robot=robot))
     try:
-        pose = Pose2D.parse(a.pose)
         obs = env.teleport(pose)
         img = compose(views_strip(obs.views.rgb), topdown_map(env.navmap, scene.meta, pose))
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)
@@ -167,6 +174,7 @@ def cmd_eval(a: argparse.Namespace) -> int:
         jobs = jobs_from_benchmark(Path(a.benchmark), a.episodes)
     else:
         jobs = jobs_from_scenes([Path(s) for s in a.scene], a.episodes, a.episodes_file)
+    check_out_dir(Path(a.out))
     observer_for = observer_factory(Path(a.rerun_dir), jobs) if a.rerun_dir else None
     store = evaluate(
         jobs,
@@ -176,6 +184,9 @@ def cmd_eval(a: argparse.Namespace) -> int:
         progress=not a.no_progress,
         observer_for=observer_for,
         parallel=PARALLEL.build(a),
+        retry_failed=a.retry_failed,
+        unnavigable=a.unnavigable,
+        log=lambda line: print(line, file=sys.stderr),
     )
     print(finish_run(store, jobs))
     return 0
@@ -286,6 +297,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--rerun-dir", default=None, help="write one Rerun recording per episode")
     s.add_argument("--no-progress", action="store_true")
+    s.add_argument(
+        "--retry-failed", action="store_true", help="on resume, run failed episodes again"
+    )
+    s.add_argument(
+        "--unnavigable",
+        choices=UNNAVIGABLE,
+        default="refuse",
+        help="episodes that start or end off the navigable map: refuse the run (default), "
+        "or record them as failed",
+    )
     PARALLEL.add(s)
     add_navigator_args(s)
     s.set_defaults(func=cmd_eval)

@@ -15,7 +15,7 @@ does (in the order episodes finish rather than the order they were listed).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,7 @@ from tools.episodes.benchmark_set import load_benchmark
 from tools.episodes.episode import SceneJob, load_episodes, select_episodes
 from tools.evaluation.backends.local import run_local
 from tools.evaluation.backends.ray import run_ray
+from tools.evaluation.preflight import Unnavigable, preflight, scene_directory
 from tools.evaluation.runner import ObserverFor, RunnerConfig
 from tools.evaluation.tasks import ParallelConfig, Record, pending_tasks
 from tools.evaluation.worker import EpisodeWorker
@@ -39,7 +40,7 @@ def jobs_from_scenes(
     """Episodes from each scene's ``episodes.json`` (or one given file), filtered."""
     jobs = []
     for d in scene_dirs:
-        d = Path(d)
+        d = scene_directory(Path(d))
         path = Path(episodes_file) if episodes_file else d / "episodes.json"
         eps = select_episodes(load_episodes(path), selector)
         jobs.append(SceneJob(d, tuple(eps)))
@@ -98,11 +99,18 @@ def evaluate(
     observer_for: ObserverFor | None = None,
     factory: NavigatorFactory | None = None,
     parallel: ParallelConfig = ParallelConfig(),
+    retry_failed: bool = False,
+    unnavigable: Unnavigable = "refuse",
+    log: Callable[[str], None] | None = None,
 ) -> ResultsStore:
     """Run every not-yet-finished episode of ``jobs``; returns the results store.
 
-    ``factory`` (a preloaded model) is used by the serial backend only; workers build
-    their own. ``observer_for`` must pickle for the parallel backends.
+    Every input is checked first (:func:`~tools.evaluation.preflight.preflight`); nothing
+    is written before it passes. ``factory`` (a preloaded model) is used by the serial
+    backend only; workers build their own. ``observer_for`` must pickle for the parallel
+    backends. ``retry_failed`` runs episodes recorded as failed again; ``unnavigable``:
+    "refuse" episodes that start or end off the navigable map, or "fail" (record them as
+    failed). ``log`` hears how many episodes a resumed run skips and runs.
     """
     backend = parallel.backend
     if factory is not None and backend != "serial":
@@ -110,14 +118,29 @@ def evaluate(
             f"a prebuilt factory cannot be shared with {backend} workers; "
             "leave factory=None (each worker loads the model once)"
         )
-    store = ResultsStore(Path(out), run_config(spec, seed, jobs, parallel))
-    tasks = pending_tasks(jobs, seed, store.done_ids())
+    if backend == "serial":
+        factory = factory or NavigatorFactory(spec)
+    offmap = preflight(
+        jobs, spec, out, seed=seed, parallel=parallel, factory=factory, unnavigable=unnavigable
+    )
+    store = ResultsStore(
+        Path(out), run_config(spec, seed, jobs, parallel), retry_failed=retry_failed
+    )
+    skip = store.done_ids()
+    if log is not None:
+        _report_resume(store, jobs, skip, log)
+    for r in offmap:
+        key = (r["scene"], r["episode_id"])
+        if key not in skip:
+            store.append(r)
+    tasks = pending_tasks(jobs, seed, skip | {(r["scene"], r["episode_id"]) for r in offmap})
     bar = tqdm(total=len(tasks), disable=not progress, unit="ep", desc=f"eval {spec.navigator}")
     record = _Recorder(store, bar)
     try:
         if backend == "serial":
+            assert factory is not None
             worker = EpisodeWorker(
-                factory or NavigatorFactory(spec),
+                factory,
                 observer_for,
                 max_open_scenes=parallel.max_open_scenes,
             )
@@ -133,3 +156,24 @@ def evaluate(
     finally:
         bar.close()
     return store
+
+
+def _report_resume(
+    store: ResultsStore,
+    jobs: Sequence[SceneJob],
+    skip: set[tuple[str, str]],
+    log: Callable[[str], None],
+) -> None:
+    """One line when ``store`` already holds some of ``jobs``' episodes."""
+    latest = {(r["scene"], r["episode_id"]): r["status"] for r in store.records()}
+    keys = [(e.scene, e.id) for j in jobs for e in j.episodes]
+    recorded = [latest[k] for k in keys if k in latest]
+    if not recorded:
+        return
+    ok, failed = recorded.count("ok"), recorded.count("failed")
+    skipped = sum(k in skip for k in keys)
+    retry = f", the {failed} failed run again" if store.retry_failed and failed else ""
+    log(
+        f"resuming {store.directory}: {len(recorded)} of {len(keys)} episodes already recorded "
+        f"({ok} ok, {failed} failed{retry}); skipping {skipped}, running {len(keys) - skipped}"
+    )

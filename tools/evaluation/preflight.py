@@ -1,0 +1,167 @@
+"""Every input of an evaluation checked whole before anything is written or run.
+
+:func:`preflight` opens each scene (``scene.json``, ``scene.xml`` and every mesh and
+texture it names must load and compile), checks that every episode starts and ends on the
+navigable map, that the results directory can be one, that the CLIP weights load and
+that the LLM endpoint answers (``--breakdown llm``). Errors are :class:`ClipNavError` s
+that name the file, the item and the fix; :func:`tools.evaluation.evaluate.evaluate`
+calls it before it creates the results directory.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal, get_args
+
+from navigator.llm import LLMConfig, chat
+from navigator.spec import NavigatorFactory, NavigatorSpec
+from sim.env import EnvConfig, scene_navmap
+from sim.errors import ConfigError, SceneError
+from sim.robot import RobotConfig
+from sim.scene import load_scene
+from tools.episodes.episode import Episode, EpisodeError, SceneJob
+from tools.evaluation.tasks import ParallelConfig, Record, episode_seed
+from tools.results.store import failed_record
+
+Unnavigable = Literal["refuse", "fail"]
+UNNAVIGABLE: tuple[str, ...] = get_args(Unnavigable)
+LLM_PROBE = "Reply with the single word OK."
+MAX_LISTED = 8
+"""Episodes named in one error message (the count says how many more)."""
+
+
+class UnnavigableEpisodeError(EpisodeError):
+    """Episodes whose start or goal is off the navigable map."""
+
+
+def scene_directory(path: Path) -> Path:
+    """``path`` if it is a directory, else a SceneError that says what it is."""
+    path = Path(path)
+    if path.is_dir():
+        return path
+    if path.exists():
+        raise SceneError(
+            f"scene {path} is a file, not a scene directory (a directory with scene.xml, "
+            "scene.json and episodes.json, made by `clipnav apartment` or `clipnav import`)"
+        )
+    raise SceneError(
+        f"scene directory {path} does not exist; build one with "
+        "`clipnav apartment --seed 0 --out DIR` or `clipnav import MESH --out DIR`"
+    )
+
+
+def check_out_dir(out: Path) -> None:
+    """A results directory may be new or an existing directory, never a file."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file; give a directory for the results")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"--out {out}: {parent} is a file, not a directory")
+            break
+
+
+def check_output_file(path: Path) -> None:
+    """An output file may be new or an existing file, never a directory."""
+    if Path(path).is_dir():
+        raise ConfigError(f"--out {path} is a directory; give a file name, e.g. {path}/views.png")
+
+
+@dataclass(frozen=True)
+class Offmap:
+    """An episode whose start or goal point is not navigable, and why."""
+
+    episode: Episode
+    reason: str
+
+    def record(self, navigator: str, seed: int) -> Record:
+        """Its failed results record (for ``unnavigable="fail"``)."""
+        e = self.episode
+        return failed_record(
+            scene=e.scene,
+            episode_id=e.id,
+            split=e.split,
+            navigator=navigator,
+            seed=episode_seed(seed, e.scene, e.id),
+            error=UnnavigableEpisodeError(self.reason),
+        )
+
+
+def offmap_episodes(jobs: Sequence[SceneJob], spec: NavigatorSpec) -> list[Offmap]:
+    """Compile every scene of ``jobs`` (SceneError names what does not load) and list the
+    episodes whose start or goal point is off the scene's navigable map."""
+    robot = RobotConfig(segmentation=spec.needs_segmentation)  # as the workers load it
+    out = []
+    for job in jobs:
+        scene = load_scene(scene_directory(job.scene_dir), robot)
+        navmap = scene_navmap(scene, EnvConfig(robot=robot))
+        for e in job.episodes:
+            where = []
+            if not navmap.is_free(e.start.xy):
+                where.append(f"start ({e.start.x:.2f}, {e.start.y:.2f})")
+            if not navmap.is_free(e.goal.point):
+                gx, gy = e.goal.point
+                where.append(f"goal.point ({gx:.2f}, {gy:.2f})")
+            if where:
+                reason = (
+                    f"episode {e.id!r} of {job.scene_dir}: {' and '.join(where)} "
+                    "not on the navigable map (outside it, in a wall or too close to one)"
+                )
+                out.append(Offmap(e, reason))
+    return out
+
+
+def check_llm(spec: NavigatorSpec) -> None:
+    """For ``--breakdown llm``: the environment names a model and its endpoint answers."""
+    if spec.navigator == "random" or spec.clipnav.breakdown != "llm":
+        return
+    chat(LLMConfig.from_env(), LLM_PROBE)  # LLMError says what is missing or unreachable
+
+
+def preflight(
+    jobs: Sequence[SceneJob],
+    spec: NavigatorSpec,
+    out: Path,
+    *,
+    seed: int = 0,
+    parallel: ParallelConfig = ParallelConfig(),
+    factory: NavigatorFactory | None = None,
+    unnavigable: Unnavigable = "refuse",
+) -> list[Record]:
+    """Check every input of an evaluation; return the failed records of off-map episodes
+    when ``unnavigable="fail"`` (with "refuse" they raise UnnavigableEpisodeError).
+
+    In this process (the serial backend) ``factory``'s CLIP model is loaded here, so a bad
+    checkpoint stops the run before anything is written; workers load their own, and a
+    checkpoint path must at least be a file.
+    """
+    if unnavigable not in UNNAVIGABLE:
+        raise ConfigError(f"unnavigable must be one of {UNNAVIGABLE}, got {unnavigable!r}")
+    check_out_dir(out)
+    check_llm(spec)
+    if spec.uses_clip:
+        if parallel.backend == "serial" and factory is not None:
+            factory.clip_scorer()  # ClipWeightsError says how to provide weights
+        elif _missing_checkpoint(spec.clip_pretrained):
+            raise ConfigError(f"CLIP checkpoint file {spec.clip_pretrained!r} does not exist")
+    offmap = offmap_episodes(jobs, spec)
+    if offmap and unnavigable == "refuse":
+        shown = "; ".join(o.reason for o in offmap[:MAX_LISTED])
+        more = f" (and {len(offmap) - MAX_LISTED} more)" if len(offmap) > MAX_LISTED else ""
+        raise UnnavigableEpisodeError(
+            f"{len(offmap)} episode(s) start or end off the navigable map: {shown}{more}. "
+            "Fix their start / goal.point in the episodes file, leave them out with "
+            "--episodes ID,ID,..., or pass --unnavigable fail to record them as failed"
+        )
+    return [o.record(spec.navigator, seed) for o in offmap]
+
+
+def _missing_checkpoint(pretrained: str | None) -> bool:
+    """A ``--clip-pretrained`` that names a file path (not a tag) which does not exist."""
+    if pretrained is None:
+        return False
+    path_like = "/" in pretrained or pretrained.endswith((".pt", ".pth", ".bin", ".safetensors"))
+    return path_like and not Path(pretrained).expanduser().is_file()
