@@ -26,6 +26,7 @@ from tools.cli.main import main
 from tools.episodes.episode import Episode, EpisodeError, load_episodes, save_episodes
 from tools.evaluation.evaluate import evaluate, jobs_from_scenes
 from tools.evaluation.preflight import UnnavigableEpisodeError
+from tools.evaluation.tasks import ParallelConfig
 from tools.viz import replay as replay_mod
 
 RANDOM = NavigatorSpec(navigator="random", random_steps=2)
@@ -235,6 +236,25 @@ def test_eval_with_a_bad_checkpoint_writes_nothing(
     args += ["--clip-model", str(tiny_cfg(tmp_path)), "--clip-pretrained", str(bad)]
     assert main([*args, "--no-progress"]) == 2
     assert "is not an open_clip checkpoint" in one_line_error(capsys, "eval")
+    assert not out.exists()
+
+
+def test_worker_runs_read_the_checkpoint_before_writing(house: Path, tmp_path: Path) -> None:
+    bad = tmp_path / "weights.pt"
+    bad.write_text("not a checkpoint")
+    spec = NavigatorSpec(
+        scorer="clip", clip_model=str(tiny_cfg(tmp_path)), clip_pretrained=str(bad)
+    )
+    out = tmp_path / "r"
+    with pytest.raises(ClipWeightsError, match=r"is not an open_clip checkpoint"):
+        evaluate(jobs_from_scenes([house]), spec, out, parallel=ParallelConfig(workers=2))
+    with pytest.raises(ClipWeightsError, match=r"CLIP checkpoint file .* does not exist"):
+        evaluate(
+            jobs_from_scenes([house]),
+            replace(spec, clip_pretrained=str(tmp_path / "gone.pt")),
+            out,
+            parallel=ParallelConfig(workers=2),
+        )
     assert not out.exists()
 
 

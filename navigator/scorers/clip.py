@@ -167,6 +167,22 @@ def _resolve_pretrained(config: ClipConfig) -> tuple[str | None, str]:
     return p, p
 
 
+def check_checkpoint_file(path: str) -> None:
+    """ClipWeightsError unless ``path`` is a file of tensors (read safely; it is not loaded
+    into a model, so a checkpoint of another architecture passes)."""
+    if not Path(path).expanduser().is_file():
+        raise ClipWeightsError(f"CLIP checkpoint file {path!r} does not exist. {WEIGHTS_HOW_TO}")
+    if _not_a_checkpoint(str(Path(path).expanduser())):
+        raise ClipWeightsError(_NOT_A_CHECKPOINT.format(path=path))
+
+
+_NOT_A_CHECKPOINT = (
+    "{path} is not an open_clip checkpoint: torch cannot read it as a file of tensors (it "
+    "was refused without running anything in it). Give the checkpoint of an open_clip model "
+    "(.pt, .bin or .safetensors) with --clip-pretrained PATH"
+)
+
+
 def _not_a_checkpoint(path: str) -> bool:
     """Whether ``path`` cannot be read as a file of tensors at all (rather than being a
     checkpoint that does not fit the architecture). Reads it safely: ``weights_only``
@@ -269,12 +285,8 @@ class ClipScorer:
             lines = str(exc).strip().splitlines()
             reason = (lines[0][:300] if lines else type(exc).__name__).rstrip(".")
             if config.pretrained_is_path and _not_a_checkpoint(str(pretrained)):
-                raise ClipWeightsError(
-                    f"{pretrained} is not an open_clip checkpoint: torch cannot read it as "
-                    "a file of tensors (it was refused without running anything in it). Give "
-                    "the checkpoint of an open_clip model (.pt, .bin or .safetensors) with "
-                    "--clip-pretrained PATH"
-                ) from None  # torch's text suggests unsafe loading: never pass it on
+                # torch's text suggests loading unsafely: never pass it on
+                raise ClipWeightsError(_NOT_A_CHECKPOINT.format(path=pretrained)) from None
             if label == "hub":
                 what = f"CLIP model {config.model_name} could not be loaded"
             elif config.pretrained_is_path:

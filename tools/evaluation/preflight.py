@@ -135,8 +135,8 @@ def preflight(
     when ``unnavigable="fail"`` (with "refuse" they raise UnnavigableEpisodeError).
 
     In this process (the serial backend) ``factory``'s CLIP model is loaded here, so a bad
-    checkpoint stops the run before anything is written; workers load their own, and a
-    checkpoint path must at least be a file.
+    checkpoint stops the run before anything is written; for worker backends a checkpoint
+    file is read safely here (workers then load the model themselves).
     """
     if unnavigable not in UNNAVIGABLE:
         raise ConfigError(f"unnavigable must be one of {UNNAVIGABLE}, got {unnavigable!r}")
@@ -145,8 +145,10 @@ def preflight(
     if spec.uses_clip:
         if parallel.backend == "serial" and factory is not None:
             factory.clip_scorer()  # ClipWeightsError says how to provide weights
-        elif _missing_checkpoint(spec.clip_pretrained):
-            raise ConfigError(f"CLIP checkpoint file {spec.clip_pretrained!r} does not exist")
+        elif spec.clip_pretrained is not None and _path_like(spec.clip_pretrained):
+            from navigator.scorers.clip import check_checkpoint_file  # open_clip: on demand
+
+            check_checkpoint_file(spec.clip_pretrained)  # workers load the model itself
     offmap = offmap_episodes(jobs, spec)
     if offmap and unnavigable == "refuse":
         shown = "; ".join(o.reason for o in offmap[:MAX_LISTED])
@@ -159,9 +161,7 @@ def preflight(
     return [o.record(spec.navigator, seed) for o in offmap]
 
 
-def _missing_checkpoint(pretrained: str | None) -> bool:
-    """A ``--clip-pretrained`` that names a file path (not a tag) which does not exist."""
-    if pretrained is None:
-        return False
-    path_like = "/" in pretrained or pretrained.endswith((".pt", ".pth", ".bin", ".safetensors"))
-    return path_like and not Path(pretrained).expanduser().is_file()
+def _path_like(pretrained: str) -> bool:
+    """Whether ``--clip-pretrained`` names a file rather than an open_clip tag."""
+    suffixes = (".pt", ".pth", ".bin", ".safetensors")
+    return Path(pretrained).is_file() or "/" in pretrained or pretrained.endswith(suffixes)
