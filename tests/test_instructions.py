@@ -1,4 +1,4 @@
-"""NC/AC split and keyphrase breakdown (navigator/instructions.py)."""
+"""NC/AC split and keyphrase breakdown (navigator/instructions/)."""
 
 from __future__ import annotations
 
@@ -217,9 +217,10 @@ def test_steps_paths_first_goals_after_sequential_clauses_split() -> None:
         "walk down the hallway",
         "go to the kitchen",
     )
+    # the turn is a navigator hint, not a CLIP phrase; "go" carries the goal on
     assert keyphrases("walk down the hallway and turn left into the office", "steps") == (
         "walk down the hallway",
-        "turn left into the office",
+        "go into the office",
     )
 
 

@@ -1,0 +1,52 @@
+"""Instruction breakdown: Navigation/Activity Component split, NC keyphrases, hints.
+
+CLIP-Nav (Dorbala et al., 2022) splits a REVERIE instruction into a Navigation Component
+(NC, where to go) and an Activity Component (AC, what to do there), then breaks the NC into
+short keyphrases that CLIP scores one at a time. Modules: :mod:`~.split` (NC/AC),
+:mod:`~.phrases` (the rule-based keyphrase methods), :mod:`~.hints` (directions that CLIP
+cannot see, for the navigator), :mod:`~.landmarks` (the rooms, objects and levels a text
+names), :mod:`~.quality` (how well a method keeps them), :mod:`~.breakdown` (all together).
+"""
+
+from navigator.instructions.breakdown import (
+    BREAKDOWN_METHODS,
+    Breakdown,
+    BreakdownMethod,
+    analyse,
+    break_down,
+    keyphrases,
+)
+from navigator.instructions.hints import HINT_KINDS, HintError, HintKind, NavHint
+from navigator.instructions.landmarks import find_landmarks
+from navigator.instructions.phrases import DEFAULT_MAX_WORDS, segments, shorten
+from navigator.instructions.split import (
+    EMPTY_MESSAGE,
+    InstructionError,
+    clause_kind,
+    normalise,
+    split_instruction,
+)
+from navigator.instructions.vocabulary import ROOM_WORDS
+
+__all__ = [
+    "BREAKDOWN_METHODS",
+    "DEFAULT_MAX_WORDS",
+    "EMPTY_MESSAGE",
+    "HINT_KINDS",
+    "ROOM_WORDS",
+    "Breakdown",
+    "BreakdownMethod",
+    "HintError",
+    "HintKind",
+    "InstructionError",
+    "NavHint",
+    "analyse",
+    "break_down",
+    "clause_kind",
+    "find_landmarks",
+    "keyphrases",
+    "normalise",
+    "segments",
+    "shorten",
+    "split_instruction",
+]
