@@ -15,6 +15,13 @@ falls below ``sgs_threshold`` after having reached it (the trail was found, then
 the agent goes back ``backtrack_nodes`` nodes and excludes the abandoned branch from later
 choices. (Backtracking while nothing has been grounded yet would only undo exploration.)
 
+Hints (:class:`~navigator.instructions.NavHint`, the directions the breakdown takes out of
+the keyphrases): with ``follow_hints``, on the first decision of a keyphrase CLIP-Nav tries
+the view a turn or straight hint of that keyphrase names first (:func:`preferred_view`);
+without an AC, the stop landmark of the last stop hint is the phrase that stops the episode
+(:attr:`~navigator.instructions.Breakdown.stop_phrase`). Level hints are not used (the
+scenes have one level). The random walk ignores hints: it is the baseline.
+
 Scores come from a :class:`~navigator.scorers.base.GroundingScorer`, normalised to [0, 1]
 the same way for every scorer, so thresholds mean the same for CLIP and the oracle.
 """
@@ -27,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from navigator.base import Action, Decision, NavContext
-from navigator.instructions import BREAKDOWN_METHODS, break_down
+from navigator.instructions import BREAKDOWN_METHODS, NavHint, break_down
 from navigator.llm import LLMConfig
 from navigator.scorers.base import GroundingScorer
 from navigator.waypoints import WaypointChooser, WaypointConfig
@@ -92,7 +99,8 @@ class ClipNavConfig:
     max_steps: decisions before a forced STOP. breakdown: keyphrase method.
     max_words: keyphrase length limit (long phrases hurt CLIP).
     sequence: enable Seq CLIP-Nav backtracking with sgs_window (n), sgs_threshold,
-    backtrack_nodes (k) and max_backtracks.
+    backtrack_nodes (k) and max_backtracks. follow_hints: try the view a turn or
+    straight hint names first (see the module docstring).
     """
 
     kgs_threshold: float = 0.6
@@ -107,6 +115,7 @@ class ClipNavConfig:
     backtrack_nodes: int = 2
     max_backtracks: int = 3
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
+    follow_hints: bool = True
 
     def __post_init__(self) -> None:
         for name in ("kgs_threshold", "ac_threshold", "sgs_threshold"):
@@ -159,7 +168,8 @@ class ClipNav:
         )
         self.breakdown = bd
         self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
-        self.activity: str = bd.ac or self.keyphrases[-1]
+        self.activity: str = bd.stop_phrase
+        self.hinted = -1  # the last keyphrase whose hint view was tried
         self.k = 0  # == len(keyphrases): every keyphrase grounded, the activity phase
         self.step = 0
         self.nodes: list[tuple[tuple[float, float], float]] = []  # (position, chosen KGS)
@@ -202,7 +212,13 @@ class ClipNav:
             data["chosen_view"] = CAMERA_NAMES[int(np.argmax(ac))]
             return STOP, _decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
         self.visited.append(here)
-        chosen, wp = self._choose(pose, kgs)
+        prefer = None
+        if cfg.follow_hints and self.hinted != self.k:
+            prefer = preferred_view(self.breakdown.hints, self.k)
+            self.hinted = self.k
+            if prefer is not None:
+                data["hint_view"] = CAMERA_NAMES[prefer]
+        chosen, wp = self._choose(pose, kgs, prefer)
         if wp is None:
             return STOP, _decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
         chosen_kgs = float(kgs[chosen])
@@ -221,12 +237,16 @@ class ClipNav:
             data["advanced_to"] = self.k
         return Waypoint(*wp), _decision(step, "waypoint", pose, waypoint=wp, data=data)
 
-    def _choose(self, pose: Any, kgs: np.ndarray) -> tuple[int, tuple[float, float] | None]:
-        """Best-scoring view that has a waypoint, avoiding visited and excluded nodes; when
-        no view has one, allow visited nodes, then anything (never a dead stop while the
-        map has a way out)."""
+    def _choose(
+        self, pose: Any, kgs: np.ndarray, prefer: int | None = None
+    ) -> tuple[int, tuple[float, float] | None]:
+        """Best-scoring view that has a waypoint (the ``prefer`` view first), avoiding
+        visited and excluded nodes; when no view has one, allow visited nodes, then
+        anything (never a dead stop while the map has a way out)."""
         assert self._chooser is not None
         order = [int(v) for v in np.argsort(-kgs, kind="stable")]
+        if prefer is not None:
+            order = [prefer] + [v for v in order if v != prefer]
         for avoid in (self.visited + self.excluded, self.excluded, []):
             for view in order:
                 wp = self._chooser.best(pose, view, avoid=avoid)
@@ -261,6 +281,18 @@ class ClipNav:
         self.best_sgs = 0.0
         data["backtracks"] = self.backtracks
         return back_to
+
+
+_HINT_VIEWS = {"left": "left", "right": "right", "around": "back", "ahead": "front"}
+
+
+def preferred_view(hints: tuple[NavHint, ...], keyphrase_index: int) -> int | None:
+    """The camera (index into ``CAMERA_NAMES``) that the hints of keyphrase
+    ``keyphrase_index`` name: its first turn ("left", "right", "around" -> "back"), else a
+    straight hint ("front"); None without either."""
+    mine = [h for h in hints if h.keyphrase_index == keyphrase_index]
+    turns = [h for h in mine if h.kind == "turn"] or [h for h in mine if h.kind == "straight"]
+    return CAMERA_NAMES.index(_HINT_VIEWS[turns[0].value]) if turns else None
 
 
 def _decision(
