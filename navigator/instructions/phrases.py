@@ -348,12 +348,24 @@ def by_steps(nc: str) -> list[Piece]:
         before: list[str] = []
         after: list[str] = []
         last: tuple[list[str], int] | None = None  # the step the previous segment made
+        relation, prep_of_last = "", ""
         for prep, seg in segs[1:]:
             if prep is None:
                 continue
-            relation = RELATION.get(prep, "landmark")
-            if relation == "attribute":  # "with the blue bed" qualifies the last noun
+            if prep == "and" and relation:  # a conjunct follows its sibling in text order
+                if relation == "attribute":
+                    extra = f" and {' '.join(seg)}"
+                else:
+                    assert last is not None
+                    steps, at = last
+                    at = at if steps is before else at + 1  # ``before`` is reversed below
+                    steps.insert(at, _step_text(prep_of_last, seg))
+                    last = (steps, at)
+                    continue
+            else:
+                relation = RELATION.get(prep, "landmark")
                 extra = f" {prep} {' '.join(seg)}"
+            if relation == "attribute":  # "with the blue bed" qualifies the last noun
                 if last is None:
                     head += extra
                 else:
@@ -362,5 +374,6 @@ def by_steps(nc: str) -> list[Piece]:
             steps = after if relation == "goal" else before
             steps.append(_step_text(prep, seg))
             last = (steps, len(steps) - 1)
+            prep_of_last = prep
         out.extend(Piece(phrase=p) for p in [*reversed(before), *([head] if head else []), *after])
     return out
