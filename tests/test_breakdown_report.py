@@ -1,0 +1,96 @@
+"""The breakdown quality report (tools/breakdown_report.py) on small files made here."""
+
+from __future__ import annotations
+
+import gzip
+import json
+from pathlib import Path
+
+import pytest
+
+from tools.breakdown_report import ReportError, build_report, format_report, read_instructions
+
+REVERIE = [
+    {"path_id": 1, "instructions": ["Go to the bathroom next to the gym and clean the sink"]},
+    {"path_id": 2, "instructions": ["Clean off the couch on the porch", "Turn left. Stop."]},
+]
+R2RCE = {
+    "episodes": [
+        {"instruction": {"instruction_text": "Exit the bathroom and stop in the kitchen. "}},
+    ]
+}
+
+
+def test_read_instructions(tmp_path: Path) -> None:
+    (tmp_path / "r.json").write_text(json.dumps(REVERIE))
+    with gzip.open(tmp_path / "c.json.gz", "wt") as f:
+        json.dump(R2RCE, f)
+    assert read_instructions(tmp_path / "r.json", "reverie") == [
+        "Go to the bathroom next to the gym and clean the sink",
+        "Clean off the couch on the porch",
+        "Turn left. Stop.",
+    ]
+    assert read_instructions(tmp_path / "c.json.gz", "r2rce") == [
+        "Exit the bathroom and stop in the kitchen. "
+    ]
+
+
+def test_read_errors_name_the_problem(tmp_path: Path) -> None:
+    (tmp_path / "r.json").write_text(json.dumps(REVERIE))
+    with pytest.raises(ReportError, match=r"r\.json: not a r2rce file \(expected \{\"episodes\""):
+        read_instructions(tmp_path / "r.json", "r2rce")
+    with pytest.raises(ReportError, match="no such file"):
+        read_instructions(tmp_path / "missing.json", "reverie")
+    with pytest.raises(ReportError, match=r"unknown dataset kind 'r2r'; choose one of \['reverie'"):
+        read_instructions(tmp_path / "r.json", "r2r")  # type: ignore[arg-type]
+
+
+def test_report_counts_by_hand() -> None:
+    texts = [t for item in REVERIE for t in item["instructions"]]  # type: ignore[attr-defined]
+    texts.append("Exit the bathroom and stop in the kitchen.")
+    report = build_report(texts, "sample", method="prepositions")
+    # "Turn left. Stop." names no landmark: no keyphrase at all
+    assert report.failed == (
+        (
+            "Turn left. Stop.",
+            "no keyphrases left in navigation component 'turn left. stop': it names no landmark",
+        ),
+    )
+    text = format_report(report)
+    lines = text.splitlines()
+    assert lines[:2] == [
+        "breakdown report: sample",
+        "method prepositions, max_words 6, 4 instructions",
+    ]
+    # NC landmarks: bathroom, gym | couch, porch | bathroom, kitchen: all kept
+    assert "landmarks kept, counted one by one: 6/6 (100.0 %)" in lines
+    assert (
+        "landmarks kept (every NC landmark in a keyphrase): 3/3 (100.0 %) of instructions "
+        "naming one" in lines
+    )
+    assert (
+        "AC found: separate 1/4 (25.0 %), activity only (AC = NC) 1/4 (25.0 %), "
+        "none 1/4 (25.0 %)" in lines
+    )
+    assert "no keyphrase at all: 1" in lines
+    # ("go to the bathroom", "next to the gym"), ("clean off the couch", "on the porch"),
+    # ("exit the bathroom", "in the kitchen")
+    assert "keyphrases: 6; per instruction min 2, median 2, max 2" in lines
+    assert "  words per keyphrase: 3: 3  4: 3" in lines
+    assert "hints: turn 0, straight 0, level 0, stop 1" in lines
+    assert "worst examples (0 of 0 with a fault):" in lines
+    assert lines[-2:] == [
+        "- Turn left. Stop.",
+        "  no keyphrases left in navigation component 'turn left. stop': it names no landmark",
+    ]
+
+
+def test_worst_examples_show_lost_landmarks(monkeypatch: pytest.MonkeyPatch) -> None:
+    import navigator.instructions.quality as quality
+
+    real = quality.find_landmarks
+    monkeypatch.setattr(quality, "find_landmarks", lambda nc: [*real(nc), "unicorn"])
+    text = format_report(build_report(["Go to the kitchen and clean the sink"], "x"))
+    assert "landmarks kept, counted one by one: 1/2 (50.0 %)" in text
+    assert "worst examples (1 of 1 with a fault):" in text
+    assert "  lost ['unicorn']" in text
