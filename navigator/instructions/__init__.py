@@ -6,6 +6,10 @@ short keyphrases that CLIP scores one at a time. Modules: :mod:`~.split` (NC/AC)
 :mod:`~.phrases` (the rule-based keyphrase methods), :mod:`~.hints` (directions that CLIP
 cannot see, for the navigator), :mod:`~.landmarks` (the rooms, objects and levels a text
 names), :mod:`~.quality` (how well a method keeps them), :mod:`~.breakdown` (all together).
+
+There is no parser-based method: no English tagging or parsing model is an official package
+on PyPI (spaCy's and Stanza's models and NLTK's tagger data are downloaded from elsewhere at
+install or run time; the PyPI uploads of spaCy models are third-party copies).
 """
 
 from navigator.instructions.breakdown import (
