@@ -206,3 +206,12 @@ def test_config_validation() -> None:
         LLMConfig(base_url="http://127.0.0.1:1/v1", model=" ")
     shown = repr(LLMConfig(base_url="http://user:pw@127.0.0.1:1/v1", model="m"))
     assert "pw" not in shown and "api_key=None" in shown
+
+
+def test_break_down_with_llm_keeps_only_stop_hints_after_the_last_step(
+    server: FakeServer,
+) -> None:
+    config = LLMConfig(base_url=server.url, model="m", timeout_s=5)
+    bd = break_down("Turn left, walk into the bathroom and stop near the sink.", "llm", llm=config)
+    assert bd.keyphrases == ("walk to the second bedroom", "enter the bathroom inside it")
+    assert [(h.kind, h.value, h.keyphrase_index) for h in bd.hints] == [("stop", "the sink", 2)]

@@ -1,7 +1,8 @@
 """The breakdown: NC, AC, keyphrases and navigator hints of one instruction.
 
 Keyphrases come from the rules of :mod:`~.phrases` ("prepositions", "steps") or from a chat
-model (``"llm"``, :mod:`navigator.llm`); hints always come from the rules. Consecutive
+model (``"llm"``, :mod:`navigator.llm`); hints always come from the rules (with "llm",
+only stop hints, after the last keyphrase). Consecutive
 duplicate keyphrases are dropped, and every keyphrase has at most ``max_words`` words.
 
 When an instruction has no separate activity (all route, as in R2R, or all activity, as in
@@ -66,7 +67,7 @@ class Breakdown:
 
     @property
     def activity_kind(self) -> Literal["separate", "whole", "none"]:
-        """"separate": an AC after the NC; "whole": the instruction is only an activity,
+        """ "separate": an AC after the NC; "whole": the instruction is only an activity,
         its own NC and AC; "none": no activity clause (the AC is None)."""
         if self.ac is None:
             return "none"
@@ -118,13 +119,12 @@ def analyse(
         config = llm if llm is not None else LLMConfig.from_env()
         steps = [Piece(phrase=s) for s in break_into_steps(nc, config)]
         phrases, _ = _fold(steps, max_words)
-        hints = [h for h, _ in route_pieces(nc)]
-        n = len(phrases)
+        # the model's steps cannot be matched to the rules' pieces: stop hints only, last
+        stops = [p.hint for group, _ in route_pieces(nc) for p in group if p.hint is not None]
         out_hints = tuple(
-            NavHint(p.hint[0], p.hint[1], n, p.hint[2])
-            for group in hints
-            for p in group
-            if p.hint is not None and p.hint[0] == "stop"
+            NavHint(kind, value, len(phrases), text)
+            for kind, value, text in stops
+            if kind == "stop"
         )
     else:
         pieces = by_prepositions(nc) if method == "prepositions" else by_steps(nc)

@@ -29,7 +29,13 @@ from dataclasses import dataclass
 
 from navigator.instructions.hints import HintKind, take_hints
 from navigator.instructions.landmarks import is_landmark_word
-from navigator.instructions.split import POLITE_END, clauses, strip_fillers, words_of
+from navigator.instructions.split import (
+    POLITE_END,
+    InstructionError,
+    clauses,
+    strip_fillers,
+    words_of,
+)
 from navigator.instructions.vocabulary import (
     ACTIVITY_VERBS,
     DETERMINERS,
@@ -100,7 +106,7 @@ _NO_CONTENT = (
     | FILLERS
     | PRONOUNS
     | STOP_VERBS
-    | {"side", "hand", "far", "way", "going", "walking", "tight", "all"}
+    | {"side", "hand", "far", "way", "going", "walking", "all"}
 )
 
 
@@ -110,6 +116,10 @@ class Piece:
 
     phrase: str | None = None
     hint: tuple[HintKind, str, str] | None = None
+
+    def __post_init__(self) -> None:
+        if (self.phrase is None) == (self.hint is None):
+            raise InstructionError(f"a piece is a phrase or a hint, got {self!r}")
 
 
 def has_content(words: list[str]) -> bool:
