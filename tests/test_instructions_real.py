@@ -191,6 +191,22 @@ CASES: list[tuple[str, str, str | None, tuple[str, ...], tuple[str, ...], list[A
         ("go out the door", "head past couches", "go up the stair", "go to the table"),
         [("turn", "left", 1), ("level", "up", 2), ("stop", "the table", 3)],
     ),
+    # a run-on sentence: a verb after a noun starts a step
+    (
+        "enter the room then turn left walk straight then turn right enter the second door wait "
+        "in the bathroom. ",
+        "enter the room then turn left walk straight then turn right enter the second door wait "
+        "in the bathroom",
+        None,
+        ("enter the room", "enter the second door", "in the bathroom"),
+        ("enter the room", "enter the second door", "enter the bathroom"),
+        [
+            ("turn", "left", 1),
+            ("straight", "ahead", 1),
+            ("turn", "right", 1),
+            ("stop", "the bathroom", 2),
+        ],
+    ),
     (
         "Exit the bathroom, walk down the hall and stop in the kitchen. ",
         "exit the bathroom, walk down the hall and stop in the kitchen",

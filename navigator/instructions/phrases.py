@@ -92,6 +92,8 @@ _SUBCLAUSE = re.compile(
     r"\b(?:and|then|and then)\s+(?=(?:into|through|down|up|past|to|toward|towards|around|"
     r"across|along|out|onto)\b)|\bthen\s+(?=\S)"
 )
+# Verbs that start a step even without "and" or a comma before them.
+_RUN_ON_VERBS = frozenset(["enter", "exit", "wait", "stop", "walk", "go", "head", "leave"])
 # Prepositions no determiner can precede ("the nearest door" has an adjective instead).
 _CORE_PREPOSITIONS = frozenset([
     "of", "to", "in", "into", "on", "at", "by", "with", "from", "through", "past", "toward",
@@ -286,6 +288,18 @@ def prepare(nc: str) -> str:
     return " ".join(out.split())
 
 
+def _run_on(words: list[str]) -> list[list[str]]:
+    """Words cut before a verb that follows a noun without a separator ("turn right enter
+    the second door wait in the bathroom")."""
+    out: list[list[str]] = [[]]
+    for k, w in enumerate(words):
+        after_noun = k > 0 and has_content([words[k - 1]]) and words[k - 1] not in DETERMINERS
+        if w in _RUN_ON_VERBS and after_noun and out[-1]:
+            out.append([])
+        out[-1].append(w)
+    return out
+
+
 def route_pieces(nc: str) -> Iterator[tuple[list[Piece], list[str]]]:
     """Per piece of route: its hints (and a stop hint) and the words that are left."""
     for clause in clauses(prepare(nc)) if nc else []:
@@ -295,14 +309,14 @@ def route_pieces(nc: str) -> Iterator[tuple[list[Piece], list[str]]]:
                 if not isinstance(part, str):
                     hints.append(Piece(hint=part))
                     continue
-                words = strip_fillers(part.split())
-                if len(words) > 1 and words[0] == "to" and words[1] in NAVIGATION_VERBS:
-                    words = words[1:]  # "turn left to exit the room"
-                if words and words[0] in STOP_VERBS:
-                    words = words[1:]
-                    hints.append(Piece(hint=("stop", _stop_landmark(words), "stop")))
-                yield hints, words
-                hints = []
+                for words in _run_on(strip_fillers(part.split())):
+                    if len(words) > 1 and words[0] == "to" and words[1] in NAVIGATION_VERBS:
+                        words = words[1:]  # "turn left to exit the room"
+                    if words and words[0] in STOP_VERBS:
+                        words = words[1:]
+                        hints.append(Piece(hint=("stop", _stop_landmark(words), "stop")))
+                    yield hints, words
+                    hints = []
             if hints:
                 yield hints, []
 
