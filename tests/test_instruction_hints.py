@@ -15,6 +15,7 @@ from sim.errors import ClipNavError
     [
         ("turn left", [("turn", "left", "turn left")]),
         ("take a hard right", [("turn", "right", "take a hard right")]),
+        ("take the first right", [("turn", "right", "take the first right")]),
         ("turn around and walk", [("turn", "around", "turn around"), "and walk"]),
         # a turn with a goal leaves "go" for it; one at a place starts a new piece
         ("turn left into the office", [("turn", "left", "turn left"), "go into the office"]),
@@ -36,6 +37,19 @@ from sim.errors import ClipNavError
 )
 def test_take_hints(clause: str, parts: list[object]) -> None:
     assert take_hints(clause) == parts
+
+
+@pytest.mark.parametrize(
+    ("text", "landmark"),
+    [
+        ("Go down the stairs, turn left and wait next to the piano.", "the piano"),
+        ("Walk past the dining table and stop in front of the fireplace.", "the fireplace"),
+        ("Walk into the bathroom and stop.", ""),
+    ],
+)
+def test_stop_hint_names_its_landmark(text: str, landmark: str) -> None:
+    (stop,) = [h for h in break_down(text).hints if h.kind == "stop"]
+    assert stop.value == landmark
 
 
 def test_hint_validation_names_the_choices() -> None:

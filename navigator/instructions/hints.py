@@ -53,7 +53,7 @@ class NavHint:
 
 _VERB = r"(?:turn|take|make|go|veer|bear|head|hang|swing|keep|walk|move)"
 _TURN = re.compile(
-    rf"\b{_VERB}(?: to the| to your)?(?: an?)?"
+    rf"\b{_VERB}(?: to the| to your)?(?: an?| the (?:first|second|third|next))?"
     r"(?: (?:hard|sharp|slight|immediate|quick|soft))? (left|right)\b(?! of\b)"
     r"(?: (?:again|one more time|once more))?"
 )

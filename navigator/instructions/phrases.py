@@ -322,10 +322,11 @@ def route_pieces(nc: str) -> Iterator[tuple[list[Piece], list[str]]]:
 
 
 def _stop_landmark(words: list[str]) -> str:
-    """The noun phrase a stop clause names ("in the kitchen" -> "the kitchen"), or ""."""
-    segs = segments(" ".join(words))
-    first = segs[0][1] if segs[0][1] else (segs[1][1] if len(segs) > 1 else [])
-    first = [w for w in first if w not in PREPOSITION_WORDS or w == "of"]
+    """The noun phrase a stop clause names ("in front of the fireplace" -> "the
+    fireplace"), or ""."""
+    prep = _preposition_at(words, 0)
+    rest = words[len(prep) :] if prep else words
+    first = segments(" ".join(rest))[0][1] if rest else []
     return " ".join(tidy(first)) if has_content(first) else ""
 
 
