@@ -121,7 +121,7 @@ class ClipNavConfig:
     max_backtracks: int = 3
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
     follow_hints: bool = True
-    """--no-follow-hints: ignore the turn and straight hints of the instruction"""
+    """ignore the turn and straight hints (by default CLIP-Nav tries the view they name first)"""
 
     def __post_init__(self) -> None:
         for name in ("kgs_threshold", "ac_threshold", "sgs_threshold"):

@@ -1,4 +1,4 @@
-"""The breakdown quality report (tools/breakdown_report.py) on small files made here."""
+"""The breakdown quality report (tools/episodes/breakdown_report.py) on small files made here."""
 
 from __future__ import annotations
 
@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from tools.breakdown_report import ReportError, build_report, format_report, read_instructions
+from tools.cli.main import main
+from tools.episodes.breakdown_report import build_report, format_report, read_instructions
+from tools.episodes.datasets import DatasetError
 
 REVERIE = [
     {"path_id": 1, "instructions": ["Go to the bathroom next to the gym and clean the sink"]},
@@ -37,11 +39,13 @@ def test_read_instructions(tmp_path: Path) -> None:
 
 def test_read_errors_name_the_problem(tmp_path: Path) -> None:
     (tmp_path / "r.json").write_text(json.dumps(REVERIE))
-    with pytest.raises(ReportError, match=r"r\.json: not a r2rce file \(expected \{\"episodes\""):
+    with pytest.raises(DatasetError, match=r"r\.json: not a r2rce file \(expected \{\"episodes\""):
         read_instructions(tmp_path / "r.json", "r2rce")
-    with pytest.raises(ReportError, match="no such file"):
+    with pytest.raises(DatasetError, match="no file at .*missing.json"):
         read_instructions(tmp_path / "missing.json", "reverie")
-    with pytest.raises(ReportError, match=r"unknown dataset kind 'r2r'; choose one of \['reverie'"):
+    with pytest.raises(
+        DatasetError, match=r"unknown dataset kind 'r2r'; choose one of \['reverie'"
+    ):
         read_instructions(tmp_path / "r.json", "r2r")  # type: ignore[arg-type]
 
 
@@ -94,3 +98,28 @@ def test_worst_examples_show_lost_landmarks(monkeypatch: pytest.MonkeyPatch) -> 
     assert "landmarks kept, counted one by one: 1/2 (50.0 %)" in text
     assert "worst examples (1 of 1 with a fault):" in text
     assert "  lost ['unicorn']" in text
+
+
+def test_command_prints_the_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "REVERIE_val_seen.json"
+    path.write_text(json.dumps(REVERIE))
+    args = ["breakdown-report", "--reverie", str(path), "--method", "prepositions"]
+    assert main([*args, "--max-words", "4", "--worst", "2"]) == 0
+    texts = read_instructions(path, "reverie")
+    expected = format_report(build_report(texts, path.name, "prepositions", 4), worst=2)
+    assert capsys.readouterr().out == expected + "\n"
+    assert main(["breakdown-report", "--r2rce", str(path)]) == 2
+    assert "clipnav breakdown-report: error: " in capsys.readouterr().err
+
+
+def test_steps_order_is_reported_but_no_fault() -> None:
+    text = format_report(build_report(["Go to the bathroom next to the gym and clean it"], "x"))
+    assert (
+        "kept landmarks in instruction order: 0/1 (0.0 %) (steps: containers and references "
+        "first)" in text.splitlines()
+    )
+    assert "worst examples (0 of 0 with a fault):" in text
+    by_text = format_report(
+        build_report(["Go to the bathroom next to the gym and clean it"], "x", "prepositions")
+    )
+    assert "kept landmarks in instruction order: 1/1 (100.0 %)" in by_text.splitlines()

@@ -15,7 +15,7 @@ import warnings
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from navigator.policies import ClipNav
+from navigator.policies import ClipNav, ClipNavConfig
 from navigator.spec import NavigatorFactory, NavigatorSpec
 from sim.env import EnvConfig, NavEnv
 from sim.geometry import Pose2D
@@ -26,6 +26,7 @@ from tools.cli.console import print_result
 from tools.cli.demo import DEFAULT_SCENE, run_demo
 from tools.cli.options import Options
 from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build_scene
+from tools.episodes.breakdown_report import build_report, format_report, read_instructions
 from tools.episodes.datasets import import_episodes
 from tools.episodes.episode import load_episodes, select_episodes
 from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
@@ -56,8 +57,10 @@ NAVIGATOR = Options(
         "clipnav.sgs_threshold",
         "clipnav.backtrack_nodes",
         "clipnav.max_backtracks",
+        "clipnav.follow_hints",
         "random_steps",
     ),
+    flags={"clipnav.follow_hints": "--no-follow-hints"},
 )
 """`run`, `eval` and `demo`: the navigator group."""
 PARALLEL = Options(
@@ -243,6 +246,19 @@ def cmd_episodes_import(a: argparse.Namespace) -> int:
     return 0
 
 
+BREAKDOWN = Options(ClipNavConfig, ("breakdown", "max_words"), flags={"breakdown": "--method"})
+"""`breakdown-report`: the keyphrase method and word limit, as CLIP-Nav uses them."""
+
+
+def cmd_breakdown_report(a: argparse.Namespace) -> int:
+    cfg = BREAKDOWN.build(a)
+    path = Path(a.reverie or a.r2rce)
+    texts = read_instructions(path, "reverie" if a.reverie else "r2rce")
+    report = build_report(texts, path.name, method=cfg.breakdown, max_words=cfg.max_words)
+    print(format_report(report, worst=a.worst))
+    return 0
+
+
 # ---------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -340,4 +356,15 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--split", default=None, help="split name (default: from the file name)")
     e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
     e.set_defaults(func=cmd_episodes_import)
+
+    s = sub.add_parser(
+        "breakdown-report",
+        help="how well the instruction breakdown keeps the landmarks of a REVERIE / R2R-CE file",
+    )
+    src = s.add_mutually_exclusive_group(required=True)
+    src.add_argument("--reverie", help="REVERIE_<split>.json")
+    src.add_argument("--r2rce", help="R2R-CE <split>.json or .json.gz")
+    BREAKDOWN.add(s)
+    s.add_argument("--worst", type=int, default=5, help="how many worst examples to show")
+    s.set_defaults(func=cmd_breakdown_report)
     return p

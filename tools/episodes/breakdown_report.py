@@ -9,14 +9,12 @@ worst examples.
 
 from __future__ import annotations
 
-import gzip
-import json
 import statistics
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 from navigator.instructions import (
     DEFAULT_MAX_WORDS,
@@ -26,25 +24,17 @@ from navigator.instructions import (
     break_down,
 )
 from navigator.instructions.quality import ARTEFACTS, Assessment, assess
-from sim.errors import ClipNavError
+from tools.episodes.datasets import DatasetError, read_json
 
 DatasetKind = Literal["reverie", "r2rce"]
 DATASET_KINDS: tuple[str, ...] = ("reverie", "r2rce")
 
 
-class ReportError(ClipNavError, ValueError):
-    """An instruction file that is missing or not of the kind named."""
-
-
 def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
     """The instruction texts of a REVERIE or R2R-CE file, in file order."""
     if kind not in DATASET_KINDS:
-        raise ReportError(f"unknown dataset kind {kind!r}; choose one of {list(DATASET_KINDS)}")
-    if not path.is_file():
-        raise ReportError(f"{path}: no such file")
-    opener: Any = gzip.open if path.suffix == ".gz" else open
-    with opener(path, "rt", encoding="utf-8") as f:
-        data = json.load(f)
+        raise DatasetError(f"unknown dataset kind {kind!r}; choose one of {list(DATASET_KINDS)}")
+    data = read_json(path)
     try:
         if kind == "reverie":
             texts = [t for item in data for t in item["instructions"]]
@@ -56,9 +46,9 @@ def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
             if kind == "reverie"
             else '{"episodes": [{"instruction": {"instruction_text": ...}}]}'
         )
-        raise ReportError(f"{path}: not a {kind} file (expected {expected}): {e!r}") from e
+        raise DatasetError(f"{path}: not a {kind} file (expected {expected}): {e!r}") from e
     if not all(isinstance(t, str) for t in texts):
-        raise ReportError(f"{path}: instructions must be strings")
+        raise DatasetError(f"{path}: instructions must be strings")
     return texts
 
 
@@ -103,8 +93,12 @@ def _histogram(values: Sequence[int]) -> str:
 
 
 def format_report(report: Report, worst: int = 5) -> str:
-    """The report as plain text (the README shows it for the shared sample files)."""
+    """The report as plain text (the README shows it for the shared sample files).
+
+    Faults are lost landmarks, artefacts and, except for "steps" (which puts containers
+    and reference landmarks first on purpose), landmarks out of instruction order."""
     a = report.assessments
+    order_counts = report.method != "steps"
     n = len(a) + len(report.failed)
     with_nc_landmarks = [x for x in a if x.landmarks]
     kept = [x for x in with_nc_landmarks if not x.lost]
@@ -122,7 +116,8 @@ def format_report(report: Report, worst: int = 5) -> str:
         "",
         f"landmarks kept (every NC landmark in a keyphrase): {kept_all} of instructions naming one",
         f"landmarks kept, counted one by one: {_pct(n_landmarks - n_lost, n_landmarks)}",
-        f"kept landmarks in instruction order: {_pct(sum(x.in_order for x in a), len(a))}",
+        f"kept landmarks in instruction order: {_pct(sum(x.in_order for x in a), len(a))}"
+        + ("" if order_counts else " (steps: containers and references first)"),
         f"AC found: separate {_pct(ac_kinds['separate'], n)}, activity only (AC = NC) "
         f"{_pct(ac_kinds['whole'], n)}, none {_pct(ac_kinds['none'], n)}",
         f"no keyphrase at all: {len(report.failed)}",
@@ -135,7 +130,7 @@ def format_report(report: Report, worst: int = 5) -> str:
         "hints: " + ", ".join(f"{kind} {hints[kind]}" for kind in HINT_KINDS),
     ]
     bad = sorted(
-        (x for x in a if x.lost or x.artefacts or not x.in_order),
+        (x for x in a if x.lost or x.artefacts or (order_counts and not x.in_order)),
         key=lambda x: (-len(x.lost), -len(x.artefacts), x.in_order),
     )
     lines += ["", f"worst examples ({min(worst, len(bad))} of {len(bad)} with a fault):"]
@@ -146,7 +141,7 @@ def format_report(report: Report, worst: int = 5) -> str:
         lines.append(f"  keyphrases {list(bd.keyphrases)}")
         faults = [f"lost {list(x.lost)}"] if x.lost else []
         faults += [f"{art} in {k!r}" for k, art in x.artefacts]
-        faults += [] if x.in_order else ["landmarks out of instruction order"]
+        faults += [] if x.in_order or not order_counts else ["landmarks out of instruction order"]
         lines.append("  " + "; ".join(faults))
     for text, message in report.failed[:worst]:
         lines.append(f"- {text.strip()}\n  {message}")
