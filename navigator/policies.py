@@ -58,7 +58,8 @@ class RandomWalkConfig:
 
 
 class RandomWalk:
-    """A random navigable waypoint per step for a fixed budget, then STOP."""
+    """A random navigable waypoint per step for a fixed budget, then STOP; it reads neither
+    the instruction nor its hints (the baseline)."""
 
     name = "random"
     needs_segmentation = False
