@@ -248,8 +248,8 @@ def test_missing_texture_warns_and_uses_a_flat_colour(tmp_path: Path) -> None:
     assert any("geometry only" in n for n in summary.notes)
 
 
-def test_basis_compressed_glb_imports_untextured_and_says_so(tmp_path: Path) -> None:
-    """HM3D-style: the glTF declares KTX2/Basis images, which cannot be decoded."""
+def test_a_ktx2_image_that_is_not_ktx2_fails_clearly(tmp_path: Path) -> None:
+    """The glTF declares KTX2/Basis images whose bytes are JPEG/PNG (real KTX2: test_hm3d)."""
     glb = fx.write_room_glb(tmp_path / "src")
     blob = glb.read_bytes()
     length = struct.unpack("<I", blob[12:16])[0]
@@ -262,9 +262,11 @@ def test_basis_compressed_glb_imports_untextured_and_says_so(tmp_path: Path) -> 
     rest = blob[20 + length :]
     body = struct.pack("<II", len(text), 0x4E4F534A) + text + rest
     glb.write_bytes(struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body)
-    with pytest.warns(UserWarning, match=r"Basis/KTX2-compressed textures .* untextured"):
-        summary = import_scene(ImportConfig(mesh=glb, out=tmp_path / "s"), progress=False)
-    assert summary.textures == 0 and summary.navigable_area_m2 > 15
+    with pytest.raises(
+        ScanImportError, match=r"room.glb image 0: KTX2/Basis texture cannot be decoded: "
+    ):
+        import_scene(ImportConfig(mesh=glb, out=tmp_path / "s"), progress=False)
+    assert not (tmp_path / "s").exists() and _leftovers(tmp_path) == []
 
 
 def test_vertex_coloured_ply_and_collada(tmp_path: Path) -> None:

@@ -5,12 +5,8 @@ summary = import_scene(ImportConfig(mesh=Path("ac26ZMwG7aT.glb"), out=Path("scen
 print(summary.text())
 """
 
-from sim.importer.convert import (
-    DEFAULT_MAX_FACES,
-    DEFAULT_MAX_TEXTURE,
-    ImportConfig,
-    import_scene,
-)
+from sim.importer.config import DEFAULT_MAX_FACES, DEFAULT_MAX_TEXTURE, ImportConfig
+from sim.importer.convert import import_scene
 from sim.importer.errors import ScanImportError, ScanImportWarning
 from sim.importer.summary import ImportSummary
 

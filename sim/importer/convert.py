@@ -14,8 +14,6 @@ so a failed import leaves nothing behind. x and y keep the source frame (Matterp
 
 from __future__ import annotations
 
-import math
-import re
 import shutil
 import tempfile
 import time
@@ -29,8 +27,17 @@ from tqdm import tqdm
 from sim.errors import ConfigError, NavMapError
 from sim.house import House, load_house
 from sim.importer.collision import boxes_of, collision_grid
+from sim.importer.config import ImportConfig
 from sim.importer.decimate import decimate
 from sim.importer.errors import ScanImportError
+from sim.importer.hm3d import (
+    SemanticEntry,
+    assign_semantic_owners,
+    check_colors,
+    load_semantic_mesh,
+    parse_semantic_txt,
+    semantic_scene,
+)
 from sim.importer.levels import (
     Level,
     TriangleStats,
@@ -51,72 +58,8 @@ from sim.importer.summary import ImportSummary
 from sim.navmap import NavMap, NavMapConfig
 from sim.scene import Door, Room, SceneMeta, SceneObject, load_scene, write_scene_dir
 
-DEFAULT_MAX_FACES = 150_000
-"""Triangle budget: software rendering runs at ~11-12 M triangles/s, so 150k triangles
-give ~18 four-camera 224 px steps/s (MUJOCO_NOTES: 200k -> ~13/s, 1M -> ~2.7/s)."""
-DEFAULT_MAX_TEXTURE = 1024
-"""Longest texture side, pixels: plenty for 224 px cameras (scan textures are 2048 px)."""
 NAVMAP_CACHE = "navmap.npz"
 """Same name as ``sim.env.NAVMAP_CACHE``: NavEnv finds the map built here."""
-
-
-@dataclass(frozen=True)
-class ImportConfig:
-    """What ``clipnav import`` does; one field per command-line option.
-
-    mesh: OBJ / GLB / glTF / PLY / DAE / STL / OFF file. out: scene directory to create.
-    up: the file's up axis, "z" (Matterport raw OBJ) or "y" (Y-up glTF:
-    ``(x, y, z)_file = (x, z, -y)_mp3d``); None: detected from the geometry (the axis most
-    surfaces face along; habitat's mp3d ``.glb`` keep Matterport's Z up).
-    house: Matterport ``.house`` with rooms and objects (else geometry only).
-    max_faces: triangle budget after decimation. scale: multiplies coordinates (use
-    0.01 for centimetres). level: import only this floor level (0 = lowest), else all
-    (the robot drives on level 0). name: scene name (default: the .house or mesh stem).
-    max_texture_size: longest texture side, pixels. overwrite: replace an existing
-    ``out``. check_up: refuse meshes whose floor does not face up.
-    """
-
-    mesh: Path
-    out: Path
-    up: UpAxis | None = None
-    house: Path | None = None
-    max_faces: int = DEFAULT_MAX_FACES
-    scale: float = 1.0
-    level: int | None = None
-    name: str | None = None
-    max_texture_size: int = DEFAULT_MAX_TEXTURE
-    overwrite: bool = False
-    check_up: bool = True
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "mesh", Path(self.mesh))
-        object.__setattr__(self, "out", Path(self.out))
-        if self.house is not None:
-            object.__setattr__(self, "house", Path(self.house))
-        if self.up not in (None, "z", "y"):
-            raise ConfigError(
-                f"up must be 'z' or 'y' (or None: from the file type), got {self.up!r}"
-            )
-        if not isinstance(self.max_faces, int) or self.max_faces < 1000:
-            raise ConfigError(f"max_faces must be an int >= 1000, got {self.max_faces!r}")
-        if not (
-            isinstance(self.scale, (int, float)) and math.isfinite(self.scale) and self.scale > 0
-        ):
-            raise ConfigError(f"scale must be a positive number, got {self.scale!r}")
-        if self.level is not None and (not isinstance(self.level, int) or self.level < 0):
-            raise ConfigError(f"level must be an int >= 0 or None (all levels), got {self.level!r}")
-        if not isinstance(self.max_texture_size, int) or not 16 <= self.max_texture_size <= 8192:
-            raise ConfigError(
-                "max_texture_size must be an int in [16, 8192] pixels, "
-                f"got {self.max_texture_size!r}"
-            )
-
-    @property
-    def scene_name(self) -> str:
-        """``name``, else the .house stem (the scan id), else the mesh stem without
-        ``.basis`` / ``.semantic``; characters other than [A-Za-z0-9_.-] become ``_``."""
-        raw = self.name or (self.house.stem if self.house else self.mesh.name.split(".")[0])
-        return re.sub(r"[^A-Za-z0-9_.-]", "_", raw) or "scan"
 
 
 def _all_triangles(surfaces: list[Surface]) -> np.ndarray:
@@ -228,12 +171,15 @@ class _Prepared:
     objects: tuple[SceneObject, ...] = ()
     doors: tuple[Door, ...] = ()
     structural: int = 0
+    semantic: tuple[Path, Path] | None = None
     notes: list[str] = field(default_factory=list)
 
 
 def _prepare(config: ImportConfig, progress: bool, stages: _Stages) -> _Prepared:
     """Stages 1-3: load, up axis, levels, .house semantics, decimation (nothing written)."""
     house: House | None = load_house(config.house) if config.house is not None else None
+    semantic = config.semantic_files()
+    entries = parse_semantic_txt(semantic[1]) if semantic is not None else ()
     loaded = load_mesh(config.mesh, config.up or "z", config.scale)
     stages.lap()
     notes = list(loaded.notes)
@@ -280,8 +226,11 @@ def _prepare(config: ImportConfig, progress: bool, stages: _Stages) -> _Prepared
         )
         prep.doors = house_doors(house, prep.rooms)
         prep.surfaces = assign_owners(prep.surfaces, house, sources, prep.rooms, level.floor_z)
+    elif semantic is not None:
+        prep.semantic = semantic
+        _hm3d(prep, semantic, entries, up, config, level)
     else:
-        notes.append("no --house: geometry only (no rooms or objects in scene.json)")
+        notes.append("no --house or HM3D semantics: geometry only (no rooms or objects)")
     stages.lap()
     prep.surfaces, prep.cell = decimate(prep.surfaces, config.max_faces, progress=progress)
     prep.surfaces = [s for s in prep.surfaces if _area(s) > 1e-8]
@@ -291,6 +240,27 @@ def _prepare(config: ImportConfig, progress: bool, stages: _Stages) -> _Prepared
         notes.append(f"decimated by vertex clustering, cell {prep.cell * 100:.1f} cm, UVs kept")
     stages.lap()
     return prep
+
+
+def _hm3d(
+    prep: _Prepared,
+    files: tuple[Path, Path],
+    entries: tuple[SemanticEntry, ...],
+    up: UpAxis,
+    config: ImportConfig,
+    level: Level,
+) -> None:
+    """Rooms, objects and triangle owners from HM3D's semantic.glb + semantic.txt."""
+    glb, txt = files
+    mesh = load_semantic_mesh(glb, up, config.scale)
+    check_colors(mesh, entries, txt)
+    sem = semantic_scene(mesh, entries, level if config.level is not None else None, level.floor_z)
+    prep.rooms, prep.objects, prep.structural = sem.rooms, sem.objects, sem.structural
+    prep.surfaces = assign_semantic_owners(prep.surfaces, sem)
+    prep.notes.append(
+        f"HM3D semantics from {glb.name} + {txt.name}; room types guessed from their objects "
+        f"for {sem.guessed_rooms} of {len(sem.rooms)} rooms (the others are 'room')"
+    )
 
 
 def _meta(config: ImportConfig, prep: _Prepared, n_boxes: int) -> SceneMeta:
@@ -306,11 +276,12 @@ def _meta(config: ImportConfig, prep: _Prepared, n_boxes: int) -> SceneMeta:
         rooms=prep.rooms,
         objects=prep.objects,
         doors=prep.doors,
-        geometry_only=config.house is None,
+        geometry_only=not (prep.rooms or prep.objects),
         extra={
             "importer": {
                 "mesh": config.mesh.name,
                 "house": config.house.name if config.house else None,
+                "semantic": [p.name for p in prep.semantic] if prep.semantic else None,
                 "up": prep.up,
                 "scale": config.scale,
                 "level": config.level,
@@ -374,7 +345,7 @@ def _import(config: ImportConfig, progress: bool, stages: _Stages) -> ImportSumm
         rooms=len(prep.rooms),
         objects=len(prep.objects),
         structural_objects=prep.structural,
-        geometry_only=config.house is None,
+        geometry_only=not (prep.rooms or prep.objects),
         collision_boxes=len(boxes),
         navigable_area_m2=navmap.area_m2,
         notes=tuple(prep.notes),

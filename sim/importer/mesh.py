@@ -10,6 +10,7 @@ per-vertex colours.
 
 from __future__ import annotations
 
+import io
 import warnings
 from dataclasses import dataclass, field
 from importlib.util import find_spec
@@ -22,6 +23,7 @@ from PIL import Image
 from scipy.cluster.vq import kmeans2, vq
 
 from sim.importer.errors import ScanImportError, ScanImportWarning
+from sim.importer.gltf import check_extensions, decode_glb, needs_decoding, read_gltf
 from sim.importer.textures import gltf_textures, mtl_texture_refs
 
 UpAxis = Literal["z", "y"]
@@ -96,7 +98,9 @@ def _warn(notes: list[str], text: str) -> None:
     warnings.warn(text, ScanImportWarning, stacklevel=3)
 
 
-def _read_scene(path: Path) -> trimesh.Scene:
+def read_scene(path: Path, notes: list[str] | None = None) -> trimesh.Scene:
+    """The file as a trimesh scene; compressed glTF (Draco, meshopt, KTX2/Basis) is
+    decoded first (:mod:`sim.importer.gltf`), with a line in ``notes`` saying so."""
     suffix = path.suffix.lower()
     if suffix not in SUPPORTED_SUFFIXES:
         raise ScanImportError(
@@ -111,8 +115,18 @@ def _read_scene(path: Path) -> trimesh.Scene:
             fh.read(1)
     except OSError as exc:
         raise ScanImportError(f"cannot read mesh {path}: {exc}") from exc
+    source: Path | io.BytesIO = path
+    kind = None
+    if suffix in (".glb", ".gltf"):
+        header, _ = read_gltf(path)
+        check_extensions(header, path.name)
+        if needs_decoding(header):
+            blob, decoded = decode_glb(path)
+            source, kind = io.BytesIO(blob), "glb"
+            if notes is not None:
+                notes.append(decoded.note())
     try:
-        loaded = trimesh.load(path, force="scene", process=False)
+        loaded = trimesh.load(source, file_type=kind, force="scene", process=False)
     except Exception as exc:  # noqa: BLE001 - trimesh raises many types for corrupt files
         raise ScanImportError(f"cannot read mesh {path}: {type(exc).__name__}: {exc}") from exc
     if not isinstance(loaded, trimesh.Scene):
@@ -143,11 +157,10 @@ def load_mesh(path: Path, up: UpAxis, scale: float = 1.0) -> LoadedMesh:
     """Read ``path`` and return its surfaces in clipnav's frame (``UP_ROTATIONS[up]``,
     then times ``scale``). Raises :class:`ScanImportError` for unreadable files."""
     path = Path(path)
-    scene = _read_scene(path)
-    rot = UP_ROTATIONS[up] * float(scale)
     notes: list[str] = []
+    scene = read_scene(path, notes)
+    rot = UP_ROTATIONS[up] * float(scale)
     expected: dict[str, str] = {}
-    compressed = False
     if path.suffix.lower() == ".obj":
         expected = mtl_texture_refs(path)
     elif path.suffix.lower() in (".glb", ".gltf"):
@@ -155,7 +168,6 @@ def load_mesh(path: Path, up: UpAxis, scale: float = 1.0) -> LoadedMesh:
         expected = {name: "embedded texture" for name in info.textured_materials}
         if expected:
             expected[UNNAMED] = "embedded texture"  # trimesh drops glTF names it wrote itself
-        compressed = info.compressed
     # material key -> (MaterialSpec, list of (vertices, faces, uv))
     groups: dict[tuple[object, ...], tuple[MaterialSpec, list[_Piece]]] = {}
     colored: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
@@ -184,8 +196,10 @@ def load_mesh(path: Path, up: UpAxis, scale: float = 1.0) -> LoadedMesh:
         uv = getattr(visual, "uv", None)
         note = None
         if image is None and name in expected and (uv is not None or name != UNNAMED):
-            what = "Basis/KTX2-compressed texture" if compressed else f"texture {expected[name]}"
-            note = f"material {name!r}: {what} could not be loaded; drawn in its flat colour"
+            note = (
+                f"material {name!r}: texture {expected[name]} could not be loaded; "
+                "drawn in its flat colour"
+            )
         if image is not None and uv is not None:
             key: tuple[object, ...] = (name, id(image), rgba if pbr else None)
             rgba = rgba if pbr else (1.0, 1.0, 1.0, 1.0)
@@ -205,15 +219,8 @@ def load_mesh(path: Path, up: UpAxis, scale: float = 1.0) -> LoadedMesh:
         _quantise(colored, materials, surfaces, notes)
     surfaces = [c for c in (compact(s) for s in surfaces) if len(c.faces)]
     missing = [m.note for m in materials if m.note]
-    if compressed and missing:
-        _warn(
-            notes,
-            f"{len(missing)} material(s) use Basis/KTX2-compressed textures (HM3D .basis.glb), "
-            "which cannot be decoded: imported untextured, in the materials' flat base colours",
-        )
-    else:
-        for text in missing:
-            _warn(notes, str(text))
+    for text in missing:
+        _warn(notes, str(text))
     loaded = LoadedMesh(surfaces=surfaces, materials=materials, notes=notes)
     if loaded.n_faces == 0:
         raise ScanImportError(f"{path} holds no triangles (an empty mesh or only points/lines)")

@@ -29,6 +29,15 @@ HEADLIGHT = 'ambient="0.72 0.72 0.72" diffuse="0.3 0.3 0.3" specular="0 0 0"'
 them nearly as captured (MuJoCo colour = ambient * texture + diffuse * n.l * texture)."""
 
 
+SKY = (
+    '    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.86 0.86 0.84" '
+    'rgb2="0.62 0.63 0.64" width="64" height="64"/>'
+)
+"""A neutral light-grey sky: scans without a ceiling (HM3D's open tops, cropped levels)
+show it above the walls instead of black. A skybox is no geom: depth, segmentation and
+``mj_ray`` (visibility, the oracle) do not see it."""
+
+
 def _num(v: float) -> str:
     text = f"{v:.4f}".rstrip("0").rstrip(".")
     return "0" if text in ("-0", "") else text
@@ -115,6 +124,7 @@ def scene_xml(
         f"    <headlight {HEADLIGHT}/>",
         "  </visual>",
         "  <asset>",
+        SKY,
         *material_lines,
         *meshes,
         "  </asset>",

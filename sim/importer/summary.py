@@ -45,7 +45,7 @@ class ImportSummary:
         levels = ", ".join(f"{z:.2f}" for z in self.levels)
         which = "all" if self.level is None else str(self.level)
         semantics = (
-            "geometry only (no .house)"
+            "geometry only (no .house or HM3D semantics)"
             if self.geometry_only
             else f"{self.rooms} rooms, {self.objects} objects "
             f"({self.structural_objects} walls/floors/ceilings left to the rooms)"

@@ -4,8 +4,7 @@ MuJoCo reads PNG (or KTX) textures only, so every texture a mesh carries (Matter
 JPEGs, glTF-embedded JPEG/PNG) is written as an RGB PNG, downscaled so its longer side is
 at most ``max_size`` pixels (scan textures are 2048 px; 224 px cameras gain nothing from
 more, and MuJoCo keeps every texture in memory). Basis/KTX2 textures (HM3D's
-``.basis.glb``) cannot be decoded by trimesh or pillow: callers fall back to the
-material's flat colour and say so.
+``.basis.glb``) are transcoded to PNG before trimesh reads the file (:mod:`sim.importer.gltf`).
 """
 
 from __future__ import annotations
@@ -57,12 +56,9 @@ class GltfTextures:
     """What a glTF file's JSON says about its textures.
 
     textured_materials: names of materials with a ``baseColorTexture``.
-    compressed: the file uses Basis Universal / KTX2 textures (``KHR_texture_basisu``,
-    ``image/ktx2`` or ``.basis``/``.ktx2`` images), which cannot be decoded here.
     """
 
     textured_materials: tuple[str, ...]
-    compressed: bool
 
 
 def gltf_textures(path: Path) -> GltfTextures:
@@ -75,24 +71,16 @@ def gltf_textures(path: Path) -> GltfTextures:
                 magic, _, _ = struct.unpack("<III", fh.read(12))
                 length, kind = struct.unpack("<II", fh.read(8))
                 if magic != _GLB_MAGIC or kind != _JSON_CHUNK:
-                    return GltfTextures((), False)
+                    return GltfTextures(())
                 header = json.loads(fh.read(length))
     except (OSError, ValueError, struct.error):
-        return GltfTextures((), False)
-    used = " ".join(header.get("extensionsUsed", [])).lower()
-    images = header.get("images", [])
-    compressed = "basis" in used or "ktx" in used
-    for img in images:
-        mime = str(img.get("mimeType", "")).lower()
-        uri = str(img.get("uri", "")).lower()
-        if "ktx" in mime or "basis" in mime or uri.endswith((".basis", ".ktx2", ".ktx")):
-            compressed = True
+        return GltfTextures(())
     textured = tuple(
         str(m.get("name", f"material_{i}"))
         for i, m in enumerate(header.get("materials", []))
         if "baseColorTexture" in m.get("pbrMetallicRoughness", {})
     )
-    return GltfTextures(textured, compressed)
+    return GltfTextures(textured)
 
 
 def to_texture(image: Image.Image, max_size: int) -> np.ndarray:

@@ -1,0 +1,305 @@
+"""HM3D-Semantics on an imported scan: ``*.semantic.glb`` + ``*.semantic.txt`` -> rooms,
+objects and the owner of every triangle.
+
+``<id>.semantic.txt``: the line ``HM3D Semantic Annotations``, then one object a line,
+``instanceID,HEXRGB,"category",regionID`` (e.g. ``12,9DA0B1,"dining table",3``).
+``<id>.semantic.glb``: the scan's geometry with each object's triangles painted in its
+colour (``COLOR_0``), in the frame of ``<id>.basis.glb``.
+
+Derived here, in the importer's frame (Z up, floor at z = 0):
+
+- objects (``obj_<instanceID>``): axis-aligned box of the object's semantic triangles,
+  its room ``room_<regionID>``; structural categories (:data:`sim.house.STRUCTURAL_CATEGORIES`)
+  are not objects, their triangles belong to their region's room;
+- rooms (``room_<regionID>``): floor outline = convex hull of the region's triangles in
+  x, y; the type is guessed from the objects in it (:data:`ROOM_OF_CATEGORY`: HM3D
+  regions carry no room label), "room" when nothing tells;
+- triangle owners: each render-mesh triangle takes the owner of the nearest semantic
+  triangle centroid within :data:`MATCH_DISTANCE`, else ``scan``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+from sim.house import STRUCTURAL_CATEGORIES, object_id, room_id
+from sim.importer.errors import ScanImportError
+from sim.importer.levels import Level
+from sim.importer.mesh import UP_ROTATIONS, Surface, UpAxis, compact, read_scene
+from sim.scene import Room, SceneObject
+
+SEMANTIC_HEADER = "HM3D Semantic Annotations"
+MATCH_DISTANCE = 0.1
+"""Metres: a render triangle farther than this from every semantic triangle is ``scan``."""
+_LINE = re.compile(r'^\s*(-?\d+)\s*,\s*([0-9A-Fa-f]{6})\s*,\s*"(.*)"\s*,\s*(-?\d+)\s*$')
+
+ROOM_OF_CATEGORY: dict[str, str] = {
+    "bed": "bedroom",
+    "toilet": "bathroom",
+    "shower": "bathroom",
+    "bathtub": "bathroom",
+    "stove": "kitchen",
+    "oven": "kitchen",
+    "refrigerator": "kitchen",
+    "fridge": "kitchen",
+    "kitchen cabinet": "kitchen",
+    "dishwasher": "kitchen",
+    "microwave": "kitchen",
+    "sofa": "living room",
+    "couch": "living room",
+    "tv": "living room",
+    "dining table": "dining room",
+    "desk": "office",
+    "office chair": "office",
+}
+"""Object category -> the room type it suggests; a region takes the most suggested type."""
+
+
+@dataclass(frozen=True)
+class SemanticEntry:
+    """One ``.semantic.txt`` line: instance id, colour 0xRRGGBB, category, region id."""
+
+    id: int
+    color: int
+    category: str
+    region: int
+
+    @property
+    def hex(self) -> str:
+        return f"{self.color:06X}"
+
+
+def parse_semantic_txt(path: Path) -> tuple[SemanticEntry, ...]:
+    """Entries of an HM3D ``.semantic.txt``; :class:`ScanImportError` names the bad line."""
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise ScanImportError(f"cannot read {path}: {exc}") from exc
+    if not lines or lines[0].strip() != SEMANTIC_HEADER:
+        first = lines[0].strip()[:40] if lines else ""
+        raise ScanImportError(
+            f"{path} is not an HM3D .semantic.txt: first line is {first!r}, "
+            f"expected {SEMANTIC_HEADER!r}"
+        )
+    entries: list[SemanticEntry] = []
+    colors: dict[int, int] = {}
+    for number, raw in enumerate(lines[1:], start=2):
+        if not raw.strip():
+            continue
+        m = _LINE.match(raw)
+        if m is None:
+            raise ScanImportError(
+                f'{path}:{number}: expected instanceID,HEXRGB,"category",regionID, got {raw!r}'
+            )
+        entry = SemanticEntry(int(m[1]), int(m[2], 16), m[3].strip().lower(), int(m[4]))
+        if entry.color in colors:
+            raise ScanImportError(
+                f"{path}:{number}: colour {entry.hex} already used by line {colors[entry.color]}"
+            )
+        colors[entry.color] = number
+        entries.append(entry)
+    return tuple(entries)
+
+
+@dataclass(frozen=True)
+class SemanticMesh:
+    """triangles (T, 3, 3) metres in the importer's frame (Z up, before the floor shift);
+    colors (T,) int64 0xRRGGBB of each triangle (its first corner's colour)."""
+
+    triangles: np.ndarray
+    colors: np.ndarray
+
+
+def load_semantic_mesh(path: Path, up: UpAxis, scale: float) -> SemanticMesh:
+    """The vertex-coloured semantic mesh, turned like the render mesh (``up``, ``scale``)."""
+    scene = read_scene(Path(path))
+    rot = UP_ROTATIONS[up] * float(scale)
+    tris, cols = [], []
+    for node in scene.graph.nodes_geometry:
+        transform, gname = scene.graph[node]
+        geom = scene.geometry[gname]
+        if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
+            continue
+        visual = geom.visual
+        if not isinstance(visual, trimesh.visual.ColorVisuals) or visual.kind != "vertex":
+            raise ScanImportError(
+                f"{path.name}: mesh {gname!r} has no per-vertex colours (COLOR_0); "
+                "an HM3D .semantic.glb paints every object's triangles in its colour"
+            )
+        verts = np.asarray(geom.vertices, dtype=np.float64)
+        verts = (verts @ transform[:3, :3].T + transform[:3, 3]) @ rot.T
+        faces = np.asarray(geom.faces, dtype=np.int64)
+        rgb = np.asarray(visual.vertex_colors, dtype=np.int64)[faces[:, 0], :3]
+        tris.append(verts[faces])
+        cols.append((rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2])
+    if not tris:
+        raise ScanImportError(f"{path} holds no triangles")
+    return SemanticMesh(np.concatenate(tris), np.concatenate(cols))
+
+
+def check_colors(mesh: SemanticMesh, entries: tuple[SemanticEntry, ...], txt: Path) -> None:
+    """Raise :class:`ScanImportError` when a mesh colour has no ``.semantic.txt`` line."""
+    known = np.array(sorted(e.color for e in entries), dtype=np.int64)
+    missing = ~np.isin(mesh.colors, known)
+    if missing.any():
+        first = int(mesh.colors[np.flatnonzero(missing)[0]])
+        n_colors = len(np.unique(mesh.colors[missing]))
+        raise ScanImportError(
+            f"{txt.name} does not match the semantic mesh: colour {first:06X} (the first of "
+            f"{n_colors} unmatched colour(s), {int(missing.sum())} triangles) has no line in "
+            "it. Are they files of the same scan?"
+        )
+
+
+@dataclass(frozen=True)
+class SemanticScene:
+    """rooms and objects for scene.json, structural: entries left to the rooms, and the
+    owner name of every semantic triangle (``owners[codes]``) with their centroids."""
+
+    rooms: tuple[Room, ...]
+    objects: tuple[SceneObject, ...]
+    structural: int
+    centroids: np.ndarray
+    codes: np.ndarray
+    owners: tuple[str, ...]
+    guessed_rooms: int
+
+
+def _room_type(categories: list[str]) -> str:
+    votes: dict[str, int] = {}
+    for c in categories:
+        if c in ROOM_OF_CATEGORY:
+            votes[ROOM_OF_CATEGORY[c]] = votes.get(ROOM_OF_CATEGORY[c], 0) + 1
+    if not votes:
+        return "room"
+    return max(sorted(votes), key=lambda t: votes[t])
+
+
+def _hull(points: np.ndarray) -> np.ndarray | None:
+    """(N, 2) counter-clockwise convex hull, or None for degenerate point sets."""
+    try:
+        hull = ConvexHull(points)
+    except (QhullError, ValueError):
+        return None
+    return points[hull.vertices]  # qhull gives 2-D hulls counter-clockwise
+
+
+def semantic_scene(
+    mesh: SemanticMesh,
+    entries: tuple[SemanticEntry, ...],
+    level: Level | None,
+    z_shift: float,
+) -> SemanticScene:
+    """Rooms, objects and triangle owners (module docstring) on ``level`` (None: all);
+    z moved by ``-z_shift`` like the render mesh."""
+    tri = mesh.triangles
+    keep = np.ones(len(tri), dtype=bool)
+    if level is not None:
+        z = tri[:, :, 2].mean(axis=1)
+        keep = (z >= level.z_lo) & (z < level.z_hi)
+    tri = tri[keep] - np.array([0.0, 0.0, z_shift])
+    colors = mesh.colors[keep]
+    by_color = {e.color: e for e in entries}
+    entry_of = np.array([by_color[int(c)].id for c in colors], dtype=np.int64)
+    by_id = {e.id: e for e in entries}
+    structural = {e.id for e in entries if e.category in STRUCTURAL_CATEGORIES}
+    regions = sorted({by_id[int(i)].region for i in np.unique(entry_of)} - {-1})
+    region_of = np.array([by_id[int(i)].region for i in entry_of], dtype=np.int64)
+    rooms: list[Room] = []
+    types: dict[int, str] = {}
+    for r in regions:
+        sel = region_of == r
+        poly = _hull(tri[sel][:, :, :2].reshape(-1, 2))
+        if poly is None:
+            continue
+        cats = [by_id[int(i)].category for i in np.unique(entry_of[sel]) if i not in structural]
+        types[r] = _room_type(cats)
+        floor = tri[sel][:, :, 2].min()
+        rooms.append(
+            Room(
+                id=room_id(r),
+                type=types[r],
+                name=types[r],
+                polygon=tuple((round(float(x), 4), round(float(y), 4)) for x, y in poly),
+                floor_height=round(float(floor), 4),
+            )
+        )
+    rooms = _numbered(rooms)
+    kept_rooms = {r.id for r in rooms}
+    objects: list[SceneObject] = []
+    owners: list[str] = ["scan"]
+    owner_of_entry: dict[int, int] = {}
+    n_structural = 0
+    for e in entries:
+        rid = room_id(e.region) if room_id(e.region) in kept_rooms else None
+        sel = entry_of == e.id
+        if e.id in structural:
+            n_structural += 1
+            if rid is not None:
+                owner_of_entry[e.id] = _index(owners, rid)
+            continue
+        if not sel.any():
+            continue
+        pts = tri[sel].reshape(-1, 3)
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        centre, size = (lo + hi) / 2, hi - lo
+        objects.append(
+            SceneObject(
+                id=object_id(e.id),
+                category=e.category,
+                room_id=rid,
+                position=(
+                    round(float(centre[0]), 4),
+                    round(float(centre[1]), 4),
+                    round(float(centre[2]), 4),
+                ),
+                size=tuple(round(float(s), 4) for s in size),  # type: ignore[arg-type]
+            )
+        )
+        owner_of_entry[e.id] = _index(owners, object_id(e.id))
+    codes = np.array([owner_of_entry.get(int(i), 0) for i in entry_of], dtype=np.int64)
+    guessed = sum(1 for r in rooms if r.type != "room")
+    return SemanticScene(
+        tuple(rooms), tuple(objects), n_structural, tri.mean(axis=1), codes, tuple(owners), guessed
+    )
+
+
+def _index(names: list[str], name: str) -> int:
+    if name not in names:
+        names.append(name)
+    return names.index(name)
+
+
+def _numbered(rooms: list[Room]) -> list[Room]:
+    """Names numbered when a type repeats ("bedroom 2"), in region order."""
+    counts: dict[str, int] = {}
+    for r in rooms:
+        counts[r.type] = counts.get(r.type, 0) + 1
+    seen: dict[str, int] = {}
+    out = []
+    for r in rooms:
+        seen[r.type] = seen.get(r.type, 0) + 1
+        name = r.type if counts[r.type] == 1 else f"{r.type} {seen[r.type]}"
+        out.append(Room(r.id, r.type, name, r.polygon, r.floor_height))
+    return out
+
+
+def assign_semantic_owners(surfaces: list[Surface], sem: SemanticScene) -> list[Surface]:
+    """Split every render surface by the owner of the nearest semantic triangle."""
+    tree = cKDTree(sem.centroids)
+    out: list[Surface] = []
+    for s in surfaces:
+        dist, nearest = tree.query(s.vertices[s.faces].mean(axis=1))
+        codes = np.where(dist <= MATCH_DISTANCE, sem.codes[nearest], 0)
+        for code in np.unique(codes):
+            part = Surface(
+                s.material, s.vertices, s.faces[codes == code], s.uv, sem.owners[int(code)]
+            )
+            out.append(compact(part))
+    return out
