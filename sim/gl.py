@@ -1,13 +1,18 @@
 """Choose MuJoCo's offscreen OpenGL backend: EGL, else OSMesa, else a clear error.
 
-MuJoCo reads ``MUJOCO_GL`` when ``mujoco`` is first imported, so :func:`configure` must
-run before that import; the ``clipnav`` command and the test suite call it first thing.
+MuJoCo reads ``MUJOCO_GL`` when ``mujoco`` is first imported and, when it is unset, picks
+GLFW, which needs a display. :func:`configure` (before that import; the ``clipnav``
+command and the test suite call it first thing) sets ``MUJOCO_GL``.
+:func:`ensure_offscreen` runs when a renderer is about to be made (``CameraRig``): in a
+plain script that imported ``sim.env`` without ``MUJOCO_GL``, it swaps MuJoCo's GLFW
+context class for the EGL (else OSMesa) one, so the Python API needs no set-up.
 """
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import importlib
 import os
 import sys
 
@@ -61,3 +66,52 @@ def configure() -> str:
     os.environ["MUJOCO_GL"] = chosen
     os.environ.setdefault("PYOPENGL_PLATFORM", chosen)
     return chosen
+
+
+FIX_HINT = (
+    "set MUJOCO_GL=egl (or osmesa) in the environment before Python starts, or call "
+    "sim.gl.configure() before anything imports mujoco"
+)
+
+
+def ensure_offscreen() -> str:
+    """Make sure MuJoCo renders offscreen; return the backend name.
+
+    ``MUJOCO_GL`` set: nothing to do. ``mujoco`` not imported yet: :func:`configure`.
+    Otherwise (imported with ``MUJOCO_GL`` unset, so with GLFW): replace the context class
+    of MuJoCo's renderer by ``mujoco.egl`` 's (else ``mujoco.osmesa`` 's) and set
+    ``MUJOCO_GL`` for child processes. Raises :class:`RenderError` saying what to set when
+    that cannot work (PyOpenGL already loaded for another platform, no backend).
+    """
+    chosen = os.environ.get("MUJOCO_GL")
+    if chosen:
+        return chosen
+    if "mujoco" not in sys.modules:
+        return configure()
+    try:
+        gl_context = importlib.import_module("mujoco.rendering.classic.gl_context")
+    except ImportError as exc:
+        raise RenderError(f"mujoco was imported without MUJOCO_GL: {FIX_HINT}") from exc
+    platform = os.environ.get("PYOPENGL_PLATFORM")
+    for name, works in (("egl", _egl_works), ("osmesa", _osmesa_works)):
+        if not works() or (platform not in (None, name) or _opengl_loaded_for_other(name)):
+            continue
+        try:
+            module = importlib.import_module(f"mujoco.{name}")
+        except (ImportError, RuntimeError):
+            continue
+        gl_context.GLContext = module.GLContext  # type: ignore[attr-defined]
+        os.environ["MUJOCO_GL"] = name
+        return name
+    if not (_egl_works() or _osmesa_works()):
+        raise RenderError(INSTALL_HINT)
+    raise RenderError(
+        "mujoco was imported without MUJOCO_GL and PyOpenGL is set to platform "
+        f"{platform or 'GLX'!r} (PYOPENGL_PLATFORM, or loaded already), so no offscreen "
+        f"context can be made: {FIX_HINT}"
+    )
+
+
+def _opengl_loaded_for_other(name: str) -> bool:
+    """PyOpenGL was imported already (its platform is fixed) and not for ``name``."""
+    return "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM") != name

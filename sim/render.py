@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from sim.errors import RenderError
-from sim.gl import INSTALL_HINT
+from sim.gl import INSTALL_HINT, ensure_offscreen
 from sim.robot import CAMERA_NAMES, RobotConfig
 
 
@@ -57,6 +57,7 @@ class CameraRig:
             if cam_id < 0:
                 raise RenderError(f"model has no camera robot/cam_{name}; is the robot included?")
             self.camera_ids.append(cam_id)
+        ensure_offscreen()
         try:
             self._rgb = mujoco.Renderer(model, robot.height, robot.width)
         except Exception as exc:  # noqa: BLE001 - GL errors come in several types
