@@ -20,36 +20,43 @@ DEFAULT_MAX_TEXTURE = 1024
 
 @dataclass(frozen=True)
 class ImportConfig:
-    """What ``clipnav import`` does; one field per command-line option.
+    """What ``clipnav import`` does; one field per command-line option (the string under
+    each field is its help).
 
-    mesh: OBJ / GLB / glTF / PLY / DAE / STL / OFF file. out: scene directory to create.
-    up: the file's up axis, "z" (Matterport raw OBJ) or "y" (Y-up glTF:
-    ``(x, y, z)_file = (x, z, -y)_mp3d``); None: detected from the geometry (the axis most
-    surfaces face along; habitat's mp3d ``.glb`` keep Matterport's Z up).
-    house: Matterport ``.house`` with rooms and objects. semantic / semantic_txt: HM3D's
-    ``<id>.semantic.glb`` and ``<id>.semantic.txt`` (default: those files next to
-    ``mesh`` when both exist; a ``.house`` and HM3D semantics exclude each other).
-    Neither: geometry only.
-    max_faces: triangle budget after decimation. scale: multiplies coordinates (use
-    0.01 for centimetres). level: import only this floor level (0 = lowest), else all
-    (the robot drives on level 0). name: scene name (default: the .house or mesh stem).
-    max_texture_size: longest texture side, pixels. overwrite: replace an existing
-    ``out``. check_up: refuse meshes whose floor does not face up.
+    up "y": ``(x, y, z)_file = (x, z, -y)_mp3d``; None: the axis most surfaces face along
+    (habitat's mp3d ``.glb`` keep Matterport's Z up). house, or HM3D's semantic +
+    semantic_txt (found next to ``mesh`` as ``<id>.semantic.glb/.txt`` when not given):
+    without them, geometry only; a ``.house`` and HM3D semantics exclude each other.
+    level: None imports all levels (the robot drives on level 0). check_up: refuse meshes
+    whose floor does not face up.
     """
 
     mesh: Path
+    """OBJ / GLB / glTF / PLY / DAE / STL / OFF file"""
     out: Path
+    """scene directory to create"""
     up: UpAxis | None = None
+    """the file's up axis: z (Matterport OBJ, habitat mp3d .glb) or y (Y-up glTF); default: detected from the geometry"""  # noqa: E501
     house: Path | None = None
+    """Matterport .house: rooms and objects"""
     semantic: Path | None = None
+    """HM3D <id>.semantic.glb (default: next to the mesh)"""
     semantic_txt: Path | None = None
+    """HM3D <id>.semantic.txt (default: next to the .semantic.glb)"""
     max_faces: int = DEFAULT_MAX_FACES
+    """triangle budget"""
     scale: float = 1.0
+    """multiply coordinates (0.01: cm)"""
     level: int | None = None
+    """import floor level K only (0 = lowest)"""
     name: str | None = None
+    """scene name (default: .house or mesh file stem)"""
     max_texture_size: int = DEFAULT_MAX_TEXTURE
+    """longest side, px"""
     overwrite: bool = False
+    """replace an existing --out"""
     check_up: bool = True
+    """skip the up-axis plausibility check"""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mesh", Path(self.mesh))
