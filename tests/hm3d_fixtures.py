@@ -8,6 +8,7 @@ room). The floor and walls are split between them by triangle centroid.
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +16,7 @@ import alktx2
 import DracoPy
 import meshopt
 import numpy as np
+from PIL import Image
 
 from sim.importer.gltf import write_glb
 from tests import scan_fixtures as fx
@@ -80,7 +82,11 @@ class _Builder:
         return len(self.accessors) - 1
 
     def plain(
-        self, v: np.ndarray, f: np.ndarray, color: np.ndarray | None = None
+        self,
+        v: np.ndarray,
+        f: np.ndarray,
+        color: np.ndarray | None = None,
+        uv: np.ndarray | None = None,
     ) -> dict[str, Any]:
         pos = v.astype(np.float32)
         attrs = {
@@ -97,6 +103,9 @@ class _Builder:
             attrs["COLOR_0"] = self.accessor(
                 "VEC3", len(v), 5121, self.view(color.tobytes()), normalized=True
             )
+        if uv is not None:
+            tex = uv.astype(np.float32).tobytes()
+            attrs["TEXCOORD_0"] = self.accessor("VEC2", len(v), 5126, self.view(tex))
         idx = self.accessor("SCALAR", f.size, 5125, self.view(f.astype(np.uint32).tobytes()))
         return {"attributes": attrs, "indices": idx}
 
@@ -179,6 +188,19 @@ class _Builder:
         )
         return len(self.materials) - 1
 
+    def png_material(self, name: str, image: np.ndarray) -> int:
+        buf = io.BytesIO()
+        Image.fromarray(image).save(buf, format="PNG")
+        self.images.append({"bufferView": self.view(buf.getvalue()), "mimeType": "image/png"})
+        self.textures.append({"source": len(self.images) - 1})
+        self.materials.append(
+            {
+                "name": name,
+                "pbrMetallicRoughness": {"baseColorTexture": {"index": len(self.textures) - 1}},
+            }
+        )
+        return len(self.materials) - 1
+
     def flat_material(self, name: str, rgb: tuple[float, float, float]) -> int:
         self.materials.append(
             {
@@ -224,9 +246,16 @@ def _split(v: np.ndarray, f: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, i
     return [(v, f[sel], r) for r, sel in ((0, left), (1, ~left)) if sel.any()]
 
 
-def write_hm3d(directory: Path, ceiling: bool = False, drop_color: int | None = None) -> Path:
+def write_hm3d(
+    directory: Path,
+    ceiling: bool = False,
+    drop_color: int | None = None,
+    semantic_texture: bool = False,
+) -> Path:
     """``<STEM>.basis.glb`` + ``.semantic.glb`` + ``.semantic.txt`` in ``directory``; returns
-    the basis.glb. ``drop_color``: the instance whose .txt line is left out (to mismatch)."""
+    the basis.glb. ``drop_color``: the instance whose .txt line is left out (to mismatch).
+    ``semantic_texture``: the semantic mesh carries its colours in a palette texture (one
+    pixel per instance, glTF UVs at pixel centres) instead of per-vertex colours."""
     directory.mkdir(parents=True, exist_ok=True)
     parts = fx.room_parts()
     render = _Builder()
@@ -247,6 +276,11 @@ def write_hm3d(directory: Path, ceiling: bool = False, drop_color: int | None = 
     basis = render.write(directory / f"{STEM}.basis.glb")
 
     semantic = _Builder()
+    palette = np.array(
+        [[[c >> 16, (c >> 8) & 255, c & 255] for c in map(color_of, range(8))]], dtype=np.uint8
+    )  # (1, 8, 3): pixel i is instance i's colour
+    if semantic_texture:
+        semantic.png_material("palette", palette)
     instance = {
         ("floor", 0): 1,
         ("floor", 1): 2,
@@ -267,7 +301,12 @@ def write_hm3d(directory: Path, ceiling: bool = False, drop_color: int | None = 
             used = np.unique(pf)
             remap = np.full(len(pv), -1)
             remap[used] = np.arange(len(used))
-            prim = semantic.plain(_habitat(pv[used]), remap[pf], np.repeat(rgb, len(used), 0))
+            iid = instance[(name, region)]
+            if semantic_texture:
+                uv = np.tile([(iid + 0.5) / 8, 0.5], (len(used), 1))  # glTF: v down
+                prim = {**semantic.plain(_habitat(pv[used]), remap[pf], uv=uv), "material": 0}
+            else:
+                prim = semantic.plain(_habitat(pv[used]), remap[pf], np.repeat(rgb, len(used), 0))
             semantic.meshes.append({"primitives": [prim]})
     semantic.write(directory / f"{STEM}.semantic.glb")
     lines = ["HM3D Semantic Annotations"]

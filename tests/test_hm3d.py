@@ -172,6 +172,16 @@ def test_textured_views_and_a_neutral_sky_that_nothing_sees(scene: Scene, tmp_pa
     Image.fromarray(np.concatenate(list(views.rgb), axis=1)).save(tmp_path / "views.png")
 
 
+def test_a_semantic_mesh_with_a_colour_texture_gives_the_same_scene(
+    hm3d: tuple[Path, ImportSummary], tmp_path: Path
+) -> None:
+    basis = hx.write_hm3d(tmp_path / "src", semantic_texture=True)
+    import_scene(ImportConfig(mesh=basis, out=tmp_path / "s"), progress=False)
+    meta = json.loads((tmp_path / "s" / "scene.json").read_text())
+    ref = json.loads((hm3d[0] / "scene.json").read_text())
+    assert meta["rooms"] == ref["rooms"] and meta["objects"] == ref["objects"]
+
+
 def test_a_txt_that_misses_a_mesh_colour_is_named(tmp_path: Path) -> None:
     basis = hx.write_hm3d(tmp_path / "src", drop_color=6)
     hexcolor = f"{hx.color_of(6):06X}"

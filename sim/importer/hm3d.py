@@ -4,7 +4,8 @@ objects and the owner of every triangle.
 ``<id>.semantic.txt``: the line ``HM3D Semantic Annotations``, then one object a line,
 ``instanceID,HEXRGB,"category",regionID`` (e.g. ``12,9DA0B1,"dining table",3``).
 ``<id>.semantic.glb``: the scan's geometry with each object's triangles painted in its
-colour (``COLOR_0``), in the frame of ``<id>.basis.glb``.
+colour (per-vertex ``COLOR_0``, or a texture sampled at each triangle's centre), in the
+frame of ``<id>.basis.glb``.
 
 Derived here, in the importer's frame (Z up, floor at z = 0):
 
@@ -126,21 +127,36 @@ def load_semantic_mesh(path: Path, up: UpAxis, scale: float) -> SemanticMesh:
         geom = scene.geometry[gname]
         if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
             continue
-        visual = geom.visual
-        if not isinstance(visual, trimesh.visual.ColorVisuals) or visual.kind != "vertex":
-            raise ScanImportError(
-                f"{path.name}: mesh {gname!r} has no per-vertex colours (COLOR_0); "
-                "an HM3D .semantic.glb paints every object's triangles in its colour"
-            )
         verts = np.asarray(geom.vertices, dtype=np.float64)
         verts = (verts @ transform[:3, :3].T + transform[:3, 3]) @ rot.T
         faces = np.asarray(geom.faces, dtype=np.int64)
-        rgb = np.asarray(visual.vertex_colors, dtype=np.int64)[faces[:, 0], :3]
+        rgb = _triangle_rgb(geom.visual, faces, f"{path.name}: mesh {gname!r}")
         tris.append(verts[faces])
         cols.append((rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2])
     if not tris:
         raise ScanImportError(f"{path} holds no triangles")
     return SemanticMesh(np.concatenate(tris), np.concatenate(cols))
+
+
+def _triangle_rgb(visual: object, faces: np.ndarray, what: str) -> np.ndarray:
+    """(T, 3) int64 colour of each triangle: its first corner's vertex colour, or the
+    texture pixel (nearest) at the mean of its corners' UVs for a textured mesh."""
+    if isinstance(visual, trimesh.visual.ColorVisuals) and visual.kind == "vertex":
+        return np.asarray(visual.vertex_colors, dtype=np.int64)[faces[:, 0], :3]
+    if isinstance(visual, trimesh.visual.TextureVisuals) and visual.uv is not None:
+        mat = visual.material
+        image = getattr(mat, "baseColorTexture", None) or getattr(mat, "image", None)
+        if image is not None:
+            pixels = np.asarray(image.convert("RGB"), dtype=np.int64)  # (H, W, 3)
+            h, w = pixels.shape[:2]
+            uv = np.asarray(visual.uv, dtype=np.float64)[faces].mean(axis=1)  # v up
+            col = np.clip(np.floor(uv[:, 0] % 1.0 * w), 0, w - 1).astype(np.int64)
+            row = np.clip(np.floor((1.0 - uv[:, 1] % 1.0) * h), 0, h - 1).astype(np.int64)
+            return pixels[row, col]
+    raise ScanImportError(
+        f"{what} has neither per-vertex colours (COLOR_0) nor a colour texture; an HM3D "
+        ".semantic.glb paints every object's triangles in its colour"
+    )
 
 
 def check_colors(mesh: SemanticMesh, entries: tuple[SemanticEntry, ...], txt: Path) -> None:
