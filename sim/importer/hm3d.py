@@ -220,56 +220,50 @@ def semantic_scene(
         z = tri[:, :, 2].mean(axis=1)
         keep = (z >= level.z_lo) & (z < level.z_hi)
     tri = tri[keep] - np.array([0.0, 0.0, z_shift])
-    colors = mesh.colors[keep]
-    by_color = {e.color: e for e in entries}
-    entry_of = np.array([by_color[int(c)].id for c in colors], dtype=np.int64)
-    by_id = {e.id: e for e in entries}
-    structural = {e.id for e in entries if e.category in STRUCTURAL_CATEGORIES}
-    regions = sorted({by_id[int(i)].region for i in np.unique(entry_of)} - {-1})
-    region_of = np.array([by_id[int(i)].region for i in entry_of], dtype=np.int64)
+    palette = np.array([e.color for e in entries], dtype=np.int64)
+    by_palette = np.argsort(palette)
+    # [T] index into entries of every triangle (check_colors made sure each colour is there)
+    k = by_palette[np.searchsorted(palette[by_palette], mesh.colors[keep])]
+    structural = np.array([e.category in STRUCTURAL_CATEGORIES for e in entries], dtype=bool)
+    region_of = np.array([e.region for e in entries], dtype=np.int64)[k]
     rooms: list[Room] = []
-    types: dict[int, str] = {}
-    for r in regions:
-        sel = region_of == r
+    for r, sel in _groups(region_of):
+        if r < 0:
+            continue
         poly = _hull(tri[sel][:, :, :2].reshape(-1, 2))
         if poly is None:
             continue
-        cats = [by_id[int(i)].category for i in np.unique(entry_of[sel]) if i not in structural]
-        types[r] = _room_type(cats)
-        floor = tri[sel][:, :, 2].min()
+        cats = [entries[i].category for i in np.unique(k[sel]) if not structural[i]]
         rooms.append(
             Room(
-                id=room_id(r),
-                type=types[r],
-                name=types[r],
+                id=room_id(int(r)),
+                type=_room_type(cats),
+                name=_room_type(cats),
                 polygon=tuple((round(float(x), 4), round(float(y), 4)) for x, y in poly),
-                floor_height=round(float(floor), 4),
+                floor_height=round(float(tri[sel][:, :, 2].min()), 4),
             )
         )
     rooms = _numbered(rooms)
     kept_rooms = {r.id for r in rooms}
-    objects: list[SceneObject] = []
     owners: list[str] = ["scan"]
-    owner_of_entry: dict[int, int] = {}
-    n_structural = 0
-    for e in entries:
-        rid = room_id(e.region) if room_id(e.region) in kept_rooms else None
-        sel = entry_of == e.id
-        if e.id in structural:
-            n_structural += 1
-            if rid is not None:
-                owner_of_entry[e.id] = _index(owners, rid)
-            continue
-        if not sel.any():
+    owner_of_entry = np.zeros(len(entries), dtype=np.int64)  # 0: "scan"
+    for i, e in enumerate(entries):
+        if structural[i] and room_id(e.region) in kept_rooms:
+            owner_of_entry[i] = _index(owners, room_id(e.region))
+    objects: list[SceneObject] = []
+    for i, sel in _groups(k):
+        e = entries[int(i)]
+        if structural[i]:
             continue
         pts = tri[sel].reshape(-1, 3)
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         centre, size = (lo + hi) / 2, hi - lo
+        rid = room_id(e.region)
         objects.append(
             SceneObject(
                 id=object_id(e.id),
                 category=e.category,
-                room_id=rid,
+                room_id=rid if rid in kept_rooms else None,
                 position=(
                     round(float(centre[0]), 4),
                     round(float(centre[1]), 4),
@@ -278,12 +272,25 @@ def semantic_scene(
                 size=tuple(round(float(s), 4) for s in size),  # type: ignore[arg-type]
             )
         )
-        owner_of_entry[e.id] = _index(owners, object_id(e.id))
-    codes = np.array([owner_of_entry.get(int(i), 0) for i in entry_of], dtype=np.int64)
+        owner_of_entry[i] = _index(owners, object_id(e.id))
     guessed = sum(1 for r in rooms if r.type != "room")
     return SemanticScene(
-        tuple(rooms), tuple(objects), n_structural, tri.mean(axis=1), codes, tuple(owners), guessed
+        rooms=tuple(rooms),
+        objects=tuple(objects),
+        structural=int(structural.sum()),
+        centroids=tri.mean(axis=1),
+        codes=owner_of_entry[k],
+        owners=tuple(owners),
+        guessed_rooms=guessed,
     )
+
+
+def _groups(labels: np.ndarray) -> list[tuple[int, np.ndarray]]:
+    """(label, indices with that label) for each distinct label, in increasing order."""
+    order = np.argsort(labels, kind="stable")
+    values, starts = np.unique(labels[order], return_index=True)
+    ends = np.append(starts[1:], len(order))
+    return [(int(v), order[a:b]) for v, a, b in zip(values, starts, ends, strict=True)]
 
 
 def _index(names: list[str], name: str) -> int:
@@ -313,9 +320,11 @@ def assign_semantic_owners(surfaces: list[Surface], sem: SemanticScene) -> list[
     for s in surfaces:
         dist, nearest = tree.query(s.vertices[s.faces].mean(axis=1))
         codes = np.where(dist <= MATCH_DISTANCE, sem.codes[nearest], 0)
-        for code in np.unique(codes):
+        for code, idx in _groups(codes):
+            used, inverse = np.unique(s.faces[idx], return_inverse=True)
+            uv = None if s.uv is None else s.uv[used]
             part = Surface(
-                s.material, s.vertices, s.faces[codes == code], s.uv, sem.owners[int(code)]
+                s.material, s.vertices[used], inverse.reshape(-1, 3), uv, sem.owners[code]
             )
             out.append(compact(part))
     return out
