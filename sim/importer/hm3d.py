@@ -12,9 +12,10 @@ Derived here, in the importer's frame (Z up, floor at z = 0):
 - objects (``obj_<instanceID>``): axis-aligned box of the object's semantic triangles,
   its room ``room_<regionID>``; structural categories (:data:`sim.house.STRUCTURAL_CATEGORIES`)
   are not objects, their triangles belong to their region's room;
-- rooms (``room_<regionID>``): floor outline = convex hull of the region's triangles in
-  x, y; the type is guessed from the objects in it (:data:`ROOM_OF_CATEGORY`: HM3D
-  regions carry no room label), "room" when nothing tells;
+- rooms (``room_<regionID>``): floor outline = convex hull in x, y of the region's
+  upward-facing triangles near its lowest ones (:func:`_floor_outline`); the type is
+  guessed from the objects in it (:data:`ROOM_OF_CATEGORY`: HM3D regions carry no room
+  label), "room" when nothing tells;
 - triangle owners: each render-mesh triangle takes the owner of the nearest semantic
   triangle centroid within :data:`MATCH_DISTANCE`, else ``scan``.
 """
@@ -38,6 +39,8 @@ from sim.scene import Room, SceneObject
 SEMANTIC_HEADER = "HM3D Semantic Annotations"
 MATCH_DISTANCE = 0.1
 """Metres: a render triangle farther than this from every semantic triangle is ``scan``."""
+FLOOR_BAND = 0.3
+"""Metres above a region's floor that still count as floor for its outline."""
 _LINE = re.compile(r'^\s*(-?\d+)\s*,\s*([0-9A-Fa-f]{6})\s*,\s*"(.*)"\s*,\s*(-?\d+)\s*$')
 
 ROOM_OF_CATEGORY: dict[str, str] = {
@@ -197,6 +200,21 @@ def _room_type(categories: list[str]) -> str:
     return max(sorted(votes), key=lambda t: votes[t])
 
 
+def _floor_outline(tri: np.ndarray) -> tuple[np.ndarray | None, float]:
+    """(convex hull (N, 2) of a region's floor, floor height) from its triangles (T, 3, 3):
+    the upward-facing ones (normal z >= 0.9) within FLOOR_BAND of the region's 2nd
+    percentile upward height, so a ceiling or a stray triangle does not widen the room;
+    all its triangles when none face up."""
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    up = normal[:, 2] >= 0.9 * np.maximum(np.linalg.norm(normal, axis=1), 1e-18)
+    if not up.any():
+        return _hull(tri[:, :, :2].reshape(-1, 2)), float(tri[:, :, 2].min())
+    z = tri[up][:, :, 2].mean(axis=1)
+    floor_z = float(np.percentile(z, 2))
+    floor = tri[up][z <= floor_z + FLOOR_BAND]
+    return _hull(floor[:, :, :2].reshape(-1, 2)), floor_z
+
+
 def _hull(points: np.ndarray) -> np.ndarray | None:
     """(N, 2) counter-clockwise convex hull, or None for degenerate point sets."""
     try:
@@ -230,7 +248,7 @@ def semantic_scene(
     for r, sel in _groups(region_of):
         if r < 0:
             continue
-        poly = _hull(tri[sel][:, :, :2].reshape(-1, 2))
+        poly, floor_z = _floor_outline(tri[sel])
         if poly is None:
             continue
         cats = [entries[i].category for i in np.unique(k[sel]) if not structural[i]]
@@ -240,7 +258,7 @@ def semantic_scene(
                 type=_room_type(cats),
                 name=_room_type(cats),
                 polygon=tuple((round(float(x), 4), round(float(y), 4)) for x, y in poly),
-                floor_height=round(float(tri[sel][:, :, 2].min()), 4),
+                floor_height=round(floor_z, 4),
             )
         )
     rooms = _numbered(rooms)
