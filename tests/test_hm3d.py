@@ -231,3 +231,14 @@ def test_semantic_files_are_found_next_to_the_mesh_or_given(tmp_path: Path) -> N
         ImportConfig(mesh=basis, out=tmp_path / "o", house=tmp_path / "h.house", semantic=glb)
     txt.unlink()
     assert ImportConfig(mesh=basis, out=tmp_path / "o").semantic_files() is None
+
+
+def test_room_outlines_follow_the_floor_not_a_ceiling_spanning_regions(tmp_path: Path) -> None:
+    """With a ceiling, the fixture's one ceiling object (region 0) spans both regions: the
+    living room's outline still ends at x = 3.5, where its floor does."""
+    basis = hx.write_hm3d(tmp_path / "src", ceiling=True)
+    summary = import_scene(ImportConfig(mesh=basis, out=tmp_path / "s"), progress=False)
+    assert summary.structural_objects == 5
+    rooms = {r["id"]: r for r in json.loads((tmp_path / "s" / "scene.json").read_text())["rooms"]}
+    assert sorted(map(tuple, rooms["room_0"]["polygon"])) == [(0, 0), (0, 5), (3.5, 0), (3.5, 5)]
+    assert rooms["room_0"]["floor_height"] == 0.0
