@@ -55,11 +55,8 @@ from sim.importer.semantics import (
     house_rooms,
 )
 from sim.importer.summary import ImportSummary
-from sim.navmap import NavMap, NavMapConfig
+from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
 from sim.scene import Door, Room, SceneMeta, SceneObject, load_scene, write_scene_dir
-
-NAVMAP_CACHE = "navmap.npz"
-"""Same name as ``sim.env.NAVMAP_CACHE``: NavEnv finds the map built here."""
 
 
 def _all_triangles(surfaces: list[Surface]) -> np.ndarray:
@@ -322,7 +319,7 @@ def _import(config: ImportConfig, progress: bool, stages: _Stages) -> ImportSumm
             navmap = NavMap.from_model(load_scene(tmp).model, nav)
         except NavMapError as exc:
             raise ScanImportError(f"no navigable space in the imported scan: {exc}") from exc
-        navmap.save(tmp / NAVMAP_CACHE)
+        navmap.save(tmp / NAVMAP_FILE)
         stages.lap()
         _finish(tmp, config.out, config.overwrite)
     except BaseException:
