@@ -18,6 +18,7 @@ from pathlib import Path
 from navigator.policies import ClipNav
 from navigator.spec import NavigatorFactory, NavigatorSpec
 from sim.env import EnvConfig, NavEnv
+from sim.errors import ConfigError
 from sim.geometry import Pose2D
 from sim.importer import ImportConfig, ScanImportWarning, import_scene
 from sim.robot import RobotConfig
@@ -25,9 +26,16 @@ from sim.scene import load_scene
 from tools.cli.console import print_result
 from tools.cli.demo import DEFAULT_SCENE, run_demo
 from tools.cli.options import Options
-from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build_scene
+from tools.episodes.apartment import EpisodeGenConfig
+from tools.episodes.benchmark_set import (
+    BenchmarkConfig,
+    build_benchmark,
+    build_benchmark_from_scenes,
+    build_scene,
+)
 from tools.episodes.datasets import import_episodes
 from tools.episodes.episode import load_episodes, select_episodes
+from tools.episodes.scene import make_episodes
 from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
 from tools.evaluation.runner import run_episode
 from tools.evaluation.tasks import ParallelConfig, episode_seed
@@ -74,6 +82,8 @@ IMPORT = Options(
         "out",
         "up",
         "house",
+        "semantic",
+        "semantic_txt",
         "max_faces",
         "scale",
         "level",
@@ -84,6 +94,8 @@ IMPORT = Options(
     ),
     flags={"mesh": "mesh", "max_texture_size": "--max-texture", "check_up": "--no-up-check"},
 )
+EPISODE_GEN = Options(EpisodeGenConfig, ("count", "seed", "split", "generic_activities"))
+"""`episodes make`: the generator's choices."""
 
 
 def _version() -> str:
@@ -191,6 +203,26 @@ def cmd_summarize(a: argparse.Namespace) -> int:
 
 
 def cmd_benchmark_build(a: argparse.Namespace) -> int:
+    if a.scenes:
+        gen = EpisodeGenConfig(
+            count=a.episodes,
+            seed=0 if a.seed is None else a.seed,
+            split=a.split or "seen",
+            generic_activities=a.generic_activities,
+        )
+        path, reports = build_benchmark_from_scenes(
+            [Path(d) for d in a.scenes], Path(a.out), gen, progress=not a.no_progress
+        )
+        for report in reports:
+            print(report.text())
+        total = sum(r.episodes for r in reports)
+        print(f"wrote {path}: {len(reports)} scenes ({gen.split}), {total} episodes")
+        return 0
+    if a.split is not None or a.seed is not None or a.generic_activities:
+        raise ConfigError(
+            "--split, --seed and --generic-activities apply to --scenes; generated apartments "
+            "are split by style (A seen, B unseen) and seeded by scene"
+        )
     cfg = BenchmarkConfig(
         seen_seeds=tuple(range(a.seen)),
         unseen_seeds=tuple(range(100, 100 + a.unseen)),
@@ -217,6 +249,18 @@ def cmd_import(a: argparse.Namespace) -> int:
     for w in caught:
         print(f"clipnav import: warning: {w.message}", file=sys.stderr)
     print(summary.text())
+    return 0
+
+
+def cmd_episodes_make(a: argparse.Namespace) -> int:
+    out = Path(a.out) if a.out else Path(a.scene) / "episodes.json"
+    episodes, report = make_episodes(Path(a.scene), EPISODE_GEN.build(a), out)
+    print(f"wrote {out}: {len(episodes)} episodes")
+    print(report.text())
+    for e in episodes[:3]:
+        print(f"  {e.id}: {e.instruction[:72]}  ({e.shortest_path_length:.1f} m)")
+    given = "" if a.out is None else f" --episodes-file {out}"
+    print(f"run them with: clipnav eval --scene {a.scene}{given} --out RESULTS")
     return 0
 
 
@@ -298,8 +342,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("results", nargs="+")
     s.set_defaults(func=cmd_summarize)
 
-    s = sub.add_parser("benchmark-build", help="build the fixed seen/unseen benchmark set")
+    s = sub.add_parser(
+        "benchmark-build",
+        help="build the fixed seen/unseen apartment benchmark, or one from existing scenes",
+    )
     s.add_argument("--out", required=True)
+    s.add_argument(
+        "--scenes",
+        nargs="+",
+        default=None,
+        metavar="DIR",
+        help="existing scene directories (imported scans, apartments) instead of apartments",
+    )
+    s.add_argument("--split", default=None, help="with --scenes: split name (default seen)")
+    s.add_argument("--seed", type=int, default=None, help="with --scenes: episode seed (0)")
+    s.add_argument(
+        "--generic-activities",
+        action="store_true",
+        help="with --scenes: also target categories without an activity template",
+    )
     s.add_argument("--seen", type=int, default=10, help="style A scenes")
     s.add_argument("--unseen", type=int, default=10, help="style B scenes")
     s.add_argument("--episodes", type=int, default=10, help="episodes per scene")
@@ -327,8 +388,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_import)
 
-    s = sub.add_parser("episodes", help="episode files: import REVERIE / R2R-CE for a scan")
+    s = sub.add_parser(
+        "episodes", help="episode files: make them for any scene, or import REVERIE / R2R-CE"
+    )
     esub = s.add_subparsers(dest="episodes_command", required=True)
+    e = esub.add_parser(
+        "make", help="REVERIE-style, true-by-construction episodes for a scene with rooms, objects"
+    )
+    e.add_argument("--scene", required=True, help="scene directory")
+    EPISODE_GEN.add(e)
+    e.add_argument("--out", default=None, help="episodes file (default: SCENE/episodes.json)")
+    e.set_defaults(func=cmd_episodes_make)
     e = esub.add_parser("import", help="REVERIE or R2R-CE -> clipnav episodes (no mesh needed)")
     src = e.add_mutually_exclusive_group(required=True)
     src.add_argument("--reverie", help="REVERIE_<split>.json")

@@ -29,39 +29,8 @@ from sim.errors import ConfigError
 from sim.geometry import Pose2D, distance_to_box, polyline_length, wrap_angle
 from sim.navmap import NavMap
 from sim.scene import Room, SceneMeta, SceneObject
+from tools.episodes.activities import ACTIVITIES, GENERIC_ACTIVITIES
 from tools.episodes.episode import DEFAULT_SUCCESS_RADIUS, Episode, Goal
-
-ACTIVITIES: dict[str, tuple[str, ...]] = {
-    "towel rack": ("replace the towel on {o}", "hang a fresh towel on {o}"),
-    "sink": ("clean {o}", "wipe down {o}"),
-    "stove": ("clean {o}", "turn off {o}"),
-    "fridge": ("open {o}", "take the milk out of {o}"),
-    "lamp": ("turn off {o}", "switch on {o}"),
-    "tv": ("turn off {o}", "switch off {o}"),
-    "plant": ("water {o}",),
-    "bed": ("make {o}",),
-    "blanket": ("fold {o}",),
-    "pillow": ("fluff {o}",),
-    "toilet": ("clean {o}",),
-    "bathtub": ("clean {o}", "scrub {o}"),
-    "shower": ("clean {o}", "scrub {o}"),
-    "mirror": ("wipe {o}", "clean {o}"),
-    "sofa": ("vacuum {o}", "tidy the cushions on {o}"),
-    "coffee table": ("wipe {o}", "clear {o}"),
-    "table": ("wipe {o}", "set {o}"),
-    "dining table": ("wipe {o}", "set {o}"),
-    "desk": ("wipe {o}", "tidy {o}"),
-    "counter": ("wipe {o}", "clean {o}"),
-    "bookshelf": ("dust {o}",),
-    "shelf": ("dust {o}",),
-    "wardrobe": ("open {o}",),
-    "nightstand": ("dust {o}",),
-    "chair": ("push in {o}",),
-    "office chair": ("push in {o}",),
-    "cabinet": ("open {o}",),
-    "dresser": ("open {o}",),
-}
-"""Activity templates per object category; ``{o}`` is the object reference."""
 
 NAV_VERBS: tuple[str, ...] = ("Go to", "Walk into", "Head to", "Go into", "Enter")
 ORDINALS: tuple[str, ...] = ("first", "second", "third", "fourth", "fifth")
@@ -72,14 +41,21 @@ LANDMARK_RADIUS = 2.0
 
 @dataclass(frozen=True)
 class EpisodeGenConfig:
-    """count: episodes per scene. min/max_path: preferred geodesic start-goal range, metres."""
+    """count: episodes per scene. min/max_path: preferred geodesic start-goal range, metres.
+    generic_activities: objects whose category has no ACTIVITIES entry are targets too,
+    with GENERIC_ACTIVITIES ("find the stool"); off, they are skipped (as in apartments)."""
 
     count: int = 10
+    """episodes to make"""
     seed: int = 0
+    """seed of every random choice"""
     min_path: float = 4.0
     max_path: float = 12.0
     success_radius: float = DEFAULT_SUCCESS_RADIUS
     split: str = "seen"
+    """split name written into each episode"""
+    generic_activities: bool = False
+    """also target categories without an activity template ("find the stool")"""
 
     def __post_init__(self) -> None:
         if self.count < 0:
@@ -260,7 +236,8 @@ def room_cells(meta: SceneMeta, navmap: NavMap) -> dict[str, tuple[np.ndarray, n
 
 
 class ApartmentEpisodeGenerator:
-    """Generates episodes for one scene; all randomness from ``config.seed``."""
+    """Generates episodes for one scene with rooms and objects (an apartment or an
+    imported scan: :mod:`tools.episodes.scene`); all randomness from ``config.seed``."""
 
     def __init__(
         self,
@@ -283,9 +260,16 @@ class ApartmentEpisodeGenerator:
         for room_id, (rows, cols) in self.rooms.items():
             owner[rows, cols] = room_id
         self.cand_room = owner[self.cand_cells[:, 0], self.cand_cells[:, 1]]
+        self.outcomes: dict[str, str] = {}
+
+    def activities(self, obj: SceneObject) -> tuple[str, ...]:
+        """The object's activity templates; () when it has none (not a target)."""
+        if obj.category in ACTIVITIES:
+            return ACTIVITIES[obj.category]
+        return GENERIC_ACTIVITIES if self.config.generic_activities else ()
 
     def targets(self) -> list[SceneObject]:
-        return [o for o in self.meta.objects if o.category in ACTIVITIES and o.room_id]
+        return [o for o in self.meta.objects if self.activities(o) and o.room_id]
 
     def goal_region(self, obj: SceneObject) -> np.ndarray:
         """(G, 2) candidate points within the success radius that see the object."""
@@ -295,6 +279,8 @@ class ApartmentEpisodeGenerator:
         return np.array([p for p in near if self.visible(obj, p)]).reshape(-1, 2)
 
     def generate(self) -> list[Episode]:
+        """Episodes; ``self.outcomes`` then maps each target id to "episode" (it got one)
+        or why it got none (a :data:`tools.episodes.scene.SKIP_REASONS` key)."""
         cfg = self.config
         rng = np.random.default_rng(cfg.seed)
         targets = self.targets()
@@ -304,6 +290,7 @@ class ApartmentEpisodeGenerator:
         # Visit targets in a seeded random order, each once per round, so a scene's
         # episodes spread over its objects instead of repeating one.
         order = [targets[i] for i in rng.permutation(len(targets))] if targets else []
+        self.outcomes = {o.id: "not_tried" for o in targets}
         while len(episodes) < cfg.count and order and attempts < cfg.count * 20:
             obj = order[attempts % len(order)]
             attempts += 1
@@ -311,15 +298,20 @@ class ApartmentEpisodeGenerator:
                 regions[obj.id] = self.goal_region(obj)
             region = regions[obj.id]
             if len(region) == 0:
+                self.outcomes[obj.id] = "not_visible"
                 continue
             episode = self._episode_for(obj, region, rng, index=len(episodes))
-            if episode is not None:
+            if isinstance(episode, Episode):
                 episodes.append(episode)
+                self.outcomes[obj.id] = "episode"
+            elif self.outcomes[obj.id] != "episode":
+                self.outcomes[obj.id] = episode
         return episodes
 
     def _episode_for(
         self, obj: SceneObject, region: np.ndarray, rng: np.random.Generator, index: int
-    ) -> Episode | None:
+    ) -> Episode | str:
+        """An episode for ``obj``, or why there is none (a SKIP_REASONS key)."""
         cfg = self.config
         nm = self.navmap
         target_room = self.meta.room(obj.room_id) if obj.room_id else None
@@ -335,7 +327,7 @@ class ApartmentEpisodeGenerator:
         if not ok.any():
             ok = np.isfinite(d) & (d >= 2.0) & outside
         if not ok.any():
-            return None
+            return "no_start"
         choice = np.flatnonzero(ok)[int(rng.integers(int(ok.sum())))]
         sx, sy = self.candidates[choice]
         start = Pose2D(float(sx), float(sy), float(rng.uniform(-math.pi, math.pi)))
@@ -343,14 +335,16 @@ class ApartmentEpisodeGenerator:
         region_cells = nm.world_to_cell(region).reshape(-1, 2)
         rd = start_field[region_cells[:, 0], region_cells[:, 1]]
         if not np.isfinite(rd).any():
-            return None
+            return "no_start"
         goal_point = region[int(np.argmin(rd))]
         referrer = RoomReferrer(self.meta, start, start_field, self.rooms)
         room_ref = referrer.refer(target_room, rng) if target_room else None
         obj_ref = refer_object(obj, self.meta, rng)
-        if room_ref is None or obj_ref is None:
-            return None
-        verbs = ACTIVITIES[obj.category]
+        if obj_ref is None:
+            return "ambiguous"
+        if room_ref is None:
+            return "room_unnamed"
+        verbs = self.activities(obj)
         activity = verbs[int(rng.integers(len(verbs)))].format(o=obj_ref)
         nav = NAV_VERBS[int(rng.integers(len(NAV_VERBS)))]
         if nav == "Walk into" and room_ref.startswith("the hallway"):

@@ -1,20 +1,25 @@
 """Apartment scenes with episodes, one at a time (`clipnav apartment`) or as a fixed
 benchmark set (`clipnav benchmark-build`): style A apartments are the "seen" split and
-style B the "unseen" split, so RCS between them measures the generalisation gap."""
+style B the "unseen" split, so RCS between them measures the generalisation gap. A
+benchmark can also be made of existing scenes (`clipnav benchmark-build --scenes`)."""
 
 from __future__ import annotations
 
 import json
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from sim.apartment import ApartmentConfig, generate_apartment
 from sim.errors import ClipNavError, ConfigError
-from sim.scene import SceneMeta, SceneObject, load_scene
-from tools.episodes.episode import Episode, save_episodes
+from sim.scene import SceneMeta
+from tools.episodes.apartment import EpisodeGenConfig
+from tools.episodes.episode import Episode
+from tools.episodes.scene import EpisodeReport
+from tools.episodes.scene import make_episodes as make_scene_episodes
 
 BENCHMARK_FORMAT = "clipnav-benchmark"
 SPLIT_OF_STYLE = {"A": "seen", "B": "unseen"}
@@ -39,29 +44,8 @@ def build_scene(
 
 def make_episodes(scene_dir: Path, count: int, seed: int, split: str) -> list[Episode]:
     """REVERIE-style episodes for a scene directory, written to ``episodes.json``."""
-    from sim.env import EnvConfig, NavEnv
-    from sim.visibility import geom_ids_by_label, object_visible
-    from tools.episodes.apartment import ApartmentEpisodeGenerator, EpisodeGenConfig
-
-    env = NavEnv(load_scene(scene_dir), EnvConfig())
-    try:
-        env.reset(seed=seed)  # forwards the model: rays need world-frame geom poses
-        scene = env.scene
-        geoms = geom_ids_by_label(scene.model)
-        h = scene.robot.camera_height
-
-        def visible(obj: SceneObject, xy: np.ndarray) -> bool:
-            cam = (float(xy[0]), float(xy[1]), h)
-            return object_visible(scene.model, env.data, obj, geoms.get(obj.id, []), cam)
-
-        gen = ApartmentEpisodeGenerator(
-            scene.meta, env.navmap, visible, EpisodeGenConfig(count=count, seed=seed, split=split)
-        )
-        eps = gen.generate()
-    finally:
-        env.close()
-    save_episodes(scene_dir / "episodes.json", scene.meta.name, eps)
-    return eps
+    config = EpisodeGenConfig(count=count, seed=seed, split=split)
+    return make_scene_episodes(Path(scene_dir), config)[0]
 
 
 @dataclass(frozen=True)
@@ -101,6 +85,32 @@ def build_benchmark(
     }
     (out / "benchmark.json").write_text(json.dumps(manifest, indent=1) + "\n")
     return out / "benchmark.json"
+
+
+def build_benchmark_from_scenes(
+    scenes: Sequence[Path], out: Path, config: EpisodeGenConfig, progress: bool = True
+) -> tuple[Path, list[EpisodeReport]]:
+    """A benchmark of existing scene directories (imported scans, apartments): each gets
+    ``config.count`` episodes of split ``config.split`` written to its ``episodes.json``
+    (made anew, so the set follows ``config``); ``benchmark.json`` in ``out`` names them by
+    path relative to ``out``. Returns the manifest path and each scene's report."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    entries, reports = [], []
+    for scene in tqdm(list(scenes), desc="benchmark", unit="scene", disable=not progress):
+        _, report = make_scene_episodes(Path(scene), config)
+        reports.append(report)
+        rel = os.path.relpath(Path(scene).resolve(), out.resolve())
+        entries.append({"dir": rel, "scene": report.scene, "split": config.split})
+    manifest = {
+        "format": BENCHMARK_FORMAT,
+        "version": 1,
+        "episodes_per_scene": config.count,
+        "episode_seed": config.seed,
+        "scenes": entries,
+    }
+    (out / "benchmark.json").write_text(json.dumps(manifest, indent=1) + "\n")
+    return out / "benchmark.json", reports
 
 
 def load_benchmark(path: Path) -> list[Path]:
