@@ -149,3 +149,11 @@ def test_benchmark_build_from_scenes(
     assert [p.resolve() for p in load_benchmark(out)] == [mp3d.resolve(), hm3d.resolve()]
     manifest = json.loads((out / "benchmark.json").read_text())
     assert {e["split"] for e in manifest["scenes"]} == {"val_unseen"}
+
+
+def test_benchmark_build_options_for_scenes_need_scenes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["benchmark-build", "--out", str(tmp_path / "b"), "--split", "val"]) == 2
+    assert "--split, --seed and --generic-activities apply to --scenes" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()

@@ -43,7 +43,7 @@ LANDMARK_RADIUS = 2.0
 class EpisodeGenConfig:
     """count: episodes per scene. min/max_path: preferred geodesic start-goal range, metres.
     generic_activities: objects whose category has no ACTIVITIES entry are targets too,
-    with GENERIC_ACTIVITIES ("find the stool"); off, they are skipped (as in apartments)."""
+    with GENERIC_ACTIVITIES ("find the vase"); off, they are skipped (as in apartments)."""
 
     count: int = 10
     """episodes to make"""
@@ -55,7 +55,7 @@ class EpisodeGenConfig:
     split: str = "seen"
     """split name written into each episode"""
     generic_activities: bool = False
-    """also target categories without an activity template ("find the stool")"""
+    """also target categories without an activity template ("find the vase")"""
 
     def __post_init__(self) -> None:
         if self.count < 0:
