@@ -273,7 +273,7 @@ def _meta(config: ImportConfig, prep: _Prepared, n_boxes: int) -> SceneMeta:
         rooms=prep.rooms,
         objects=prep.objects,
         doors=prep.doors,
-        geometry_only=not (prep.rooms or prep.objects),
+        geometry_only=config.house is None and prep.semantic is None,
         extra={
             "importer": {
                 "mesh": config.mesh.name,
@@ -342,7 +342,7 @@ def _import(config: ImportConfig, progress: bool, stages: _Stages) -> ImportSumm
         rooms=len(prep.rooms),
         objects=len(prep.objects),
         structural_objects=prep.structural,
-        geometry_only=not (prep.rooms or prep.objects),
+        geometry_only=config.house is None and prep.semantic is None,
         collision_boxes=len(boxes),
         navigable_area_m2=navmap.area_m2,
         notes=tuple(prep.notes),
