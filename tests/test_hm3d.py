@@ -242,3 +242,22 @@ def test_room_outlines_follow_the_floor_not_a_ceiling_spanning_regions(tmp_path:
     rooms = {r["id"]: r for r in json.loads((tmp_path / "s" / "scene.json").read_text())["rooms"]}
     assert sorted(map(tuple, rooms["room_0"]["polygon"])) == [(0, 0), (0, 5), (3.5, 0), (3.5, 5)]
     assert rooms["room_0"]["floor_height"] == 0.0
+
+
+def test_a_gltf_with_external_buffer_and_ktx2_file_imports_like_the_glb(
+    hm3d: tuple[Path, ImportSummary], tmp_path: Path
+) -> None:
+    basis = hx.write_hm3d(tmp_path / "src")
+    header, buffers = read_gltf(basis)
+    (tmp_path / "src" / "scan.bin").write_bytes(buffers[0])
+    header["buffers"][0]["uri"] = "scan.bin"
+    image = header["images"][0]
+    view = header["bufferViews"][image.pop("bufferView")]
+    start = view.get("byteOffset", 0)
+    (tmp_path / "src" / "floor.ktx2").write_bytes(buffers[0][start : start + view["byteLength"]])
+    image["uri"] = "floor.ktx2"
+    gltf = tmp_path / "src" / f"{hx.STEM}.gltf"
+    gltf.write_text(json.dumps(header))
+    summary = import_scene(ImportConfig(mesh=gltf, out=tmp_path / "s"), progress=False)
+    assert summary.textures == 2 and (summary.rooms, summary.objects) == (2, 2)
+    assert summary.navigable_area_m2 == pytest.approx(hm3d[1].navigable_area_m2)

@@ -258,20 +258,24 @@ def decode_glb(path: Path) -> tuple[bytes, Decoded]:
         if "extensions" in tex and not tex["extensions"]:
             del tex["extensions"]
     for i, image in enumerate(header.get("images", [])):
-        is_ktx2 = image.get("mimeType") == "image/ktx2" or str(image.get("uri", "")).endswith(
-            ".ktx2"
-        )
-        if not is_ktx2:
-            continue
+        uri = str(image.get("uri", ""))
+        is_ktx2 = image.get("mimeType") == "image/ktx2" or uri.endswith(".ktx2")
         if "bufferView" in image:
             data = plain[int(image["bufferView"])]
-        else:
-            data = (path.parent / image["uri"]).read_bytes()
+        elif uri.startswith("data:"):
+            data = base64.b64decode(uri.split(",", 1)[1])
+        else:  # a file next to a .gltf: embedded, as the output is one GLB
+            try:
+                data = (path.parent / uri).read_bytes()
+            except OSError as exc:
+                raise ScanImportError(f"{path.name} image {i}: cannot read {uri!r}: {exc}") from exc
         image.pop("uri", None)
-        image.update(
-            bufferView=views.add(_ktx2_to_png(data, f"{path.name} image {i}")), mimeType="image/png"
-        )
-        n_ktx2 += 1
+        if is_ktx2:
+            data, n_ktx2 = _ktx2_to_png(data, f"{path.name} image {i}"), n_ktx2 + 1
+            image["mimeType"] = "image/png"
+        elif "mimeType" not in image:
+            image["mimeType"] = "image/png" if uri.lower().endswith(".png") else "image/jpeg"
+        image["bufferView"] = views.add(data)
     for buf in header.get("buffers", []):
         buf.pop("extensions", None)
     meta, binary = views.pack()
