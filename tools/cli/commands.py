@@ -15,9 +15,10 @@ import warnings
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from navigator.policies import ClipNav
+from navigator.policies import ClipNav, ClipNavConfig
 from navigator.spec import NavigatorFactory, NavigatorSpec
 from sim.env import EnvConfig, NavEnv
+from sim.errors import ConfigError
 from sim.geometry import Pose2D
 from sim.importer import ImportConfig, ScanImportWarning, import_scene
 from sim.robot import RobotConfig
@@ -25,9 +26,17 @@ from sim.scene import load_scene
 from tools.cli.console import print_result
 from tools.cli.demo import DEFAULT_SCENE, run_demo
 from tools.cli.options import Options
-from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build_scene
+from tools.episodes.apartment import EpisodeGenConfig
+from tools.episodes.benchmark_set import (
+    BenchmarkConfig,
+    build_benchmark,
+    build_benchmark_from_scenes,
+    build_scene,
+)
+from tools.episodes.breakdown_report import build_report, format_report, read_instructions
 from tools.episodes.datasets import import_episodes
 from tools.episodes.episode import load_episodes, select_episodes
+from tools.episodes.scene import make_episodes
 from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
 from tools.evaluation.preflight import (
     UNNAVIGABLE,
@@ -62,8 +71,10 @@ NAVIGATOR = Options(
         "clipnav.sgs_threshold",
         "clipnav.backtrack_nodes",
         "clipnav.max_backtracks",
+        "clipnav.follow_hints",
         "random_steps",
     ),
+    flags={"clipnav.follow_hints": "--no-follow-hints"},
 )
 """`run`, `eval` and `demo`: the navigator group."""
 PARALLEL = Options(
@@ -80,6 +91,8 @@ IMPORT = Options(
         "out",
         "up",
         "house",
+        "semantic",
+        "semantic_txt",
         "max_faces",
         "scale",
         "level",
@@ -90,6 +103,8 @@ IMPORT = Options(
     ),
     flags={"mesh": "mesh", "max_texture_size": "--max-texture", "check_up": "--no-up-check"},
 )
+EPISODE_GEN = Options(EpisodeGenConfig, ("count", "seed", "split", "generic_activities"))
+"""`episodes make`: the generator's choices."""
 
 
 def _version() -> str:
@@ -202,6 +217,26 @@ def cmd_summarize(a: argparse.Namespace) -> int:
 
 
 def cmd_benchmark_build(a: argparse.Namespace) -> int:
+    if a.scenes:
+        gen = EpisodeGenConfig(
+            count=a.episodes,
+            seed=0 if a.seed is None else a.seed,
+            split=a.split or "seen",
+            generic_activities=a.generic_activities,
+        )
+        path, reports = build_benchmark_from_scenes(
+            [Path(d) for d in a.scenes], Path(a.out), gen, progress=not a.no_progress
+        )
+        for report in reports:
+            print(report.text())
+        total = sum(r.episodes for r in reports)
+        print(f"wrote {path}: {len(reports)} scenes ({gen.split}), {total} episodes")
+        return 0
+    if a.split is not None or a.seed is not None or a.generic_activities:
+        raise ConfigError(
+            "--split, --seed and --generic-activities apply to --scenes; generated apartments "
+            "are split by style (A seen, B unseen) and seeded by scene"
+        )
     cfg = BenchmarkConfig(
         seen_seeds=tuple(range(a.seen)),
         unseen_seeds=tuple(range(100, 100 + a.unseen)),
@@ -231,6 +266,18 @@ def cmd_import(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_episodes_make(a: argparse.Namespace) -> int:
+    out = Path(a.out) if a.out else Path(a.scene) / "episodes.json"
+    episodes, report = make_episodes(Path(a.scene), EPISODE_GEN.build(a), out)
+    print(f"wrote {out}: {len(episodes)} episodes")
+    print(report.text())
+    for e in episodes[:3]:
+        print(f"  {e.id}: {e.instruction[:72]}  ({e.shortest_path_length:.1f} m)")
+    given = "" if a.out is None else f" --episodes-file {out}"
+    print(f"run them with: clipnav eval --scene {a.scene}{given} --out RESULTS")
+    return 0
+
+
 def cmd_episodes_import(a: argparse.Namespace) -> int:
     episodes = import_episodes(
         scan=a.scan,
@@ -251,6 +298,19 @@ def cmd_episodes_import(a: argparse.Namespace) -> int:
     for e in episodes[:3]:
         print(f"  {e.id}: {e.instruction[:72]}  ({e.shortest_path_length:.1f} m)")
     print(f"run them with: clipnav eval --scene DIR --episodes-file {a.out} --out RESULTS")
+    return 0
+
+
+BREAKDOWN = Options(ClipNavConfig, ("breakdown", "max_words"), flags={"breakdown": "--method"})
+"""`breakdown-report`: the keyphrase method and word limit, as CLIP-Nav uses them."""
+
+
+def cmd_breakdown_report(a: argparse.Namespace) -> int:
+    cfg = BREAKDOWN.build(a)
+    path = Path(a.reverie or a.r2rce)
+    texts = read_instructions(path, "reverie" if a.reverie else "r2rce")
+    report = build_report(texts, path.name, method=cfg.breakdown, max_words=cfg.max_words)
+    print(format_report(report, worst=a.worst))
     return 0
 
 
@@ -319,8 +379,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("results", nargs="+")
     s.set_defaults(func=cmd_summarize)
 
-    s = sub.add_parser("benchmark-build", help="build the fixed seen/unseen benchmark set")
+    s = sub.add_parser(
+        "benchmark-build",
+        help="build the fixed seen/unseen apartment benchmark, or one from existing scenes",
+    )
     s.add_argument("--out", required=True)
+    s.add_argument(
+        "--scenes",
+        nargs="+",
+        default=None,
+        metavar="DIR",
+        help="existing scene directories (imported scans, apartments) instead of apartments",
+    )
+    s.add_argument("--split", default=None, help="with --scenes: split name (default seen)")
+    s.add_argument("--seed", type=int, default=None, help="with --scenes: episode seed (0)")
+    s.add_argument(
+        "--generic-activities",
+        action="store_true",
+        help="with --scenes: also target categories without an activity template",
+    )
     s.add_argument("--seen", type=int, default=10, help="style A scenes")
     s.add_argument("--unseen", type=int, default=10, help="style B scenes")
     s.add_argument("--episodes", type=int, default=10, help="episodes per scene")
@@ -348,8 +425,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_import)
 
-    s = sub.add_parser("episodes", help="episode files: import REVERIE / R2R-CE for a scan")
+    s = sub.add_parser(
+        "episodes", help="episode files: make them for any scene, or import REVERIE / R2R-CE"
+    )
     esub = s.add_subparsers(dest="episodes_command", required=True)
+    e = esub.add_parser(
+        "make", help="REVERIE-style, true-by-construction episodes for a scene with rooms, objects"
+    )
+    e.add_argument("--scene", required=True, help="scene directory")
+    EPISODE_GEN.add(e)
+    e.add_argument("--out", default=None, help="episodes file (default: SCENE/episodes.json)")
+    e.set_defaults(func=cmd_episodes_make)
     e = esub.add_parser("import", help="REVERIE or R2R-CE -> clipnav episodes (no mesh needed)")
     src = e.add_mutually_exclusive_group(required=True)
     src.add_argument("--reverie", help="REVERIE_<split>.json")
@@ -361,4 +447,15 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--split", default=None, help="split name (default: from the file name)")
     e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
     e.set_defaults(func=cmd_episodes_import)
+
+    s = sub.add_parser(
+        "breakdown-report",
+        help="how well the instruction breakdown keeps the landmarks of a REVERIE / R2R-CE file",
+    )
+    src = s.add_mutually_exclusive_group(required=True)
+    src.add_argument("--reverie", help="REVERIE_<split>.json")
+    src.add_argument("--r2rce", help="R2R-CE <split>.json or .json.gz")
+    BREAKDOWN.add(s)
+    s.add_argument("--worst", type=int, default=5, help="how many worst examples to show")
+    s.set_defaults(func=cmd_breakdown_report)
     return p
