@@ -17,6 +17,15 @@ choices. (Backtracking while nothing has been grounded yet would only undo explo
 
 Scores come from a :class:`~navigator.scorers.base.GroundingScorer`, normalised to [0, 1]
 the same way for every scorer, so thresholds mean the same for CLIP and the oracle.
+
+Continuous-space options (all off by default, which is the paper's method):
+
+- ``approach``: when the activity is grounded, drive toward its points (from depth, see
+  :mod:`navigator.approach`) until within ``approach_distance`` of them, then STOP.
+- ``memory``: exploration memory. The cameras' footprints mark the navmap explored
+  (:mod:`navigator.coverage`); among the views whose KGS is within ``tie_margin`` of the
+  best, and among each view's candidate waypoints, the one with the most unexplored
+  navigable space within ``gain_radius`` wins (not only "not near a visited node").
 """
 
 from __future__ import annotations
@@ -26,9 +35,13 @@ from typing import Any
 
 import numpy as np
 
+from navigator.approach import ApproachConfig, approach_goal, grounded_points
 from navigator.base import Action, Decision, NavContext
+from navigator.coverage import ExploredMap, footprints
 from navigator.instructions import BREAKDOWN_METHODS, break_down
 from navigator.llm import LLMConfig
+from navigator.planning import Planner
+from navigator.projection import CameraModel
 from navigator.scorers.base import GroundingScorer
 from navigator.waypoints import WaypointChooser, WaypointConfig
 from sim.env import STOP, Observation, Waypoint
@@ -93,6 +106,8 @@ class ClipNavConfig:
     max_words: keyphrase length limit (long phrases hurt CLIP).
     sequence: enable Seq CLIP-Nav backtracking with sgs_window (n), sgs_threshold,
     backtrack_nodes (k) and max_backtracks.
+    approach / memory: the continuous-space options of the module docstring, with
+    approach_distance (metres), tie_margin (score) and gain_radius (metres).
     """
 
     kgs_threshold: float = 0.6
@@ -106,7 +121,13 @@ class ClipNavConfig:
     sgs_threshold: float = 0.25
     backtrack_nodes: int = 2
     max_backtracks: int = 3
+    approach: bool = False
+    approach_distance: float = 1.0
+    memory: bool = False
+    tie_margin: float = 0.05
+    gain_radius: float = 1.5
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
+    camera: CameraModel = field(default_factory=CameraModel)
 
     def __post_init__(self) -> None:
         for name in ("kgs_threshold", "ac_threshold", "sgs_threshold"):
@@ -119,6 +140,11 @@ class ClipNavConfig:
             raise ConfigError("max_steps and max_words must be >= 1")
         if self.sgs_window < 1 or self.backtrack_nodes < 1 or self.max_backtracks < 0:
             raise ConfigError("need sgs_window >= 1, backtrack_nodes >= 1, max_backtracks >= 0")
+        if self.approach_distance <= 0 or self.gain_radius <= 0 or self.tie_margin < 0:
+            raise ConfigError(
+                "need approach_distance > 0, gain_radius > 0 (metres) and tie_margin >= 0, "
+                f"got {self.approach_distance}, {self.gain_radius}, {self.tie_margin}"
+            )
 
 
 class ClipNav:
@@ -135,11 +161,16 @@ class ClipNav:
         self.llm = llm
         self.name = "seq-clip-nav" if config.sequence else "clip-nav"
         self._chooser: WaypointChooser | None = None
+        self._planner: Planner | None = None
         self._navmap_id: int | None = None
 
     @property
     def needs_segmentation(self) -> bool:
         return self.scorer.needs_segmentation
+
+    @property
+    def needs_depth(self) -> bool:
+        return self.config.approach or self.config.memory
 
     def config_dict(self) -> dict[str, Any]:
         return {"navigator": self.name, "scorer": self.scorer.name, **asdict(self.config)}
@@ -147,7 +178,11 @@ class ClipNav:
     def reset(self, instruction: str, context: NavContext) -> None:
         if self._chooser is None or self._navmap_id != id(context.navmap):
             self._chooser = WaypointChooser(context.navmap, self.config.waypoints)
+            self._planner = Planner(context.navmap) if self.config.approach else None
             self._navmap_id = id(context.navmap)
+        self.navmap = context.navmap
+        self.explored = ExploredMap(context.navmap) if self.config.memory else None
+        self.target: np.ndarray | None = None  # approach: (N, 2) points of the activity
         begin_episode = getattr(self.scorer, "begin_episode", None)
         if callable(begin_episode):  # scorers with per-episode caches (CLIP's images)
             begin_episode()
@@ -198,9 +233,22 @@ class ClipNav:
             ac_scores=[float(v) for v in ac],
             ac_score=float(ac.max()),
         )
+        if self.explored is not None:
+            self.explored.update(
+                footprints(obs.views.depth, pose, cfg.camera, self.navmap, stride=4)
+            )
         if (in_activity or not cfg.stop_after_last_keyphrase) and ac.max() >= cfg.ac_threshold:
-            data["chosen_view"] = CAMERA_NAMES[int(np.argmax(ac))]
-            return STOP, _decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
+            view = int(np.argmax(ac))
+            data["chosen_view"] = CAMERA_NAMES[view]
+            if not cfg.approach:
+                return STOP, _decision(
+                    step, "stop", pose, stop_reason="activity_grounded", data=data
+                )
+            self.target = grounded_points(
+                obs, view, self.activity, self.scorer, cfg.camera, stride=2
+            )
+        if self.target is not None:
+            return self._approach(step, pose, data)
         self.visited.append(here)
         chosen, wp = self._choose(pose, kgs)
         if wp is None:
@@ -221,18 +269,57 @@ class ClipNav:
             data["advanced_to"] = self.k
         return Waypoint(*wp), _decision(step, "waypoint", pose, waypoint=wp, data=data)
 
+    def _approach(self, step: int, pose: Any, data: dict[str, Any]) -> tuple[Action, Decision]:
+        """Drive toward the activity's points; STOP within reach or when no closer."""
+        assert self._planner is not None and self.target is not None
+        self._planner.plan_from(pose.xy)
+        config = ApproachConfig(distance=self.config.approach_distance)
+        goal = approach_goal(self.navmap, self._planner.distance, self.target, pose.xy, config)
+        wp = None if goal is None else self._planner.waypoint_to(goal, 2.5)
+        if wp is None:
+            return STOP, _decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
+        return Waypoint(*wp), _decision(step, "approach", pose, waypoint=wp, data=data)
+
     def _choose(self, pose: Any, kgs: np.ndarray) -> tuple[int, tuple[float, float] | None]:
         """Best-scoring view that has a waypoint, avoiding visited and excluded nodes; when
         no view has one, allow visited nodes, then anything (never a dead stop while the
-        map has a way out)."""
+        map has a way out). With memory, the most unexplored space among near-ties."""
         assert self._chooser is not None
         order = [int(v) for v in np.argsort(-kgs, kind="stable")]
+        if self.explored is not None:
+            found = self._choose_by_gain(pose, kgs, order)
+            if found[1] is not None:
+                return found
         for avoid in (self.visited + self.excluded, self.excluded, []):
             for view in order:
                 wp = self._chooser.best(pose, view, avoid=avoid)
                 if wp is not None:
                     return view, wp
         return -1, None
+
+    def _choose_by_gain(
+        self, pose: Any, kgs: np.ndarray, order: list[int]
+    ) -> tuple[int, tuple[float, float] | None]:
+        """Among views within tie_margin of the best KGS, the candidate waypoint (not near
+        a visited or excluded node) with the most unexplored navigable space around it."""
+        assert self._chooser is not None and self.explored is not None
+        gain = self.explored.unexplored_gain(self.config.gain_radius)
+        best: tuple[float, int, tuple[float, float]] | None = None
+        top = float(kgs.max())
+        for view in order:
+            if float(kgs[view]) < top - self.config.tie_margin:
+                break
+            cand = self._chooser.candidates(pose, view, avoid=self.visited + self.excluded)
+            if len(cand) == 0:
+                continue
+            rc = self.navmap.world_to_cell(cand)
+            g = gain[rc[:, 0], rc[:, 1]]
+            i = int(np.argmax(g))  # first of the ties: the rule's ranking
+            if best is None or g[i] > best[0]:
+                best = (float(g[i]), view, (float(cand[i][0]), float(cand[i][1])))
+        if best is None:
+            return -1, None
+        return best[1], best[2]
 
     def _sequence_check(self, data: dict[str, Any]) -> tuple[float, float] | None:
         """Seq CLIP-Nav: SGS over the last n nodes of the current keyphrase. Backtrack k

@@ -54,6 +54,17 @@ class GroundingScorer(Protocol):
         ...
 
 
+@runtime_checkable
+class PixelGrounder(Protocol):
+    """A scorer that can also say *which* pixels ground a phrase (the semantic oracle).
+    Approach-before-stop drives toward those pixels; for other scorers it uses the centre
+    of the best view."""
+
+    def pixel_mask(self, views: Views, phrase: str) -> np.ndarray:
+        """(n_views, H, W) bool: the pixels that show what ``phrase`` describes."""
+        ...
+
+
 def check_phrases(phrases: Sequence[str]) -> tuple[str, ...]:
     """The phrases as a tuple; raise :class:`ScorerError` on none or on a blank one."""
     if isinstance(phrases, str):

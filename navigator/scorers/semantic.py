@@ -189,6 +189,17 @@ class SemanticScorer:
     def shares(self, views: Views, phrases: Sequence[str]) -> np.ndarray:
         """(n_views, n_phrases) fraction of each view's pixels on geoms the phrase matches."""
         phrases = check_phrases(phrases)
+        seg = self._segmentation(views)
+        n_views, h, w = seg.shape
+        # [n_views, n_geoms + 1] pixel counts per geom, background in column 0
+        counts = np.stack(
+            [np.bincount(v.ravel() + 1, minlength=self.n_geoms + 1) for v in seg]
+        ).astype(np.float64)
+        lut = np.stack([self.matches(p) for p in phrases], axis=1).astype(np.float64)
+        return counts @ lut / float(h * w)  # [n_views, n_phrases]
+
+    def _segmentation(self, views: Views) -> np.ndarray:
+        """``views.segmentation`` checked to be (n_views, H, W) int ids of this scene."""
         seg = views.segmentation
         if seg is None:
             raise ScorerError(
@@ -208,13 +219,11 @@ class SemanticScorer:
                 f"segmentation holds geom ids in [{seg.min()}, {seg.max()}] but the scene has "
                 f"{self.n_geoms} geoms (-1 is background); is it from another scene?"
             )
-        n_views, h, w = seg.shape
-        # [n_views, n_geoms + 1] pixel counts per geom, background in column 0
-        counts = np.stack(
-            [np.bincount(v.ravel() + 1, minlength=self.n_geoms + 1) for v in seg]
-        ).astype(np.float64)
-        lut = np.stack([self.matches(p) for p in phrases], axis=1).astype(np.float64)
-        return counts @ lut / float(h * w)  # [n_views, n_phrases]
+        return seg
+
+    def pixel_mask(self, views: Views, phrase: str) -> np.ndarray:
+        """(n_views, H, W) bool: pixels on geoms that ``phrase`` matches."""
+        return self.matches(phrase)[self._segmentation(views) + 1]
 
     def score(self, views: Views, phrases: Sequence[str]) -> np.ndarray:
         """(n_views, n_phrases) float64 in [0, 1): ``share / (share + reference_share)``."""

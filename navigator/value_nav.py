@@ -1,0 +1,324 @@
+"""Value-map navigator: VLFM-style frontier exploration guided by grounding scores.
+
+Per decision: score every phrase of the instruction (keyphrases and activity) on the
+four views with any :class:`~navigator.scorers.base.GroundingScorer`; project the scores
+onto the navmap cells each view shows (:mod:`navigator.value_map`) and mark those cells
+explored (:mod:`navigator.coverage`). Keyphrases advance and the activity stops the
+episode with CLIP-Nav's thresholds (:mod:`navigator.policies`), the stop preceded by an
+approach toward the grounded points (:mod:`navigator.approach`). Otherwise the robot
+heads for the frontier (:mod:`navigator.frontiers`) of highest utility
+
+    u(f) = V(f) + context_weight * max_{earlier keyphrases} V'(f)
+           + gain_weight * A(f) - distance_weight * d(f)
+
+with ``V(f)`` the current phrase's best value within ``value_radius`` of the frontier
+cell, ``A(f)`` its opening (unexplored navigable square metres behind it, capped) and ``d(f)`` its
+geodesic distance (metres), one straight line-of-sight segment of at most ``step``
+metres per decision (:mod:`navigator.planning`). Earlier keyphrases (usually the room)
+keep pulling toward where they were seen while the object is searched. With no frontier
+left the robot goes to the best-valued cell it has not stood near.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from navigator.approach import ApproachConfig, approach_goal, grounded_points
+from navigator.base import Action, Decision, NavContext
+from navigator.coverage import ExploredMap, footprints
+from navigator.frontiers import Frontier, frontier_clusters
+from navigator.instructions import BREAKDOWN_METHODS, break_down
+from navigator.llm import LLMConfig
+from navigator.planning import Planner
+from navigator.projection import CameraModel
+from navigator.scorers.base import GroundingScorer
+from navigator.value_map import ValueMap
+from sim.env import STOP, Observation, Waypoint
+from sim.errors import ConfigError
+from sim.geometry import Pose2D
+from sim.navmap import NavMap
+from sim.robot import CAMERA_NAMES
+
+
+@dataclass(frozen=True)
+class ValueMapConfig:
+    """kgs_threshold / ac_threshold: normalised scores in [0, 1], as in CLIP-Nav.
+    detect_threshold: an activity score from which the robot approaches to look closer;
+    on arrival it stops if the score has reached ac_threshold, else explores on.
+    context_gate: a target counts only where the last keyphrase's value (usually the
+    room) within 0.5 m of its points reaches this (0: no gate; tells instances apart).
+    max_steps: decisions before a forced STOP. step: longest waypoint, metres.
+    distance_weight: utility lost per metre of geodesic distance to a frontier.
+    gain_weight: utility per square metre of a frontier's opening (the unexplored
+    navigable space behind it), counted up to max_gain square metres.
+    context_weight: weight of earlier keyphrases' values while a later one guides.
+    value_radius: a frontier's value is the best within this many metres, metres.
+    min_frontier: smallest frontier cluster, cells. visited_radius: the no-frontier
+    fallback skips cells this close to where the robot stood, metres.
+    stride: pixel stride of the footprint rays."""
+
+    kgs_threshold: float = 0.6
+    ac_threshold: float = 0.6
+    detect_threshold: float = 0.6
+    context_gate: float = 0.3
+    max_steps: int = 30
+    breakdown: str = "steps"
+    max_words: int = 6
+    stop_after_last_keyphrase: bool = True
+    step: float = 2.5
+    distance_weight: float = 0.02
+    gain_weight: float = 0.005
+    max_gain: float = 40.0
+    context_weight: float = 0.5
+    value_radius: float = 0.3
+    min_frontier: int = 8
+    visited_radius: float = 1.0
+    stride: int = 4
+    camera: CameraModel = field(default_factory=CameraModel)
+    approach: ApproachConfig = field(default_factory=ApproachConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("kgs_threshold", "ac_threshold", "detect_threshold", "context_gate"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise ConfigError(f"{name} must be in [0, 1] (scores are normalised), got {v}")
+        if self.detect_threshold > self.ac_threshold:
+            raise ConfigError(
+                f"detect_threshold {self.detect_threshold} must not exceed ac_threshold "
+                f"{self.ac_threshold}"
+            )
+        if self.breakdown not in BREAKDOWN_METHODS:
+            raise ConfigError(
+                f"breakdown must be one of {BREAKDOWN_METHODS}, got {self.breakdown!r}"
+            )
+        if self.max_steps < 1 or self.max_words < 1 or self.min_frontier < 1 or self.stride < 1:
+            raise ConfigError("max_steps, max_words, min_frontier and stride must be >= 1")
+        for name in ("step", "value_radius", "max_gain"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be > 0 m, got {getattr(self, name)}")
+        for name in ("distance_weight", "gain_weight", "context_weight", "visited_radius"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
+
+
+class ValueMapNavigator:
+    """See the module docstring; needs depth (and what its scorer needs)."""
+
+    name = "value-map"
+    needs_depth = True
+
+    def __init__(
+        self,
+        scorer: GroundingScorer,
+        config: ValueMapConfig = ValueMapConfig(),
+        llm: LLMConfig | None = None,
+    ) -> None:
+        self.scorer = scorer
+        self.config = config
+        self.llm = llm
+        self._planner: Planner | None = None
+        self._navmap_id: int | None = None
+
+    @property
+    def needs_segmentation(self) -> bool:
+        return self.scorer.needs_segmentation
+
+    def config_dict(self) -> dict[str, Any]:
+        return {"navigator": self.name, "scorer": self.scorer.name, **asdict(self.config)}
+
+    def reset(self, instruction: str, context: NavContext) -> None:
+        navmap = context.navmap
+        if self._planner is None or self._navmap_id != id(navmap):
+            self._planner = Planner(navmap)
+            self._navmap_id = id(navmap)
+        begin_episode = getattr(self.scorer, "begin_episode", None)
+        if callable(begin_episode):
+            begin_episode()
+        bd = break_down(
+            instruction,
+            method=self.config.breakdown,  # type: ignore[arg-type]  # validated in the config
+            max_words=self.config.max_words,
+            llm=self.llm,
+        )
+        self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
+        self.activity: str = bd.ac or self.keyphrases[-1]
+        self.phrases = list(dict.fromkeys([*self.keyphrases, self.activity]))
+        self.navmap: NavMap = navmap
+        self.explored = ExploredMap(navmap)
+        self.values = ValueMap(navmap.shape, self.phrases)
+        self.k = 0
+        self.step = 0
+        self.visited: list[tuple[float, float]] = []
+        self.target: np.ndarray | None = None  # (N, 2) points being approached
+        self.rejected: list[np.ndarray] = []  # centres of looked-at, not confirmed targets
+        self.frontiers: list[tuple[Frontier, float]] = []  # with utility, for traces
+
+    @property
+    def phrase(self) -> str:
+        return self.keyphrases[self.k] if self.k < len(self.keyphrases) else self.activity
+
+    def guide(self) -> np.ndarray:
+        """(H, W) the value that guides exploration now (see the module docstring)."""
+        value = self.values.of(self.phrase).copy()
+        earlier = self.keyphrases[: self.k]
+        if earlier and self.config.context_weight > 0:
+            context = np.max([self.values.of(p) for p in earlier], axis=0)
+            value += self.config.context_weight * context
+        return value
+
+    def act(self, obs: Observation) -> tuple[Action, Decision]:
+        if self._planner is None:
+            raise RuntimeError("call reset() before act()")
+        cfg = self.config
+        pose = obs.pose
+        step = self.step
+        self.step += 1
+        data: dict[str, Any] = {"keyphrase_index": self.k, "keyphrase": self.phrase}
+        if step >= cfg.max_steps:
+            return STOP, _decision(step, "stop", pose, stop_reason="budget", data=data)
+        scores = self.scorer.score(obs.views, self.phrases)  # [4 views, n_phrases]
+        prints = footprints(obs.views.depth, pose, cfg.camera, self.navmap, cfg.stride)
+        self.explored.update(prints)
+        self.values.update(prints, scores)
+        self._planner.plan_from(pose.xy)
+        self.visited.append((pose.x, pose.y))
+        kgs = scores[:, self.values.index(self.phrase)]
+        ac = scores[:, self.values.index(self.activity)]
+        in_activity = self.k >= len(self.keyphrases)
+        data.update(
+            kgs=[float(v) for v in kgs], ac_scores=[float(v) for v in ac], ac_score=float(ac.max())
+        )
+        may_stop = in_activity or not cfg.stop_after_last_keyphrase
+        if may_stop and ac.max() >= cfg.detect_threshold:
+            view = int(np.argmax(ac))
+            points = grounded_points(
+                obs, view, self.activity, self.scorer, cfg.camera, cfg.approach.stride
+            )
+            if len(points) and not self._was_rejected(points) and self._in_context(points, data):
+                data["chosen_view"] = CAMERA_NAMES[view]
+                self.target = points
+        if self.target is not None:
+            confirmed = bool(ac.max() >= cfg.ac_threshold)
+            action = self._approach(pose, data, confirmed)
+            if action is not None:
+                return action
+        if not in_activity and kgs.max() >= cfg.kgs_threshold:
+            self.k += 1
+            data["advanced_to"] = self.k
+        wp = self._explore(pose, data)
+        if wp is None:
+            return STOP, _decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
+        return Waypoint(*wp), _decision(step, "waypoint", pose, waypoint=wp, data=data)
+
+    def _in_context(self, points: np.ndarray, data: dict[str, Any]) -> bool:
+        """Whether the last keyphrase was grounded near ``points`` (see context_gate)."""
+        if self.config.context_gate <= 0 or self.keyphrases[-1] == self.activity:
+            return True
+        r = max(1, int(round(0.5 / self.navmap.resolution)))
+        near = ndimage.maximum_filter(self.values.of(self.keyphrases[-1]), size=2 * r + 1)
+        rc = self.navmap.world_to_cell(points)
+        h, w = self.navmap.shape
+        ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+        context = float(near[rc[ok, 0], rc[ok, 1]].max(initial=0.0))
+        data["target_context"] = context
+        return context >= self.config.context_gate
+
+    def _was_rejected(self, points: np.ndarray) -> bool:
+        centre = points.mean(axis=0)
+        return any(np.linalg.norm(centre - r) < 1.0 for r in self.rejected)
+
+    def _approach(
+        self, pose: Pose2D, data: dict[str, Any], confirmed: bool
+    ) -> tuple[Action, Decision] | None:
+        """The next approach action; None when the target, looked at from close by, is
+        not confirmed (it is rejected and exploration goes on)."""
+        assert self._planner is not None and self.target is not None
+        goal = approach_goal(
+            self.navmap, self._planner.distance, self.target, pose.xy, self.config.approach
+        )
+        wp = None if goal is None else self._planner.waypoint_to(goal, self.config.step)
+        if goal is None or wp is None:
+            if not confirmed:
+                self.rejected.append(self.target.mean(axis=0))
+                self.target = None
+                data["rejected_target"] = True
+                return None
+            return STOP, _decision(
+                self.step - 1, "stop", pose, stop_reason="activity_grounded", data=data
+            )
+        data["approach_goal"] = [float(v) for v in self.navmap.cell_to_world(goal)]
+        return Waypoint(*wp), _decision(self.step - 1, "approach", pose, waypoint=wp, data=data)
+
+    def _explore(self, pose: Pose2D, data: dict[str, Any]) -> tuple[float, float] | None:
+        """Waypoint toward the best frontier, else toward the best unvisited value."""
+        assert self._planner is not None
+        cfg = self.config
+        dist = self._planner.distance
+        guide = self.guide()
+        r = max(1, int(round(cfg.value_radius / self.navmap.resolution)))
+        local = ndimage.maximum_filter(guide, size=2 * r + 1)
+        clusters = frontier_clusters(self.explored.seen, self.navmap.navigable, cfg.min_frontier)
+        cell_area = self.navmap.resolution**2
+        ranked = sorted(
+            (
+                (
+                    float(local[f.cell])
+                    + cfg.gain_weight * min(cfg.max_gain, f.opening * cell_area)
+                    - cfg.distance_weight * float(dist[f.cell]),
+                    f,
+                )
+                for f in clusters
+                if np.isfinite(dist[f.cell])
+            ),
+            key=lambda t: (-t[0], t[1].cell),
+        )
+        self.frontiers = [(f, u) for u, f in ranked]
+        data["frontiers"] = len(ranked)
+        for utility, f in ranked:
+            wp = self._planner.waypoint_to(f.cell, cfg.step)
+            if wp is not None:
+                data["goal"] = [float(v) for v in self.navmap.cell_to_world(f.cell)]
+                data["goal_utility"] = utility
+                return wp
+        return self._best_unvisited(guide, data)
+
+    def _best_unvisited(
+        self, guide: np.ndarray, data: dict[str, Any]
+    ) -> tuple[float, float] | None:
+        assert self._planner is not None
+        cfg = self.config
+        ok = np.isfinite(self._planner.distance) & self.navmap.navigable
+        if self.visited:
+            cells = self.navmap.world_to_cell(np.asarray(self.visited))
+            stood = np.zeros(self.navmap.shape, dtype=bool)
+            stood[cells[:, 0], cells[:, 1]] = True
+            near = ndimage.distance_transform_edt(~stood) * self.navmap.resolution
+            ok &= near > cfg.visited_radius
+        if not ok.any():
+            return None
+        cost = np.where(ok, guide - cfg.distance_weight * self._planner.distance, -np.inf)
+        cell = np.unravel_index(int(np.argmax(cost)), cost.shape)
+        data["goal"] = [float(v) for v in self.navmap.cell_to_world(cell)]
+        return self._planner.waypoint_to((int(cell[0]), int(cell[1])), cfg.step)
+
+
+def _decision(
+    step: int,
+    action: str,
+    pose: Pose2D,
+    waypoint: tuple[float, float] | None = None,
+    stop_reason: str | None = None,
+    data: dict[str, Any] | None = None,
+) -> Decision:
+    return Decision(
+        step=step,
+        action=action,
+        pose=(float(pose.x), float(pose.y), float(pose.yaw)),
+        waypoint=waypoint,
+        stop_reason=stop_reason,
+        data=dict(data or {}),
+    )

@@ -1,0 +1,139 @@
+"""Approach before stop, in a corridor built here: the robot sees a cabinet at the far end
+from 7 m away and must stop within the approach distance of it."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from navigator.approach import ApproachConfig, approach_goal, target_distance
+from navigator.base import NavContext
+from navigator.planning import Planner
+from navigator.policies import ClipNav, ClipNavConfig
+from navigator.scorers.semantic import SemanticScorer
+from sim.env import STOP, EnvConfig, NavEnv
+from sim.errors import ConfigError
+from sim.geometry import Pose2D, distance_to_box
+from sim.robot import RobotConfig
+from sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+
+ROBOT = RobotConfig(width=64, height=64, depth=True, segmentation=True)
+CABINET = ((8.55, 0.75, 0.6), (0.5, 1.0, 1.2))  # centre, size: at the corridor's end
+
+
+def corridor_xml() -> str:
+    """9 x 1.5 m corridor along +x, walls 2.5 m high, a cabinet against the end wall."""
+    wall = 'rgba="0.8 0.8 0.8 1"'
+    (cx, cy, cz), (sx, sy, sz) = CABINET
+    geoms = [
+        '<geom name="room_1/floor" type="box" size="4.5 0.75 0.01" pos="4.5 0.75 -0.01" '
+        'rgba="0.5 0.4 0.3 1"/>',
+        f'<geom name="wall_0/a" type="box" size="4.6 0.05 1.25" pos="4.5 -0.05 1.25" {wall}/>',
+        f'<geom name="wall_1/a" type="box" size="4.6 0.05 1.25" pos="4.5 1.55 1.25" {wall}/>',
+        f'<geom name="wall_2/a" type="box" size="0.05 0.75 1.25" pos="-0.05 0.75 1.25" {wall}/>',
+        f'<geom name="wall_3/a" type="box" size="0.05 0.75 1.25" pos="9.05 0.75 1.25" {wall}/>',
+        f'<geom name="obj_1/body" type="box" size="{sx / 2} {sy / 2} {sz / 2}" '
+        f'pos="{cx} {cy} {cz}" rgba="0.7 0.2 0.2 1"/>',
+    ]
+    return (
+        '<mujoco><visual><global offwidth="640" offheight="480"/></visual>'
+        '<include file="robot.xml"/><worldbody><light pos="4.5 0.75 3" dir="0 0 -1"/>'
+        + "".join(geoms)
+        + "</worldbody></mujoco>"
+    )
+
+
+def corridor_meta() -> SceneMeta:
+    (c, size) = CABINET
+    return SceneMeta(
+        name="corridor",
+        source="apartment",
+        bounds=((0, 0), (9, 1.5)),
+        rooms=(Room("room_1", "hallway", "hallway", ((0, 0), (9, 0), (9, 1.5), (0, 1.5))),),
+        objects=(SceneObject("obj_1", "cabinet", "room_1", c, size, 0.0, ("red",)),),
+        doors=(),
+        style="A",
+    )
+
+
+@pytest.fixture(scope="module")
+def env(tmp_path_factory: pytest.TempPathFactory) -> Iterator[NavEnv]:
+    d: Path = tmp_path_factory.mktemp("corridor") / "corridor"
+    write_scene_dir(d, corridor_xml(), corridor_meta())
+    with NavEnv(load_scene(d, ROBOT), EnvConfig(robot=ROBOT)) as e:
+        yield e
+
+
+def cabinet_distance(xy: np.ndarray) -> float:
+    (c, size) = CABINET
+    return distance_to_box(xy, np.asarray(c), np.asarray(size), 0.0)
+
+
+@pytest.mark.parametrize("distance", [1.0, 2.0])
+def test_clip_nav_approaches_the_grounded_cabinet_before_stopping(
+    env: NavEnv, distance: float
+) -> None:
+    scorer = SemanticScorer.from_scene(env.scene)
+    config = ClipNavConfig(ac_threshold=0.1, approach=True, approach_distance=distance)
+    nav = ClipNav(scorer, config)
+    obs, _ = env.reset(options={"pose": Pose2D(0.6, 0.75, 0.0)})
+    assert cabinet_distance(obs.pose.xy) > 7.0
+    nav.reset(
+        "Walk down the hallway and open the red cabinet.",
+        NavContext(env.navmap, np.random.default_rng(0)),
+    )
+    actions = []
+    for _ in range(20):
+        action, decision = nav.act(obs)
+        actions.append(decision.action)
+        if action is STOP:
+            break
+        obs, *_ = env.step(action)
+    assert actions[-1] == "stop" and "approach" in actions
+    final = cabinet_distance(env.pose.xy)
+    # the target points are on the cabinet's face; the stop is within the distance of
+    # them (plus the controller's 0.1 m reach tolerance and a cell), and not far short
+    assert final <= distance + 0.2
+    assert final >= distance - 0.6
+
+
+def test_without_approach_clip_nav_stops_where_it_sees_the_target(env: NavEnv) -> None:
+    scorer = SemanticScorer.from_scene(env.scene)
+    nav = ClipNav(scorer, ClipNavConfig(ac_threshold=0.1))
+    obs, _ = env.reset(options={"pose": Pose2D(0.6, 0.75, 0.0)})
+    nav.reset(
+        "Walk down the hallway and open the red cabinet.",
+        NavContext(env.navmap, np.random.default_rng(0)),
+    )
+    for _ in range(5):
+        action, decision = nav.act(obs)
+        if action is STOP:
+            break
+        obs, *_ = env.step(action)
+    assert decision.stop_reason == "activity_grounded"
+    assert cabinet_distance(env.pose.xy) > 4.0
+
+
+def test_no_goal_when_no_navigable_point_is_closer(env: NavEnv) -> None:
+    planner = Planner(env.navmap)
+    here = np.array([8.0, 0.75])  # as close as the robot can get: 0.3 m from the face
+    planner.plan_from(here)
+    points = np.array([[8.3, 0.75], [8.3, 0.5]])
+    cfg = ApproachConfig(distance=0.1)  # unreachable: no cell within 0.1 m
+    assert approach_goal(env.navmap, planner.distance, points, here, cfg) is None
+    far = np.array([3.0, 0.75])
+    planner.plan_from(far)
+    goal = approach_goal(env.navmap, planner.distance, points, far, ApproachConfig(distance=1.0))
+    assert goal is not None
+    d = target_distance(env.navmap, points)[goal]
+    assert 0.9 <= d <= 1.0  # the nearest cell (from the robot) within the distance
+
+
+def test_approach_config_validation() -> None:
+    with pytest.raises(ConfigError, match="need distance > 0 and min_gain >= 0 m, got 0.0"):
+        ApproachConfig(distance=0.0)
+    with pytest.raises(ConfigError, match="stride must be >= 1 pixel, got 0"):
+        ApproachConfig(stride=0)

@@ -1,0 +1,103 @@
+"""The failure taxonomy on hand-built records."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+
+from tools.taxonomy import (
+    OUTCOMES,
+    TaxonomyError,
+    outcome,
+    rows,
+    stop_block,
+    taxonomy,
+    taxonomy_by_split,
+)
+
+
+def rec(
+    split: str = "seen",
+    success: bool = False,
+    oracle: bool = False,
+    reason: str = "budget",
+    distance: float = 5.0,
+    visible: bool = False,
+) -> dict[str, Any]:
+    return {
+        "episode_id": "e",
+        "split": split,
+        "status": "ok",
+        "metrics": {"success": success, "oracle_success": oracle or success},
+        "stop_reason": reason,
+        "stop": stop_block(distance, visible, 1.5),
+    }
+
+
+FAILED = {"episode_id": "f", "split": "unseen", "status": "failed", "error": "boom"}
+
+
+@pytest.mark.parametrize(
+    ("record", "expected"),
+    [
+        (rec(success=True, reason="activity_grounded", distance=1.0, visible=True), "success"),
+        (rec(reason="activity_grounded", distance=2.9, visible=True), "near_short"),
+        (rec(reason="activity_grounded", distance=3.1, visible=True), "wrong_place"),
+        (rec(reason="activity_grounded", distance=2.0, visible=False), "wrong_place"),
+        (rec(reason="budget", distance=2.5, visible=True), "near_short"),
+        (rec(reason="budget", oracle=True), "passed_goal"),
+        (rec(reason="max_decisions"), "never_reached"),
+        (rec(reason="no_waypoint"), "no_waypoint"),
+        (FAILED, "failed"),
+    ],
+)
+def test_outcome_of_each_kind(record: dict[str, Any], expected: str) -> None:
+    assert outcome(record) == expected
+
+
+def test_counts_fractions_and_stop_distances_per_split() -> None:
+    records = [
+        rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+        rec(reason="activity_grounded", distance=2.0, visible=True),
+        rec(reason="budget", oracle=True, distance=6.0),
+        rec(split="unseen", reason="budget", distance=4.0),
+        FAILED,
+    ]
+    table = taxonomy_by_split(records)
+    assert table is not None
+    assert list(table) == ["seen", "unseen", "all"]
+    seen = table["seen"]
+    assert seen.count == 3
+    assert seen.counts == {
+        **dict.fromkeys(OUTCOMES, 0),
+        "success": 1,
+        "near_short": 1,
+        "passed_goal": 1,
+    }
+    assert seen.fraction("near_short") == pytest.approx(1 / 3)
+    assert seen.stop_distance_mean == pytest.approx(3.0)
+    assert seen.stop_distance_median == pytest.approx(2.0)
+    unseen = table["unseen"]
+    assert unseen.counts["never_reached"] == 1 and unseen.counts["failed"] == 1
+    assert unseen.stop_distance_mean == pytest.approx(4.0)  # failed episodes have none
+    assert sum(table["all"].counts.values()) == 5
+    header, first, *_ = rows(table)
+    assert header[:3] == ["Split", "N", "Success %"]
+    assert first[:4] == ["seen", "3", "33.3", "33.3"]
+    assert first[-2:] == ["3.00", "2.00"]
+
+
+def test_empty_split_has_no_distances() -> None:
+    t = taxonomy([FAILED])
+    assert t.counts["failed"] == 1
+    assert t.stop_distance_mean is None and t.stop_distance_median is None
+    assert taxonomy([]).fraction("success") is None
+
+
+def test_old_records_without_stop_block() -> None:
+    old = rec()
+    del old["stop"]
+    assert taxonomy_by_split([old, FAILED]) is None
+    with pytest.raises(TaxonomyError, match=r"has no stop\.\['distance_to_target'"):
+        outcome(old)

@@ -1,0 +1,159 @@
+"""Why episodes fail: one outcome per results record, counted per split.
+
+Outcomes, the first that applies:
+
+1. ``failed``: the episode raised (status ``"failed"``);
+2. ``success``: the stop pose succeeded;
+3. ``near_short``: stopped near but short, within twice the success radius of the
+   target's footprint with the target visible;
+4. ``no_waypoint``: the navigator found nowhere to go (stop reason ``no_waypoint``);
+5. ``wrong_place``: the navigator stopped on its own elsewhere (another instance or room);
+6. ``passed_goal``: the budget ran out after the trajectory met the success condition
+   (oracle success without success);
+7. ``never_reached``: the budget ran out without ever meeting it.
+
+A record carries what this needs in its ``stop`` block: ``distance_to_target`` (metres
+from the stop position to the target's footprint), ``target_visible`` and
+``success_radius`` (metres), written by the episode runner.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from sim.errors import ClipNavError
+
+OUTCOMES: tuple[str, ...] = (
+    "success",
+    "near_short",
+    "wrong_place",
+    "passed_goal",
+    "never_reached",
+    "no_waypoint",
+    "failed",
+)
+LABELS: dict[str, str] = {
+    "success": "Success",
+    "near_short": "Near, short",
+    "wrong_place": "Wrong place",
+    "passed_goal": "Passed goal",
+    "never_reached": "Never reached",
+    "no_waypoint": "No waypoint",
+    "failed": "Failed",
+}
+BUDGET_REASONS: frozenset[str] = frozenset({"budget", "max_decisions", "env_truncated"})
+"""Stop reasons that mean the step budget (not the navigator) ended the episode."""
+STOP_KEYS: tuple[str, ...] = ("distance_to_target", "target_visible", "success_radius")
+
+
+class TaxonomyError(ClipNavError):
+    """A record lacks what the failure taxonomy needs."""
+
+
+def stop_block(distance: float, visible: bool, radius: float) -> dict[str, Any]:
+    """The record's ``stop`` block (see the module docstring)."""
+    return {
+        "distance_to_target": float(distance),
+        "target_visible": bool(visible),
+        "success_radius": float(radius),
+    }
+
+
+def has_stop_block(record: Mapping[str, Any]) -> bool:
+    """True for failed records and for ok records with a complete ``stop`` block."""
+    if record.get("status") != "ok":
+        return True
+    stop = record.get("stop")
+    return isinstance(stop, Mapping) and all(k in stop for k in STOP_KEYS)
+
+
+def outcome(record: Mapping[str, Any]) -> str:
+    """The record's outcome, one of :data:`OUTCOMES` (see the module docstring)."""
+    if record.get("status") == "failed":
+        return "failed"
+    if not has_stop_block(record):
+        missing = [k for k in STOP_KEYS if k not in (record.get("stop") or {})]
+        raise TaxonomyError(
+            f"record {record.get('episode_id')!r} has no stop.{missing} (results written "
+            "before the failure taxonomy existed; re-run the evaluation)"
+        )
+    metrics, stop = record["metrics"], record["stop"]
+    if metrics["success"]:
+        return "success"
+    if stop["target_visible"] and stop["distance_to_target"] <= 2.0 * stop["success_radius"]:
+        return "near_short"
+    reason = str(record.get("stop_reason"))
+    if reason == "no_waypoint":
+        return "no_waypoint"
+    if reason not in BUDGET_REASONS:
+        return "wrong_place"
+    return "passed_goal" if metrics["oracle_success"] else "never_reached"
+
+
+@dataclass(frozen=True)
+class Taxonomy:
+    """Outcome counts of one split, and the stop-to-target distance (metres) over its ok
+    episodes (None when there are none)."""
+
+    count: int
+    counts: dict[str, int]
+    stop_distance_mean: float | None
+    stop_distance_median: float | None
+
+    def fraction(self, name: str) -> float | None:
+        return None if self.count == 0 else self.counts[name] / self.count
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def taxonomy(records: Sequence[Mapping[str, Any]]) -> Taxonomy:
+    """Outcome counts over ``records`` (every episode, failed ones included)."""
+    counts = dict.fromkeys(OUTCOMES, 0)
+    for r in records:
+        counts[outcome(r)] += 1
+    dist = [float(r["stop"]["distance_to_target"]) for r in records if r.get("status") == "ok"]
+    return Taxonomy(
+        count=len(records),
+        counts=counts,
+        stop_distance_mean=float(np.mean(dist)) if dist else None,
+        stop_distance_median=float(np.median(dist)) if dist else None,
+    )
+
+
+def taxonomy_by_split(records: Sequence[Mapping[str, Any]]) -> dict[str, Taxonomy] | None:
+    """:func:`taxonomy` per split and ``"all"``; None when any ok record predates the
+    ``stop`` block (old results: nothing to classify)."""
+    if not all(has_stop_block(r) for r in records):
+        return None
+    by_split: dict[str, list[Mapping[str, Any]]] = {}
+    for r in records:
+        by_split.setdefault(str(r["split"]), []).append(r)
+    out = {name: taxonomy(rs) for name, rs in sorted(by_split.items())}
+    out["all"] = taxonomy(records)
+    return out
+
+
+def rows(table: Mapping[str, Taxonomy]) -> list[list[str]]:
+    """Header + one row per split: outcome shares in percent, stop distances in metres."""
+    header = ["Split", "N", *(LABELS[o] + " %" for o in OUTCOMES), "Stop dist mean (m)"]
+    header.append("Stop dist median (m)")
+    out = [header]
+    for name, t in table.items():
+        shares = [_pct(t.fraction(o)) for o in OUTCOMES]
+        out.append(
+            [name, str(t.count), *shares, _m(t.stop_distance_mean), _m(t.stop_distance_median)]
+        )
+    return out
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{100.0 * v:.1f}"
+
+
+def _m(v: float | None) -> str:
+    return "-" if v is None else f"{v:.2f}"
