@@ -35,10 +35,11 @@ from typing import Any
 
 import numpy as np
 
+from navigator.anchor import AnchorTrail
 from navigator.approach import ApproachConfig, approach_goal, grounded_points
 from navigator.base import Action, Decision, NavContext
 from navigator.coverage import ExploredMap, footprints
-from navigator.instructions import BREAKDOWN_METHODS, break_down
+from navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod, break_down
 from navigator.llm import LLMConfig
 from navigator.planning import Planner
 from navigator.projection import CameraModel
@@ -113,17 +114,28 @@ class ClipNavConfig:
     kgs_threshold: float = 0.6
     ac_threshold: float = 0.6
     max_steps: int = 20
-    breakdown: str = "steps"
+    """decision budget"""
+    breakdown: BreakdownMethod = "steps"
+    """keyphrase method (llm: CLIPNAV_LLM_BASE_URL, CLIPNAV_LLM_MODEL, CLIPNAV_LLM_API_KEY)"""
     max_words: int = 6
+    """keyphrase word limit"""
     stop_after_last_keyphrase: bool = True
     sequence: bool = False
     sgs_window: int = 3
+    """Seq: n nodes in the SGS"""
     sgs_threshold: float = 0.25
     backtrack_nodes: int = 2
+    """Seq: k"""
     max_backtracks: int = 3
+    backtrack_to_anchor: bool = False
+    """Seq: backtrack to where the last keyphrase was grounded once its SGS is lost
+    (navigator/anchor.py) instead of the paper's rule"""
     approach: bool = False
+    """drive toward the grounded activity before STOP (needs depth)"""
     approach_distance: float = 1.0
+    """approach: stop within this many metres of the target's seen points"""
     memory: bool = False
+    """exploration memory: prefer waypoints that open unexplored space (needs depth)"""
     tie_margin: float = 0.05
     gain_radius: float = 1.5
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
@@ -169,6 +181,10 @@ class ClipNav:
         return self.scorer.needs_segmentation
 
     @property
+    def _anchored(self) -> bool:
+        return self.config.sequence and self.config.backtrack_to_anchor
+
+    @property
     def needs_depth(self) -> bool:
         return self.config.approach or self.config.memory
 
@@ -178,17 +194,20 @@ class ClipNav:
     def reset(self, instruction: str, context: NavContext) -> None:
         if self._chooser is None or self._navmap_id != id(context.navmap):
             self._chooser = WaypointChooser(context.navmap, self.config.waypoints)
-            self._planner = Planner(context.navmap) if self.config.approach else None
+            needs_planner = self.config.approach or self._anchored
+            self._planner = Planner(context.navmap) if needs_planner else None
             self._navmap_id = id(context.navmap)
         self.navmap = context.navmap
         self.explored = ExploredMap(context.navmap) if self.config.memory else None
         self.target: np.ndarray | None = None  # approach: (N, 2) points of the activity
+        self.trail: AnchorTrail | None = None  # backtrack_to_anchor: since the last advance
+        self.returning: tuple[float, float] | None = None  # driving back to this anchor
         begin_episode = getattr(self.scorer, "begin_episode", None)
         if callable(begin_episode):  # scorers with per-episode caches (CLIP's images)
             begin_episode()
         bd = break_down(
             instruction,
-            method=self.config.breakdown,  # type: ignore[arg-type]  # validated in ClipNavConfig
+            method=self.config.breakdown,
             max_words=self.config.max_words,
             llm=self.llm,
         )
@@ -226,7 +245,10 @@ class ClipNav:
         }
         if step >= cfg.max_steps:
             return STOP, _decision(step, "stop", pose, stop_reason="budget", data=data)
-        scores = self.scorer.score(obs.views, [self.phrase, self.activity])  # [4 views, 2]
+        phrases = [self.phrase, self.activity]
+        if self.trail is not None:
+            phrases.append(self.trail.phrase)
+        scores = self.scorer.score(obs.views, phrases)  # [4 views, 2 or 3]
         kgs, ac = scores[:, 0], scores[:, 1]
         data.update(
             kgs=[float(v) for v in kgs],
@@ -249,6 +271,10 @@ class ClipNav:
             )
         if self.target is not None:
             return self._approach(step, pose, data)
+        if self.returning is not None:
+            back = self._return_step(pose)
+            if back is not None:
+                return Waypoint(*back), _decision(step, "backtrack", pose, waypoint=back, data=data)
         self.visited.append(here)
         chosen, wp = self._choose(pose, kgs)
         if wp is None:
@@ -257,17 +283,57 @@ class ClipNav:
         data["chosen_view"] = CAMERA_NAMES[chosen]
         self.nodes.append((here, chosen_kgs))
         self.since_advance += 1
-        if cfg.sequence:
+        if self.trail is not None:
+            if self.trail.lost(here, float(scores[:, 2].max()), cfg.sgs_window, cfg.sgs_threshold):
+                back = self._start_return(data)
+                if back is not None:
+                    self.excluded.append(wp)
+                    return Waypoint(*back), _decision(
+                        step, "backtrack", pose, waypoint=back, data=data
+                    )
+        elif cfg.sequence and not self._anchored:
             back = self._sequence_check(data)
             if back is not None:
                 self.excluded.append(wp)
                 return Waypoint(*back), _decision(step, "backtrack", pose, waypoint=back, data=data)
         if not in_activity and chosen_kgs >= cfg.kgs_threshold:
+            if self._anchored:
+                self.trail = AnchorTrail(position=here, phrase=self.phrase)
             self.k += 1
             self.since_advance = 0
             self.best_sgs = 0.0
             data["advanced_to"] = self.k
         return Waypoint(*wp), _decision(step, "waypoint", pose, waypoint=wp, data=data)
+
+    def _start_return(self, data: dict[str, Any]) -> tuple[float, float] | None:
+        """backtrack_to_anchor: exclude the trail, head back to its anchor."""
+        assert self.trail is not None
+        if self.backtracks >= self.config.max_backtracks:
+            return None
+        self.excluded.extend(self.trail.nodes[1:])  # the anchor itself stays allowed
+        self.trail.nodes.clear()
+        self.backtracks += 1
+        data["backtracks"] = self.backtracks
+        self.returning = self.trail.position
+        return self._return_step_from(self.nodes[-1][0])
+
+    def _return_step(self, pose: Any) -> tuple[float, float] | None:
+        return self._return_step_from((pose.x, pose.y))
+
+    def _return_step_from(self, here: tuple[float, float]) -> tuple[float, float] | None:
+        """The next straight segment toward the anchor; None (and the return ends) when
+        the robot is there."""
+        assert self._planner is not None and self.returning is not None
+        goal = np.asarray(self.returning)
+        if float(np.linalg.norm(goal - np.asarray(here))) < 0.3:
+            self.returning = None
+            return None
+        self._planner.plan_from(np.asarray(here))
+        cell = self.navmap.world_to_cell(self.navmap.nearest_free(goal))
+        wp = self._planner.waypoint_to((int(cell[0]), int(cell[1])), 2.5)
+        if wp is None:
+            self.returning = None
+        return wp
 
     def _approach(self, step: int, pose: Any, data: dict[str, Any]) -> tuple[Action, Decision]:
         """Drive toward the activity's points; STOP within reach or when no closer."""

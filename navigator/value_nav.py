@@ -1,40 +1,44 @@
 """Value-map navigator: VLFM-style frontier exploration guided by grounding scores.
 
-Per decision: score every phrase of the instruction (keyphrases and activity) on the
-four views with any :class:`~navigator.scorers.base.GroundingScorer`; project the scores
-onto the navmap cells each view shows (:mod:`navigator.value_map`) and mark those cells
-explored (:mod:`navigator.coverage`). Keyphrases advance and the activity stops the
-episode with CLIP-Nav's thresholds (:mod:`navigator.policies`), the stop preceded by an
-approach toward the grounded points (:mod:`navigator.approach`). Otherwise the robot
-heads for the frontier (:mod:`navigator.frontiers`) of highest utility
+Per decision (thresholds, budget, breakdown and approach distance come from the
+:class:`~navigator.policies.ClipNavConfig` it is given): score every phrase of the
+instruction (keyphrases and activity) on the four views with any
+:class:`~navigator.scorers.base.GroundingScorer`; project the scores onto the navmap
+cells each view shows (:mod:`navigator.value_map`) and mark those cells explored
+(:mod:`navigator.coverage`). Keyphrases advance and the activity stops the episode with
+CLIP-Nav's thresholds (:mod:`navigator.policies`), the stop preceded by an approach
+toward the grounded points (:mod:`navigator.approach`); a target that is no longer
+grounded on arrival is dropped, and one where the last keyphrase (the room) was not
+grounded is ignored (``context_gate``). Otherwise the robot heads for the frontier
+(:mod:`navigator.frontiers`) of highest utility
 
     u(f) = V(f) + context_weight * max_{earlier keyphrases} V'(f)
-           + gain_weight * A(f) - distance_weight * d(f)
+           + gain_weight * min(A(f), max_gain) - distance_weight * d(f)
 
 with ``V(f)`` the current phrase's best value within ``value_radius`` of the frontier
-cell, ``A(f)`` its opening (unexplored navigable square metres behind it, capped) and ``d(f)`` its
-geodesic distance (metres), one straight line-of-sight segment of at most ``step``
-metres per decision (:mod:`navigator.planning`). Earlier keyphrases (usually the room)
-keep pulling toward where they were seen while the object is searched. With no frontier
-left the robot goes to the best-valued cell it has not stood near.
+cell, ``A(f)`` its opening (unexplored navigable square metres behind it) and ``d(f)``
+its path cost (metres, longer near walls), one straight line-of-sight segment of at most
+``step`` metres per decision (:mod:`navigator.planning`). Earlier keyphrases (usually the
+room) keep pulling toward where they were seen while the object is searched. With no
+frontier left the robot goes to the best-valued cell it has not stood near.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 from scipy import ndimage
 
 from navigator.approach import ApproachConfig, approach_goal, grounded_points
-from navigator.base import Action, Decision, NavContext
+from navigator.base import Action, Decision, NavContext, NavigatorMaps
 from navigator.coverage import ExploredMap, footprints
 from navigator.frontiers import Frontier, frontier_clusters
-from navigator.instructions import BREAKDOWN_METHODS, break_down
+from navigator.instructions import break_down
 from navigator.llm import LLMConfig
 from navigator.planning import Planner
-from navigator.projection import CameraModel
+from navigator.policies import ClipNavConfig
 from navigator.scorers.base import GroundingScorer
 from navigator.value_map import ValueMap
 from sim.env import STOP, Observation, Waypoint
@@ -46,60 +50,37 @@ from sim.robot import CAMERA_NAMES
 
 @dataclass(frozen=True)
 class ValueMapConfig:
-    """kgs_threshold / ac_threshold: normalised scores in [0, 1], as in CLIP-Nav.
-    detect_threshold: an activity score from which the robot approaches to look closer;
-    on arrival it stops if the score has reached ac_threshold, else explores on.
-    context_gate: a target counts only where the last keyphrase's value (usually the
-    room) within 0.5 m of its points reaches this (0: no gate; tells instances apart).
-    max_steps: decisions before a forced STOP. step: longest waypoint, metres.
-    distance_weight: utility lost per metre of geodesic distance to a frontier.
-    gain_weight: utility per square metre of a frontier's opening (the unexplored
-    navigable space behind it), counted up to max_gain square metres.
-    context_weight: weight of earlier keyphrases' values while a later one guides.
-    value_radius: a frontier's value is the best within this many metres, metres.
-    min_frontier: smallest frontier cluster, cells. visited_radius: the no-frontier
-    fallback skips cells this close to where the robot stood, metres.
-    stride: pixel stride of the footprint rays."""
+    """What the value-map navigator adds to CLIP-Nav's thresholds, budget and breakdown
+    (those come from its :class:`~navigator.policies.ClipNavConfig`)."""
 
-    kgs_threshold: float = 0.6
-    ac_threshold: float = 0.6
-    detect_threshold: float = 0.6
-    context_gate: float = 0.3
-    max_steps: int = 30
-    breakdown: str = "steps"
-    max_words: int = 6
-    stop_after_last_keyphrase: bool = True
     step: float = 2.5
+    """value-map: longest waypoint, metres"""
     distance_weight: float = 0.02
+    """value-map: frontier utility lost per metre of path"""
     gain_weight: float = 0.005
+    """value-map: frontier utility per square metre of unexplored space behind it"""
     max_gain: float = 40.0
+    """value-map: unexplored square metres counted at most per frontier"""
     context_weight: float = 0.5
+    """value-map: weight of earlier keyphrases' values while a later one guides"""
+    context_gate: float = 0.3
+    """value-map: a target counts only where the last keyphrase's value within 0.5 m
+    reaches this (0: off; tells instances in other rooms apart)"""
     value_radius: float = 0.3
     min_frontier: int = 8
     visited_radius: float = 1.0
     stride: int = 4
-    camera: CameraModel = field(default_factory=CameraModel)
-    approach: ApproachConfig = field(default_factory=ApproachConfig)
 
     def __post_init__(self) -> None:
-        for name in ("kgs_threshold", "ac_threshold", "detect_threshold", "context_gate"):
-            v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
-                raise ConfigError(f"{name} must be in [0, 1] (scores are normalised), got {v}")
-        if self.detect_threshold > self.ac_threshold:
+        if not 0.0 <= self.context_gate <= 1.0:
+            raise ConfigError(f"context_gate must be in [0, 1], got {self.context_gate}")
+        if self.min_frontier < 1 or self.stride < 1:
             raise ConfigError(
-                f"detect_threshold {self.detect_threshold} must not exceed ac_threshold "
-                f"{self.ac_threshold}"
+                f"min_frontier and stride must be >= 1, got {self.min_frontier}, {self.stride}"
             )
-        if self.breakdown not in BREAKDOWN_METHODS:
-            raise ConfigError(
-                f"breakdown must be one of {BREAKDOWN_METHODS}, got {self.breakdown!r}"
-            )
-        if self.max_steps < 1 or self.max_words < 1 or self.min_frontier < 1 or self.stride < 1:
-            raise ConfigError("max_steps, max_words, min_frontier and stride must be >= 1")
         for name in ("step", "value_radius", "max_gain"):
             if getattr(self, name) <= 0:
-                raise ConfigError(f"{name} must be > 0 m, got {getattr(self, name)}")
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("distance_weight", "gain_weight", "context_weight", "visited_radius"):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
@@ -114,12 +95,15 @@ class ValueMapNavigator:
     def __init__(
         self,
         scorer: GroundingScorer,
+        policy: ClipNavConfig = ClipNavConfig(),  # noqa: B008 - frozen, so safe to share
         config: ValueMapConfig = ValueMapConfig(),
         llm: LLMConfig | None = None,
     ) -> None:
         self.scorer = scorer
+        self.policy = policy
         self.config = config
         self.llm = llm
+        self.approach = ApproachConfig(distance=policy.approach_distance)
         self._planner: Planner | None = None
         self._navmap_id: int | None = None
 
@@ -128,7 +112,12 @@ class ValueMapNavigator:
         return self.scorer.needs_segmentation
 
     def config_dict(self) -> dict[str, Any]:
-        return {"navigator": self.name, "scorer": self.scorer.name, **asdict(self.config)}
+        return {
+            "navigator": self.name,
+            "scorer": self.scorer.name,
+            "policy": asdict(self.policy),
+            **asdict(self.config),
+        }
 
     def reset(self, instruction: str, context: NavContext) -> None:
         navmap = context.navmap
@@ -139,10 +128,7 @@ class ValueMapNavigator:
         if callable(begin_episode):
             begin_episode()
         bd = break_down(
-            instruction,
-            method=self.config.breakdown,  # type: ignore[arg-type]  # validated in the config
-            max_words=self.config.max_words,
-            llm=self.llm,
+            instruction, method=self.policy.breakdown, max_words=self.policy.max_words, llm=self.llm
         )
         self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
         self.activity: str = bd.ac or self.keyphrases[-1]
@@ -170,18 +156,28 @@ class ValueMapNavigator:
             value += self.config.context_weight * context
         return value
 
+    def maps(self) -> NavigatorMaps:
+        """The guiding value map, the explored cells and the last decision's frontiers."""
+        cells = np.array([f.cell for f, _ in self.frontiers], dtype=np.int64).reshape(-1, 2)
+        return NavigatorMaps(
+            value=np.clip(self.guide(), 0.0, 1.0),
+            explored=self.explored.seen.copy(),
+            frontiers=self.navmap.cell_to_world(cells).reshape(-1, 2),
+            utilities=np.array([u for _, u in self.frontiers], dtype=np.float64),
+        )
+
     def act(self, obs: Observation) -> tuple[Action, Decision]:
         if self._planner is None:
             raise RuntimeError("call reset() before act()")
-        cfg = self.config
+        cfg, policy = self.config, self.policy
         pose = obs.pose
         step = self.step
         self.step += 1
         data: dict[str, Any] = {"keyphrase_index": self.k, "keyphrase": self.phrase}
-        if step >= cfg.max_steps:
+        if step >= policy.max_steps:
             return STOP, _decision(step, "stop", pose, stop_reason="budget", data=data)
         scores = self.scorer.score(obs.views, self.phrases)  # [4 views, n_phrases]
-        prints = footprints(obs.views.depth, pose, cfg.camera, self.navmap, cfg.stride)
+        prints = footprints(obs.views.depth, pose, policy.camera, self.navmap, cfg.stride)
         self.explored.update(prints)
         self.values.update(prints, scores)
         self._planner.plan_from(pose.xy)
@@ -192,21 +188,21 @@ class ValueMapNavigator:
         data.update(
             kgs=[float(v) for v in kgs], ac_scores=[float(v) for v in ac], ac_score=float(ac.max())
         )
-        may_stop = in_activity or not cfg.stop_after_last_keyphrase
-        if may_stop and ac.max() >= cfg.detect_threshold:
+        may_stop = in_activity or not policy.stop_after_last_keyphrase
+        if may_stop and ac.max() >= policy.ac_threshold:
             view = int(np.argmax(ac))
             points = grounded_points(
-                obs, view, self.activity, self.scorer, cfg.camera, cfg.approach.stride
+                obs, view, self.activity, self.scorer, policy.camera, self.approach.stride
             )
             if len(points) and not self._was_rejected(points) and self._in_context(points, data):
                 data["chosen_view"] = CAMERA_NAMES[view]
                 self.target = points
         if self.target is not None:
-            confirmed = bool(ac.max() >= cfg.ac_threshold)
+            confirmed = bool(ac.max() >= policy.ac_threshold)
             action = self._approach(pose, data, confirmed)
             if action is not None:
                 return action
-        if not in_activity and kgs.max() >= cfg.kgs_threshold:
+        if not in_activity and kgs.max() >= policy.kgs_threshold:
             self.k += 1
             data["advanced_to"] = self.k
         wp = self._explore(pose, data)
@@ -238,7 +234,7 @@ class ValueMapNavigator:
         not confirmed (it is rejected and exploration goes on)."""
         assert self._planner is not None and self.target is not None
         goal = approach_goal(
-            self.navmap, self._planner.distance, self.target, pose.xy, self.config.approach
+            self.navmap, self._planner.distance, self.target, pose.xy, self.approach
         )
         wp = None if goal is None else self._planner.waypoint_to(goal, self.config.step)
         if goal is None or wp is None:

@@ -16,8 +16,8 @@ from sim.env import EnvConfig, NavEnv
 from sim.robot import RobotConfig
 from sim.scene import Scene, load_scene
 from tests.scenes import house_episodes, write_house
-from tools.runner import run_episode
-from tools.success import SuccessChecker
+from tools.evaluation.runner import run_episode
+from tools.evaluation.success import SuccessChecker
 
 ROBOT = RobotConfig(width=64, height=64, depth=True, segmentation=True)
 
@@ -29,7 +29,7 @@ NAVIGATORS: dict[str, Callable[[Scene], Navigator]] = {
         ClipNavConfig(max_steps=4, sequence=True, approach=True, memory=True),
     ),
     "value-map": lambda s: ValueMapNavigator(
-        SemanticScorer.from_scene(s), ValueMapConfig(max_steps=4)
+        SemanticScorer.from_scene(s), ClipNavConfig(max_steps=4), ValueMapConfig()
     ),
 }
 

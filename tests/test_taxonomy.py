@@ -6,7 +6,7 @@ from typing import Any
 
 import pytest
 
-from tools.taxonomy import (
+from tools.results.taxonomy import (
     OUTCOMES,
     TaxonomyError,
     outcome,

@@ -1,0 +1,100 @@
+"""`clipnav demo`: build the default apartment if missing, run one Seq CLIP-Nav episode.
+
+It uses CLIP when CLIP's weights load; otherwise it says so in one line, with how to
+provide them, and runs the semantic scorer, labelled as the oracle it is. (`run` and
+`eval` with `--scorer clip` never fall back.)
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+from dataclasses import replace
+from pathlib import Path
+
+from navigator.spec import NavigatorFactory, NavigatorSpec
+from tools.cli.console import print_result
+from tools.episodes.benchmark_set import build_scene
+from tools.episodes.episode import load_episodes, select_episodes
+from tools.evaluation.runner import run_episode
+from tools.evaluation.tasks import episode_seed
+from tools.evaluation.worker import open_env
+from tools.viz.figures import compose, topdown_map, views_strip
+from tools.viz.recording import RerunObserver
+
+DEFAULT_SCENE = Path("scenes/apartment_A_0000")
+
+
+def run_demo(
+    scene_dir: Path, out: Path, spec: NavigatorSpec, episode_id: str | None, seed: int
+) -> int:
+    if spec.uses_clip and not _local_file(spec.clip_pretrained) and not hub_reachable():
+        # Only a local cache can help: skip the hub's minute of retries. Read by
+        # huggingface_hub at import, so set before open_clip is imported.
+        os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    from navigator.scorers.clip import ClipWeightsError  # imports open_clip: after the above
+
+    if not (scene_dir / "episodes.json").is_file():
+        print(f"building the default apartment in {scene_dir} ...")
+        build_scene(0, "A", scene_dir, episodes=10)
+    episodes = load_episodes(scene_dir / "episodes.json")
+    [episode] = select_episodes(episodes, episode_id) if episode_id else episodes[:1]
+    factory = NavigatorFactory(spec)
+    if spec.uses_clip:
+        quiet = logging.getLogger("open_clip")  # the message below says it in one line
+        level = quiet.level
+        quiet.setLevel(logging.CRITICAL)
+        try:
+            factory.clip_scorer()
+        except ClipWeightsError:
+            print(
+                f"CLIP weights {spec.clip_model}/{spec.clip_pretrained} could not be loaded "
+                "(no network, not in the cache): running the SEMANTIC ORACLE scorer instead, "
+                "an upper bound on grounding, not CLIP. Give weights with --clip-pretrained PATH."
+            )
+            spec = replace(spec, scorer="semantic")
+            factory = NavigatorFactory(spec)
+        finally:
+            quiet.setLevel(level)
+    scene, env, checker = open_env(scene_dir, factory)
+    out.mkdir(parents=True, exist_ok=True)
+    rrd = out / f"{episode.id}.rrd"
+    png = out / f"{episode.id}.png"
+    try:
+        navigator = factory.clip_nav(scene)
+        print(f"navigator {navigator.name}, scorer {navigator.scorer.name}")
+        observer = RerunObserver(rrd, scene)
+        result = run_episode(
+            env,
+            navigator,
+            episode,
+            checker,
+            seed=episode_seed(seed, episode.scene, episode.id),
+            observer=observer,
+        )
+        bd = navigator.breakdown
+        obs = env.teleport(env.pose)
+        trajectory_map = topdown_map(
+            env.navmap, scene.meta, env.pose, result.trajectory, episode.goal.point
+        )
+        compose(views_strip(obs.views.rgb), trajectory_map).save(png)
+    finally:
+        env.close()
+    print(f"NC: {bd.nc!r}  AC: {bd.ac!r}  keyphrases: {list(bd.keyphrases)}")
+    print_result(result)
+    print(f"wrote {rrd} (open it with `clipnav replay {rrd}`) and {png}")
+    return 0
+
+
+def _local_file(pretrained: str | None) -> bool:
+    return pretrained is not None and Path(pretrained).is_file()
+
+
+def hub_reachable(host: str = "huggingface.co", timeout: float = 2.0) -> bool:
+    """Whether the model hub accepts a TCP connection within ``timeout`` seconds."""
+    try:
+        with socket.create_connection((host, 443), timeout=timeout):
+            return True
+    except OSError:
+        return False
