@@ -1,13 +1,16 @@
-"""Pictures for people: the four camera views side by side, and a top-down map."""
+"""Pictures for people: the four camera views side by side, a top-down map, and a
+value-map episode."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageDraw
 
+from navigator.base import NavigatorMaps
 from sim.geometry import Pose2D
 from sim.navmap import NavMap
 from sim.robot import CAMERA_NAMES
@@ -80,3 +83,45 @@ def compose(strip: Image.Image, top: Image.Image) -> Image.Image:
     out.paste(strip, (0, 0))
     out.paste(top, (0, strip.height + 4))
     return out
+
+
+def value_map_figure(
+    navmap: NavMap,
+    maps: NavigatorMaps,
+    trajectory: np.ndarray,
+    goal: tuple[float, float],
+    path: Path,
+    title: str = "",
+) -> Path:
+    """A value-map episode for people: the navmap, the value over explored cells
+    (viridis), the frontiers with their utility, the trajectory (orange, start dot) and
+    the goal (green star); written as PNG to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 7.0 * navmap.shape[0] / max(navmap.shape[1], 1) + 0.6))
+    base = np.where(navmap.navigable, 0.93, np.where(navmap.occupancy, 0.25, 0.7))
+    ax.imshow(base, origin="lower", extent=navmap.extent, cmap="gray", vmin=0, vmax=1)
+    value = np.ma.masked_where(~maps.explored, maps.value)
+    im = ax.imshow(value, origin="lower", extent=navmap.extent, cmap="viridis", vmin=0, vmax=1)
+    fig.colorbar(im, ax=ax, fraction=0.035, pad=0.02, label="value")
+    traj = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
+    ax.plot(traj[:, 0], traj[:, 1], color=(0.9, 0.47, 0.0), lw=2.0, label="trajectory")
+    ax.plot(traj[0, 0], traj[0, 1], "o", color=(0.9, 0.47, 0.0), ms=7)
+    ax.plot(goal[0], goal[1], "*", color=(0.1, 0.8, 0.25), ms=16, mec="k", label="goal")
+    if len(maps.frontiers):
+        ax.scatter(maps.frontiers[:, 0], maps.frontiers[:, 1], c="cyan", edgecolors="k", s=40,
+                   label="frontiers", zorder=3)  # fmt: skip
+        for (x, y), u in zip(maps.frontiers, maps.utilities, strict=True):
+            ax.annotate(f"{u:.2f}", (x, y), xytext=(4, 4), textcoords="offset points", fontsize=7)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(title, fontsize=9)
+    ax.legend(loc="upper right", fontsize=7)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    return path
