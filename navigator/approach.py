@@ -4,7 +4,10 @@ In discrete VLN "stop at this node" ends an episode where the target is seen; in
 continuous space the robot may see the target from across a room. When the activity is
 grounded in a view, its 3-D points are read from depth: the pixels a
 :class:`~navigator.scorers.base.PixelGrounder` marks (the semantic oracle), else the
-centre third of the view (any scorer), keeping points that stand above the floor. The
+centre third of the view (any scorer), keeping points that stand above the floor. A
+pixel grounder is asked first for the phrase's head, the words before its first
+preposition ("water the plant" of "water the plant beside the table"), so the robot
+approaches the plant, not the table; when the head shows nothing, the whole phrase. The
 approach goal is the navigable cell geodesically nearest the robot among those within
 ``distance`` metres of a target point; when no cell is that close, the cell closest to the
 target points. The robot drives there (re-reading the points whenever the activity is
@@ -18,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from navigator.instructions import segments
 from navigator.projection import CameraModel, back_project
 from navigator.scorers.base import GroundingScorer, PixelGrounder
 from sim.env import Observation
@@ -59,7 +63,10 @@ def grounded_points(
     pts = back_project(depth[view], obs.pose, view, camera, stride)  # (H', W', 3)
     hh, ww = pts.shape[:2]
     if isinstance(scorer, PixelGrounder):
-        mask = scorer.pixel_mask(obs.views, phrase)[view][::stride, ::stride]
+        head = head_of(phrase)
+        mask = scorer.pixel_mask(obs.views, head)[view][::stride, ::stride]
+        if head == phrase or not mask.any():
+            mask = scorer.pixel_mask(obs.views, phrase)[view][::stride, ::stride]
     else:
         mask = np.zeros((hh, ww), dtype=bool)
         mask[hh // 3 : hh - hh // 3, ww // 3 : ww - ww // 3] = True
@@ -67,6 +74,13 @@ def grounded_points(
     if not keep.any():
         keep = mask
     return pts[keep][:, :2]
+
+
+def head_of(phrase: str) -> str:
+    """The words of ``phrase`` before its first preposition (the whole phrase if none)."""
+    parts = segments(phrase)
+    head = " ".join(parts[0][1]) if parts and parts[0][0] is None else ""
+    return head if head.strip() else phrase
 
 
 def target_distance(navmap: NavMap, points: np.ndarray) -> np.ndarray:

@@ -137,3 +137,11 @@ def test_approach_config_validation() -> None:
         ApproachConfig(distance=0.0)
     with pytest.raises(ConfigError, match="stride must be >= 1 pixel, got 0"):
         ApproachConfig(stride=0)
+
+
+def test_head_of_a_phrase_is_the_part_before_its_first_preposition() -> None:
+    from navigator.approach import head_of
+
+    assert head_of("water the plant beside the dining table") == "water the plant"
+    assert head_of("hang a fresh towel on the silver towel rack") == "hang a fresh towel"
+    assert head_of("open the cabinet") == "open the cabinet"
