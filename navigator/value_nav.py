@@ -131,7 +131,7 @@ class ValueMapNavigator:
             instruction, method=self.policy.breakdown, max_words=self.policy.max_words, llm=self.llm
         )
         self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
-        self.activity: str = bd.ac or self.keyphrases[-1]
+        self.activity: str = bd.stop_phrase
         self.phrases = list(dict.fromkeys([*self.keyphrases, self.activity]))
         self.navmap: NavMap = navmap
         self.explored = ExploredMap(navmap)
