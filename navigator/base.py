@@ -50,6 +50,31 @@ class Decision:
         return out
 
 
+@dataclass(frozen=True)
+class NavigatorMaps:
+    """What a map-building navigator holds now, on the navmap grid (for traces).
+
+    value: (H, W) float64 in [0, 1], the value that guides it; explored: (H, W) bool, the
+    cells its cameras have seen; frontiers: (F, 2) metres; utilities: (F,) their utility.
+    """
+
+    value: np.ndarray
+    explored: np.ndarray
+    frontiers: np.ndarray
+    utilities: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.value.shape != self.explored.shape or self.value.ndim != 2:
+            raise ValueError(
+                f"value {self.value.shape} and explored {self.explored.shape} must be one (H, W)"
+            )
+        if self.frontiers.shape != (len(self.utilities), 2):
+            raise ValueError(
+                f"frontiers must be (F, 2) with F = {len(self.utilities)} utilities, "
+                f"got {self.frontiers.shape}"
+            )
+
+
 class Navigator(Protocol):
     """What every policy implements."""
 

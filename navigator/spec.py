@@ -16,13 +16,14 @@ from typing import TYPE_CHECKING, Any, Literal, get_args
 from navigator.base import Navigator
 from navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
 from navigator.scorers.base import GroundingScorer
+from navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from sim.errors import ConfigError
 from sim.scene import Scene
 
 if TYPE_CHECKING:  # open_clip (torch) loads on first use only
     from navigator.scorers.clip import ClipScorer
 
-NavigatorName = Literal["random", "clip-nav", "seq-clip-nav"]
+NavigatorName = Literal["random", "clip-nav", "seq-clip-nav", "value-map"]
 ScorerName = Literal["clip", "semantic"]
 NAVIGATORS: tuple[str, ...] = get_args(NavigatorName)
 SCORERS: tuple[str, ...] = get_args(ScorerName)
@@ -49,6 +50,7 @@ class NavigatorSpec:
     semantic_reference_share: float = 0.05
     """Pixel share that counts as full grounding for the semantic oracle."""
     clipnav: ClipNavConfig = field(default_factory=ClipNavConfig)
+    valuemap: ValueMapConfig = field(default_factory=ValueMapConfig)
     random_steps: int = 8
     """random walk budget"""
 
@@ -67,6 +69,14 @@ class NavigatorSpec:
     def needs_segmentation(self) -> bool:
         """Whether the cameras must render segmentation (the semantic oracle reads it)."""
         return self.navigator != "random" and self.scorer == "semantic"
+
+    @property
+    def needs_depth(self) -> bool:
+        """Whether the cameras must render depth (value map, approach, memory)."""
+        c = self.clipnav
+        return self.navigator == "value-map" or (
+            self.navigator != "random" and (c.approach or c.memory)
+        )
 
     @property
     def threads(self) -> int:
@@ -104,6 +114,8 @@ class NavigatorSpec:
                 "random_steps": self.random_steps,
                 "waypoints": d["clipnav"]["waypoints"],
             }
+        if self.navigator != "value-map":
+            d.pop("valuemap")
         if self.scorer == "semantic":
             for k in ("clip_model", "clip_pretrained", "clip_threads"):
                 d.pop(k)
@@ -160,4 +172,6 @@ class NavigatorFactory:
             return RandomWalk(
                 RandomWalkConfig(steps=spec.random_steps, waypoints=spec.clipnav.waypoints)
             )
+        if spec.navigator == "value-map":
+            return ValueMapNavigator(self.scorer_for(scene), spec.policy_config, spec.valuemap)
         return self.clip_nav(scene)

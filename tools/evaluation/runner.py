@@ -9,12 +9,13 @@ from typing import Any
 
 import numpy as np
 
-from navigator.base import NavContext, Navigator
+from navigator.base import NavContext, Navigator, NavigatorMaps
 from sim.env import NavEnv, Stop
 from sim.errors import ConfigError, NavMapError
 from tools.episodes.episode import Episode
 from tools.evaluation.success import SuccessChecker
 from tools.results.metrics import episode_metrics
+from tools.results.taxonomy import stop_block
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,8 @@ class EpisodeResult:
     metrics: dict[str, float]
     timings: dict[str, float]
     stop_reason: str
+    stop: dict[str, Any]
+    """Where it stopped relative to the target (:func:`tools.results.taxonomy.stop_block`)."""
 
     def record(self) -> dict[str, Any]:
         return {
@@ -52,6 +55,7 @@ class EpisodeResult:
             "instruction": self.episode.instruction,
             "metrics": self.metrics,
             "stop_reason": self.stop_reason,
+            "stop": self.stop,
             "trajectory": [[round(float(x), 4), round(float(y), 4)] for x, y in self.trajectory],
             "decisions": self.decisions,
             "timings": self.timings,
@@ -60,7 +64,12 @@ class EpisodeResult:
 
 
 class StepObserver:
-    """Hook for traces: called after reset and after every decision. Default: nothing."""
+    """Hook for traces: called after reset and after every decision. Default: nothing.
+
+    An observer with ``wants_maps`` gets the navigator's maps (:class:`NavigatorMaps`,
+    for navigators that build them) as ``info["maps"]`` with every decision."""
+
+    wants_maps: bool = False
 
     def on_reset(self, env: NavEnv, episode: Episode, obs: Any) -> None:
         return None
@@ -80,6 +89,12 @@ class StepObserver:
 
 ObserverFor = Callable[[Episode], StepObserver | None]
 """Makes an episode's observer (traces); must pickle to be used with workers."""
+
+
+def navigator_maps(navigator: Navigator) -> NavigatorMaps | None:
+    """The navigator's maps (value map, explored cells, frontiers) if it builds any."""
+    maps = getattr(navigator, "maps", None)
+    return maps() if callable(maps) else None
 
 
 def run_episode(
@@ -126,7 +141,8 @@ def _run(
         action, decision = navigator.act(obs)
         t_nav += time.perf_counter() - ta
         record = decision.to_json()
-        info: dict[str, Any] = {}
+        maps = navigator_maps(navigator) if observer.wants_maps else None
+        info: dict[str, Any] = {} if maps is None else {"maps": maps}
         if isinstance(action, Stop):
             stop_reason = decision.stop_reason or "stop"
             decisions.append(record)
@@ -134,6 +150,8 @@ def _run(
             break
         te = time.perf_counter()
         obs, _, terminated, truncated, info = env.step(action)
+        if maps is not None:
+            info["maps"] = maps
         t_env += time.perf_counter() - te
         record["control"] = str(info.get("status", ""))
         decisions.append(record)
@@ -174,4 +192,7 @@ def _run(
         metrics={k: float(v) for k, v in metrics.items()},
         timings=timings,
         stop_reason=stop_reason,
+        stop=stop_block(
+            checker.distance(stop_xy, goal), checker.visible(stop_xy, goal), goal.radius
+        ),
     )

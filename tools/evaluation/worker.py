@@ -24,7 +24,9 @@ def open_env(scene_dir: Path, factory: NavigatorFactory) -> tuple[Scene, NavEnv,
     GL context exists crashes the process (SIGSEGV, seen with EGL and OSMesa alike)."""
     if factory.spec.uses_clip:
         factory.clip_scorer()
-    robot = RobotConfig(segmentation=factory.spec.needs_segmentation)
+    robot = RobotConfig(
+        segmentation=factory.spec.needs_segmentation, depth=factory.spec.needs_depth
+    )
     env = NavEnv(load_scene(scene_dir, robot), EnvConfig(robot=robot))
     checker = SuccessChecker(env.scene, env.data)
     return env.scene, env, checker

@@ -3,6 +3,8 @@
 Metric values are fractions in JSON (``summary.json``) and percent in the tables, except
 NE and PL (metres) and RCS (already percent). Failed episodes (status ``"failed"``) are
 left out of every mean and counted in their own column, never scored as navigation misses.
+Below the means, the failure taxonomy (:mod:`tools.results.taxonomy`) says why episodes
+did not succeed, per split.
 """
 
 from __future__ import annotations
@@ -16,6 +18,9 @@ from typing import Any
 from sim.errors import ClipNavError
 from tools.results.metrics import aggregate, rcs
 from tools.results.store import read_records, read_run
+from tools.results.taxonomy import LABELS as OUTCOME_LABELS
+from tools.results.taxonomy import OUTCOMES, Taxonomy, taxonomy_by_split
+from tools.results.taxonomy import rows as taxonomy_rows
 
 METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ne", "pl", "ndtw", "sdtw")
 LABELS: dict[str, str] = {
@@ -61,12 +66,15 @@ class Summary:
     """Per-split and overall statistics; ``rcs`` compares ``split_names[0]`` to ``[1]``.
 
     ``rcs`` maps each metric to percent, or is None when either split has no ok episode.
+    ``taxonomy`` holds the outcome counts per split and ``"all"``, or None for records
+    written before the runner recorded where episodes stopped.
     """
 
     splits: dict[str, SplitStats]
     overall: SplitStats
     split_names: tuple[str, str]
     rcs: dict[str, float | None] | None
+    taxonomy: dict[str, Taxonomy] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -74,6 +82,9 @@ class Summary:
             "splits": {name: asdict(s) for name, s in self.splits.items()},
             "overall": asdict(self.overall),
             "rcs": self.rcs,
+            "taxonomy": None
+            if self.taxonomy is None
+            else {name: t.to_dict() for name, t in self.taxonomy.items()},
         }
 
     def to_json(self) -> str:
@@ -99,10 +110,25 @@ class Summary:
             f"max(seen, unseen) * 100 between {self.split_names[0]!r} and "
             f"{self.split_names[1]!r}; failed episodes are excluded from the means."
         )
-        return _markdown(self.rows()) + "\n" + note + "\n"
+        out = _markdown(self.rows()) + "\n" + note + "\n"
+        if self.taxonomy is not None:
+            out += "\n" + _markdown(taxonomy_rows(self.taxonomy)) + "\n" + TAXONOMY_NOTE + "\n"
+        return out
 
     def format_table(self) -> str:
-        return _plain(self.rows())
+        out = _plain(self.rows())
+        if self.taxonomy is not None:
+            out += "\n" + _plain(taxonomy_rows(self.taxonomy))
+        return out
+
+
+TAXONOMY_NOTE = (
+    "Outcomes in % of all episodes of the split: near, short = stopped within 2x the "
+    "success radius with the target visible; wrong place = the navigator stopped "
+    "elsewhere; passed goal = met the success condition on the way, then the budget ran "
+    "out; never reached = the budget ran out without; stop distance: stop position to "
+    "the target's footprint."
+)
 
 
 def _header(metric: str) -> str:
@@ -179,6 +205,7 @@ def summarize(
         overall=_stats(records),
         split_names=(split_names[0], split_names[1]),
         rcs=rcs_values,
+        taxonomy=taxonomy_by_split(records),
     )
 
 
@@ -226,10 +253,28 @@ def compare(
             return str(stats.count)
         if metric == "failed":
             return str(stats.failed)
+        if metric.startswith(("outcome:", "stop_")):
+            return outcome_column(summary, split, metric)
         return _cell(metric, stats.value(metric))
 
-    row_keys = ["n", "failed", *METRICS]
-    row_names = {"n": "N", "failed": "Failed", **{m: _header(m) for m in METRICS}}
+    def outcome_column(summary: Summary, split: str, key: str) -> str:
+        t = None if summary.taxonomy is None else summary.taxonomy.get(split)
+        if t is None:
+            return "-"
+        if key.startswith("outcome:"):
+            return _cell("sr", t.fraction(key.removeprefix("outcome:")))
+        return _number(t.stop_distance_mean if key == "stop_mean" else t.stop_distance_median, 2)
+
+    outcome_keys = [f"outcome:{o}" for o in OUTCOMES]
+    row_keys = ["n", "failed", *METRICS, *outcome_keys, "stop_mean", "stop_median"]
+    row_names = {
+        "n": "N",
+        "failed": "Failed",
+        **{m: _header(m) for m in METRICS},
+        **{f"outcome:{o}": OUTCOME_LABELS[o] + " %" for o in OUTCOMES},
+        "stop_mean": "Stop dist mean (m)",
+        "stop_median": "Stop dist median (m)",
+    }
     body = [
         [row_names[k]] + [column(s, split, k) for _, s in groups for split in sub] for k in row_keys
     ]

@@ -15,6 +15,8 @@ Entity paths (``<view>`` is front, left, back, right)::
     map/occupancy                    top-down map image, 1 px = 1 cell           static
     map/rooms, map/reference, map/goal                                          static
     map/trajectory, map/waypoint, map/robot, map/heading   (pixel coordinates)
+    map/value, map/frontiers         value map over explored cells, frontiers with
+                                     their utility (map-building navigators)
     scores/kgs/<view>, scores/ac, scores/sgs, metrics/<name>   Scalars
     log/instruction, log/keyphrase, log/decision, log/backtrack, log/stop, log/metrics
 """
@@ -33,6 +35,7 @@ TRAJECTORY = (230, 120, 0)
 REFERENCE = (40, 170, 60)
 GOAL = (20, 200, 60)
 WAYPOINT = (60, 120, 255)
+FRONTIER = (0, 220, 255)
 VIEW_COLORS = ((228, 26, 28), (55, 126, 184), (77, 175, 74), (152, 78, 163))
 MAP_OCCUPIED, MAP_FREE, MAP_NAVIGABLE = (60, 60, 66), (180, 180, 184), (236, 236, 236)
 

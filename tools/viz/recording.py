@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import rerun as rr
 
+from navigator.base import NavigatorMaps
 from sim.errors import ConfigError
 from sim.robot import CAMERA_NAMES
 from sim.scene import Scene
@@ -35,6 +36,7 @@ from tools.evaluation.runner import EpisodeResult, StepObserver
 from tools.results.decisions import describe_decision
 from tools.viz.blueprint import (
     APPLICATION_ID,
+    FRONTIER,
     SIM_TIME,
     STEP,
     TRAJECTORY,
@@ -128,6 +130,8 @@ class RerunObserver(StepObserver):
 
     # ---- StepObserver
 
+    wants_maps = True
+
     def on_reset(self, env: NavEnv, episode: Episode, obs: Any) -> None:
         self.close()
         scene = self.scene if self.scene is not None else env.scene
@@ -163,6 +167,9 @@ class RerunObserver(StepObserver):
         k, self._decisions = self._decisions, self._decisions + 1
         self._set_time(k, self._sim_time)
         self._log_decision(rec, decision)
+        maps = info.get("maps")
+        if isinstance(maps, NavigatorMaps):
+            self._log_maps(rec, maps)
         if "trajectory" not in info:  # STOP: nothing moved, the observation is the same
             return
         start = self._sim_time
@@ -247,6 +254,20 @@ class RerunObserver(StepObserver):
         rec.log("map/robot", rr.Points2D(here, colors=[TRAJECTORY], radii=3.0))
         rec.log("map/heading", rr.Arrows2D(origins=here, vectors=ahead, colors=[TRAJECTORY]))
 
+    def _log_maps(self, rec: rr.RecordingStream, maps: NavigatorMaps) -> None:
+        """The value map over explored cells (viridis, unexplored transparent) and the
+        frontiers labelled with their utility, on the map view."""
+        assert self._map is not None
+        rec.log("map/value", rr.Image(value_rgba(maps), draw_order=-5.0))
+        if len(maps.frontiers):
+            labels = [f"{u:.2f}" for u in maps.utilities]
+            points = rr.Points2D(
+                self._map.pixels(maps.frontiers), colors=[FRONTIER], radii=3.0, labels=labels
+            )
+            rec.log("map/frontiers", points)
+        else:
+            rec.log("map/frontiers", rr.Clear(recursive=False))
+
     def _log_decision(self, rec: rr.RecordingStream, d: dict[str, Any]) -> None:
         """Scores, text and the chosen waypoint of one decision record."""
         for name, value in zip(CAMERA_NAMES, d.get("kgs") or (), strict=False):
@@ -277,6 +298,16 @@ class RerunObserver(StepObserver):
 
 
 # ---- pure helpers
+
+
+def value_rgba(maps: NavigatorMaps) -> np.ndarray:
+    """(H, W, 4) uint8 image of ``maps.value`` (viridis), top row = largest y; cells not
+    yet explored are transparent."""
+    from matplotlib import colormaps
+
+    rgba = (colormaps["viridis"](np.clip(maps.value, 0.0, 1.0)) * 255).astype(np.uint8)
+    rgba[..., 3] = np.where(maps.explored, 170, 0)
+    return np.ascontiguousarray(rgba[::-1])
 
 
 def segment_poses(
