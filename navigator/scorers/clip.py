@@ -33,6 +33,13 @@ import torch
 import torch.nn.functional as F
 
 from navigator.scorers.base import ScorerError, check_phrases, check_rgb, odds_to_score
+from navigator.scorers.precision import (
+    PRECISIONS,
+    CpuCapabilities,
+    InferencePrecision,
+    probe_cpu,
+    resolve_precision,
+)
 from sim.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -73,7 +80,9 @@ class ClipConfig:
     random weights (benchmarks only). device: torch device, e.g. "cpu" or "cuda".
     threads: ``torch.set_num_threads`` at load (process-wide); None leaves it. image_cache_size:
     image embeddings kept, least recently used dropped (0: no cache). cache_dir: download
-    cache for tags (default: open_clip's / Hugging Face's).
+    cache for tags (default: open_clip's / Hugging Face's). precision: one of
+    ``PRECISIONS`` (see :mod:`navigator.scorers.precision`; ``auto`` is resolved at load,
+    and the scorer's ``precision`` says what runs).
     """
 
     model_name: str = "ViT-B-32"
@@ -83,8 +92,13 @@ class ClipConfig:
     image_cache_size: int = 256
     cache_dir: str | None = None
     neutral_prompts: tuple[str, ...] = DEFAULT_NEUTRAL_PROMPTS
+    precision: str = "fp32"
 
     def __post_init__(self) -> None:
+        if self.precision not in PRECISIONS:
+            raise ConfigError(
+                f"unknown CLIP precision {self.precision!r}; choose from {PRECISIONS}"
+            )
         if self.threads is not None and (not isinstance(self.threads, int) or self.threads < 1):
             raise ConfigError(f"threads must be None or an int >= 1, got {self.threads!r}")
         if not isinstance(self.image_cache_size, int) or self.image_cache_size < 0:
@@ -182,7 +196,11 @@ def _to_2tuple(size: int | Sequence[int]) -> tuple[int, int]:
 
 
 class ClipScorer:
-    """CLIP grounding scores (see the module docstring); build with :meth:`load`."""
+    """CLIP grounding scores (see the module docstring); build with :meth:`load`.
+
+    ``precision`` (``ClipConfig.precision``) is resolved for ``device`` with ``probe``;
+    ``self.precision`` is the one that runs and ``self.model`` the model converted to it.
+    """
 
     is_oracle = False
     needs_segmentation = False
@@ -197,6 +215,8 @@ class ClipScorer:
         device: str = "cpu",
         image_cache_size: int = 256,
         neutral_prompts: Sequence[str] = DEFAULT_NEUTRAL_PROMPTS,
+        precision: str = "fp32",
+        probe: Callable[[], CpuCapabilities] = probe_cpu,
     ) -> None:
         if not hasattr(model, "logit_scale") or not hasattr(model, "encode_image"):
             raise ScorerError(
@@ -204,9 +224,11 @@ class ClipScorer:
             )
         self.name = name
         self.device = torch.device(device)
+        self.precision = resolve_precision(precision, self.device, probe)
+        self._run = InferencePrecision(self.precision, self.device)
         # open_clip models (CLIP, CustomTextCLIP, CoCa, ...) share encode_image/encode_text
         # and logit_scale but no base class that declares them.
-        self.model: Any = model.to(self.device).eval()
+        self.model: Any = self._run.prepare(model.to(self.device))
         self.tokenizer = tokenizer
         self.image_size = _to_2tuple(preprocess_cfg.get("size", 224))
         self.resize_mode = str(preprocess_cfg.get("resize_mode", "shortest"))
@@ -217,6 +239,7 @@ class ClipScorer:
         std = torch.as_tensor(preprocess_cfg.get("std", open_clip.OPENAI_DATASET_STD))
         self._mean = mean.float().view(1, -1, 1, 1).expand(1, 3, 1, 1).to(self.device)
         self._std = std.float().view(1, -1, 1, 1).expand(1, 3, 1, 1).to(self.device)
+        # from the float32 model: a bf16 copy would round it
         self.logit_scale = float(torch.as_tensor(model.logit_scale).detach().exp().reshape(-1)[0])
         self.neutral_prompts = tuple(neutral_prompts)
         self.image_cache_size = image_cache_size
@@ -267,6 +290,7 @@ class ClipScorer:
             device=config.device,
             image_cache_size=config.image_cache_size,
             neutral_prompts=config.neutral_prompts,
+            precision=config.precision,
         )
 
     @classmethod
@@ -280,8 +304,11 @@ class ClipScorer:
         device: str = "cpu",
         image_cache_size: int = 256,
         neutral_prompts: Sequence[str] = DEFAULT_NEUTRAL_PROMPTS,
+        precision: str = "fp32",
+        probe: Callable[[], CpuCapabilities] = probe_cpu,
     ) -> ClipScorer:
-        """Wrap an already built model (tests, benchmarks); preprocess_cfg None: the model's."""
+        """Wrap an already built model (tests, benchmarks); preprocess_cfg None: the model's.
+        ``model`` itself runs at fp32; other precisions run a converted copy."""
         cfg = (
             open_clip.get_model_preprocess_cfg(model) if preprocess_cfg is None else preprocess_cfg
         )
@@ -293,6 +320,8 @@ class ClipScorer:
             device=device,
             image_cache_size=image_cache_size,
             neutral_prompts=neutral_prompts,
+            precision=precision,
+            probe=probe,
         )
 
     # -- caches -------------------------------------------------------------------------
@@ -368,8 +397,7 @@ class ClipScorer:
     def _encode_texts(self, texts: list[str]) -> np.ndarray:
         """[n, D] float32 unit embeddings of ``texts``, one text forward."""
         tokens = self.tokenizer(texts).to(self.device)  # [n, context_length] int64
-        emb = self.model.encode_text(tokens, normalize=True)  # [n, D]
-        return emb.float().cpu().numpy()
+        return self._run.encode_text(self.model, tokens).cpu().numpy()  # [n, D]
 
     def text_embeddings(self, phrases: Sequence[str]) -> np.ndarray:
         """[n_phrases, D] unit embeddings; uncached phrases are encoded one per forward, so
@@ -410,8 +438,8 @@ class ClipScorer:
             with torch.inference_mode():
                 views = rgb if len(todo) == len(rgb) else rgb[todo]  # no copy when all miss
                 batch = self.preprocess(views, reuse_buffer=True)  # [n_todo, 3, h, w]
-                emb = self.model.encode_image(batch, normalize=True)  # [n_todo, D]
-            for i, e in zip(todo, emb.float().cpu().numpy(), strict=True):
+                emb = self._run.encode_image(self.model, batch)  # [n_todo, D] float32
+            for i, e in zip(todo, emb.cpu().numpy(), strict=True):
                 found[i] = e
                 if self.image_cache_size:
                     self._images[keys[i]] = e
