@@ -93,6 +93,28 @@ def test_int8_is_refused_on_a_gpu_and_the_probe_is_not_asked() -> None:
     assert "runs on the CPU only; device is cuda" in str(err.value)
 
 
+@pytest.mark.parametrize(("supported", "want"), [(True, "bf16"), (False, "fp32")])
+def test_auto_on_a_gpu_follows_its_bf16_support(
+    monkeypatch: pytest.MonkeyPatch, supported: bool, want: str
+) -> None:
+    monkeypatch.setattr(torch.cuda, "is_bf16_supported", lambda *a, **k: supported)
+    assert resolve_precision("auto", "cuda:0", never_asked) == want
+
+
+def test_bf16_on_a_gpu_is_autocast_over_the_fp32_model() -> None:
+    gpu = InferencePrecision("bf16", "cuda")
+    assert gpu.input_dtype == torch.float32  # autocast casts inside, the input stays fp32
+    model = tiny_model()
+    assert gpu.prepare(model) is model
+    assert InferencePrecision("bf16", "cpu").input_dtype == torch.bfloat16
+
+
+def test_other_devices_run_fp32_only() -> None:
+    assert resolve_precision("auto", "meta", never_asked) == "fp32"
+    with pytest.raises(ConfigError, match="supported on 'cpu' and 'cuda' devices; device is meta"):
+        resolve_precision("bf16", "meta", never_asked)
+
+
 def test_the_probe_reads_torch() -> None:
     caps = probe_cpu()
     native = torch.cpu.get_capabilities()
