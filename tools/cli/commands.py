@@ -1,100 +1,108 @@
-"""The `clipnav` command. Heavy imports happen inside each command, after the GL backend
-is chosen (MuJoCo reads MUJOCO_GL at import)."""
+"""Every `clipnav` command: its parser and the function that runs it, side by side.
+
+Imported by :func:`tools.cli.main.main` after the GL backend is chosen (MuJoCo reads
+``MUJOCO_GL`` at import), so this module imports what the commands use at its top.
+Options that configure a component come from its config dataclass (:mod:`.options`);
+options that only a command uses are ``add_argument`` calls here.
+"""
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
+import time
+import warnings
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
 
-from sim.errors import ClipNavError
+from navigator.policies import ClipNav
+from navigator.spec import NavigatorFactory, NavigatorSpec
+from sim.env import EnvConfig, NavEnv
+from sim.geometry import Pose2D
+from sim.importer import ImportConfig, ScanImportWarning, import_scene
+from sim.robot import RobotConfig
+from sim.scene import load_scene
+from tools.cli.console import print_result
+from tools.cli.demo import DEFAULT_SCENE, run_demo
+from tools.cli.options import Options
+from tools.episodes.benchmark_set import BenchmarkConfig, build_benchmark, build_scene
+from tools.episodes.datasets import import_episodes
+from tools.episodes.episode import load_episodes, select_episodes
+from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
+from tools.evaluation.runner import run_episode
+from tools.evaluation.tasks import ParallelConfig, episode_seed
+from tools.evaluation.worker import open_env
+from tools.perf.report import bench_command
+from tools.results.report import finish_run
+from tools.results.summary import compare
+from tools.viz.figures import compose, topdown_map, views_strip
+from tools.viz.recording import RerunObserver, observer_factory
+from tools.viz.replay import replay
 
-DEFAULT_SCENE = Path("scenes/apartment_A_0000")
+NAVIGATOR = Options(
+    NavigatorSpec,
+    (
+        "navigator",
+        "scorer",
+        "clip_model",
+        "clip_pretrained",
+        "clip_threads",
+        "clipnav.breakdown",
+        "clipnav.kgs_threshold",
+        "clipnav.ac_threshold",
+        "clipnav.max_steps",
+        "clipnav.max_words",
+        "clipnav.sgs_window",
+        "clipnav.sgs_threshold",
+        "clipnav.backtrack_nodes",
+        "clipnav.max_backtracks",
+        "random_steps",
+    ),
+)
+"""`run`, `eval` and `demo`: the navigator group."""
+PARALLEL = Options(
+    ParallelConfig,
+    ("workers", "ray_address"),
+    flags={"ray_address": "--ray"},
+    metavars={"ray_address": "ADDRESS"},
+)
+IMAGE_SIZE = Options(RobotConfig, ("width", "height"))
+IMPORT = Options(
+    ImportConfig,
+    (
+        "mesh",
+        "out",
+        "up",
+        "house",
+        "max_faces",
+        "scale",
+        "level",
+        "name",
+        "max_texture_size",
+        "overwrite",
+        "check_up",
+    ),
+    flags={"mesh": "mesh", "max_texture_size": "--max-texture", "check_up": "--no-up-check"},
+)
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
     try:
         return version("clipnav")
     except PackageNotFoundError:
         return "unknown"
 
 
-# ---------------------------------------------------------------- navigator options
-def add_navigator_args(p: argparse.ArgumentParser, default_navigator: str = "seq-clip-nav") -> None:
-    """Options that map one-to-one onto NavigatorSpec / ClipNavConfig fields."""
-    from navigator.policies import BREAKDOWNS, ClipNavConfig
-    from tools.navigators import NAVIGATORS, SCORERS, NavigatorSpec
-
-    spec, cfg = NavigatorSpec(), ClipNavConfig()
-    g = p.add_argument_group("navigator")
-    g.add_argument("--navigator", choices=NAVIGATORS, default=default_navigator)
-    g.add_argument(
-        "--scorer",
-        choices=SCORERS,
-        default=spec.scorer,
-        help="clip: open_clip model; semantic: segmentation oracle (upper bound, not CLIP)",
-    )
-    g.add_argument("--clip-model", default=spec.clip_model, help="open_clip model name")
-    g.add_argument(
-        "--clip-pretrained",
-        default=spec.clip_pretrained,
-        help="open_clip pretrained tag, or a path to a local checkpoint file",
-    )
-    g.add_argument("--clip-threads", type=int, default=None, help="torch CPU threads for CLIP")
-    g.add_argument(
-        "--breakdown",
-        choices=BREAKDOWNS,
-        default=cfg.breakdown,
-        help="keyphrase method (llm: CLIPNAV_LLM_BASE_URL, CLIPNAV_LLM_MODEL, CLIPNAV_LLM_API_KEY)",
-    )
-    g.add_argument("--kgs-threshold", type=float, default=cfg.kgs_threshold)
-    g.add_argument("--ac-threshold", type=float, default=cfg.ac_threshold)
-    g.add_argument("--max-steps", type=int, default=cfg.max_steps, help="decision budget")
-    g.add_argument("--max-words", type=int, default=cfg.max_words, help="keyphrase word limit")
-    g.add_argument("--sgs-window", type=int, default=cfg.sgs_window, help="Seq: n nodes in the SGS")
-    g.add_argument("--sgs-threshold", type=float, default=cfg.sgs_threshold)
-    g.add_argument("--backtrack-nodes", type=int, default=cfg.backtrack_nodes, help="Seq: k")
-    g.add_argument("--max-backtracks", type=int, default=cfg.max_backtracks)
-    g.add_argument("--random-steps", type=int, default=spec.random_steps, help="random walk budget")
+def add_navigator_args(p: argparse.ArgumentParser) -> None:
+    NAVIGATOR.add(p.add_argument_group("navigator"))
 
 
-def navigator_spec(a: argparse.Namespace) -> Any:
-    from navigator.policies import ClipNavConfig
-    from tools.navigators import NavigatorSpec
-
-    cfg = ClipNavConfig(
-        kgs_threshold=a.kgs_threshold,
-        ac_threshold=a.ac_threshold,
-        max_steps=a.max_steps,
-        breakdown=a.breakdown,
-        max_words=a.max_words,
-        sequence=a.navigator == "seq-clip-nav",
-        sgs_window=a.sgs_window,
-        sgs_threshold=a.sgs_threshold,
-        backtrack_nodes=a.backtrack_nodes,
-        max_backtracks=a.max_backtracks,
-    )
-    return NavigatorSpec(
-        navigator=a.navigator,
-        scorer=a.scorer,
-        clip_model=a.clip_model,
-        clip_pretrained=a.clip_pretrained,
-        clip_threads=a.clip_threads,
-        random_steps=a.random_steps,
-        clipnav=cfg,
-    )
+def navigator_spec(a: argparse.Namespace) -> NavigatorSpec:
+    return NAVIGATOR.build(a)
 
 
 # ---------------------------------------------------------------- commands
 def cmd_apartment(a: argparse.Namespace) -> int:
-    import time
-
-    from tools.benchmark import build_scene
-
     t0 = time.perf_counter()
     meta, eps = build_scene(a.seed, a.style, Path(a.out), episodes=a.episodes)
     area = sum(r.area for r in meta.rooms)
@@ -112,13 +120,7 @@ def cmd_apartment(a: argparse.Namespace) -> int:
 
 
 def cmd_render(a: argparse.Namespace) -> int:
-    from sim.env import EnvConfig, NavEnv
-    from sim.geometry import Pose2D
-    from sim.robot import RobotConfig
-    from sim.scene import load_scene
-    from tools.figures import compose, topdown_map, views_strip
-
-    robot = RobotConfig(width=a.width, height=a.height)
+    robot = IMAGE_SIZE.build(a)
     scene = load_scene(Path(a.scene), robot)
     env = NavEnv(scene, EnvConfig(robot=robot))
     try:
@@ -133,41 +135,14 @@ def cmd_render(a: argparse.Namespace) -> int:
     return 0
 
 
-def print_result(result: Any) -> None:
-    m = result.metrics
-    print(f"episode {result.episode.id}: {result.episode.instruction}")
-    for d in result.decisions:
-        kgs = d.get("kgs")
-        scores = " ".join(f"{v:.2f}" for v in kgs) if kgs else ""
-        wp = d.get("waypoint")
-        wps = f"({wp[0]:.2f}, {wp[1]:.2f})" if wp else ""
-        kp = d.get("keyphrase", "")
-        extra = f" sgs={d['sgs']:.2f}" if "sgs" in d else ""
-        reason = f" [{d['stop_reason']}]" if d.get("stop_reason") else ""
-        view = d.get("chosen_view", "")
-        head = f"  {d['step']:2d} {d['action']:9s} {kp[:28]:28s}"
-        print(f"{head} kgs[{scores}] {view:5s} -> {wps}{extra}{reason}")
-    print("  " + "  ".join(f"{k}={v:.2f}" for k, v in m.items()))
-
-
 def cmd_run(a: argparse.Namespace) -> int:
-    from tools.episodes import load_episodes, select_episodes
-    from tools.evaluate import episode_seed, open_env
-    from tools.navigators import NavigatorFactory
-    from tools.runner import run_episode
-
-    spec = navigator_spec(a)
-    factory = NavigatorFactory(spec)
+    factory = NavigatorFactory(navigator_spec(a))
     path = Path(a.episodes_file) if a.episodes_file else Path(a.scene) / "episodes.json"
     [episode] = select_episodes(load_episodes(path), a.episode)
     scene, env, checker = open_env(Path(a.scene), factory)
-    observer = None
     try:
         navigator = factory.for_scene(scene)
-        if a.rerun:
-            from tools.trace import RerunObserver
-
-            observer = RerunObserver(Path(a.rerun), scene)
+        observer = RerunObserver(Path(a.rerun), scene) if a.rerun else None
         result = run_episode(
             env,
             navigator,
@@ -178,7 +153,7 @@ def cmd_run(a: argparse.Namespace) -> int:
         )
     finally:
         env.close()
-    scorer = getattr(getattr(navigator, "scorer", None), "name", None)
+    scorer = navigator.scorer.name if isinstance(navigator, ClipNav) else None
     print(f"navigator {navigator.name}" + (f", scorer {scorer}" if scorer else ""))
     print_result(result)
     if a.rerun:
@@ -187,19 +162,12 @@ def cmd_run(a: argparse.Namespace) -> int:
 
 
 def cmd_eval(a: argparse.Namespace) -> int:
-    from tools.evaluate import ParallelConfig, evaluate, jobs_from_benchmark, jobs_from_scenes
-    from tools.report import finish_run
-
     spec = navigator_spec(a)
     if a.benchmark:
         jobs = jobs_from_benchmark(Path(a.benchmark), a.episodes)
     else:
         jobs = jobs_from_scenes([Path(s) for s in a.scene], a.episodes, a.episodes_file)
-    observer_for = None
-    if a.rerun_dir:
-        from tools.trace import observer_factory
-
-        observer_for = observer_factory(Path(a.rerun_dir), jobs)
+    observer_for = observer_factory(Path(a.rerun_dir), jobs) if a.rerun_dir else None
     store = evaluate(
         jobs,
         spec,
@@ -207,28 +175,22 @@ def cmd_eval(a: argparse.Namespace) -> int:
         seed=a.seed,
         progress=not a.no_progress,
         observer_for=observer_for,
-        parallel=ParallelConfig(workers=a.workers, ray_address=a.ray),
+        parallel=PARALLEL.build(a),
     )
     print(finish_run(store, jobs))
     return 0
 
 
 def cmd_bench(a: argparse.Namespace) -> int:
-    from tools.bench import bench_command
-
     return bench_command(Path(a.out) if a.out else None)
 
 
 def cmd_summarize(a: argparse.Namespace) -> int:
-    from tools.summary import compare
-
     print(compare([Path(d) for d in a.results]))
     return 0
 
 
 def cmd_benchmark_build(a: argparse.Namespace) -> int:
-    from tools.benchmark import BenchmarkConfig, build_benchmark
-
     cfg = BenchmarkConfig(
         seen_seeds=tuple(range(a.seen)),
         unseen_seeds=tuple(range(100, 100 + a.unseen)),
@@ -241,38 +203,17 @@ def cmd_benchmark_build(a: argparse.Namespace) -> int:
 
 
 def cmd_replay(a: argparse.Namespace) -> int:
-    from tools.replay import replay
-
     return replay(Path(a.file), spawn=not a.no_spawn)
 
 
 def cmd_demo(a: argparse.Namespace) -> int:
-    from tools.demo import run_demo
-
-    return run_demo(Path(a.scene), Path(a.out), a)
+    return run_demo(Path(a.scene), Path(a.out), navigator_spec(a), a.episode, a.seed)
 
 
 def cmd_import(a: argparse.Namespace) -> int:
-    import warnings
-
-    from sim.importer import ImportConfig, ScanImportWarning, import_scene
-
-    config = ImportConfig(
-        mesh=Path(a.mesh),
-        out=Path(a.out),
-        up=a.up,
-        house=Path(a.house) if a.house else None,
-        max_faces=a.max_faces,
-        scale=a.scale,
-        level=a.level,
-        name=a.name,
-        max_texture_size=a.max_texture,
-        overwrite=a.overwrite,
-        check_up=not a.no_up_check,
-    )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ScanImportWarning)
-        summary = import_scene(config, progress=not a.no_progress)
+        summary = import_scene(IMPORT.build(a), progress=not a.no_progress)
     for w in caught:
         print(f"clipnav import: warning: {w.message}", file=sys.stderr)
     print(summary.text())
@@ -280,8 +221,6 @@ def cmd_import(a: argparse.Namespace) -> int:
 
 
 def cmd_episodes_import(a: argparse.Namespace) -> int:
-    from tools.dataset_episodes import import_episodes
-
     episodes = import_episodes(
         scan=a.scan,
         out=Path(a.out),
@@ -304,6 +243,7 @@ def cmd_episodes_import(a: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="clipnav",
@@ -324,8 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--scene", required=True)
     s.add_argument("--pose", required=True, help="X,Y,YAW (metres, metres, radians)")
     s.add_argument("--out", required=True)
-    s.add_argument("--width", type=int, default=224)
-    s.add_argument("--height", type=int, default=224)
+    IMAGE_SIZE.add(s)
     s.set_defaults(func=cmd_render)
 
     s = sub.add_parser("run", help="run one episode and print its decisions and metrics")
@@ -347,21 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--rerun-dir", default=None, help="write one Rerun recording per episode")
     s.add_argument("--no-progress", action="store_true")
-    s.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="episodes in parallel: local worker processes (default 1: this process), or "
-        "Ray actors with --ray (default: the cluster's CPUs); --clip-threads sets each "
-        "worker's torch threads (default 1)",
-    )
-    s.add_argument(
-        "--ray",
-        default=None,
-        metavar="ADDRESS",
-        help="run on a Ray cluster: auto, HOST:PORT, ray://HOST:10001, or local "
-        "(a private local cluster); needs pip install 'clipnav[ray]'",
-    )
+    PARALLEL.add(s)
     add_navigator_args(s)
     s.set_defaults(func=cmd_eval)
 
@@ -393,29 +318,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     add_navigator_args(s)
     s.set_defaults(func=cmd_demo)
-    from sim.importer import DEFAULT_MAX_FACES, DEFAULT_MAX_TEXTURE
 
     s = sub.add_parser(
         "import",
         help="convert a scan mesh (Matterport OBJ, habitat/HM3D GLB, OBJ/GLB/PLY/DAE) to a scene",
     )
-    s.add_argument("mesh", help="OBJ / GLB / glTF / PLY / DAE / STL / OFF file")
-    s.add_argument("--out", required=True, help="scene directory to create")
-    s.add_argument(
-        "--up",
-        choices=("z", "y"),
-        default=None,
-        help="the file's up axis: z (Matterport OBJ, habitat mp3d .glb) or y (Y-up glTF); "
-        "default: detected from the geometry",
-    )
-    s.add_argument("--house", default=None, help="Matterport .house: rooms and objects")
-    s.add_argument("--max-faces", type=int, default=DEFAULT_MAX_FACES, help="triangle budget")
-    s.add_argument("--scale", type=float, default=1.0, help="multiply coordinates (0.01: cm)")
-    s.add_argument("--level", type=int, default=None, help="import floor level K only (0 = lowest)")
-    s.add_argument("--name", default=None, help="scene name (default: .house or mesh file stem)")
-    s.add_argument("--max-texture", type=int, default=DEFAULT_MAX_TEXTURE, help="longest side, px")
-    s.add_argument("--overwrite", action="store_true", help="replace an existing --out")
-    s.add_argument("--no-up-check", action="store_true", help="skip the up-axis plausibility check")
+    IMPORT.add(s)
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_import)
 
@@ -433,30 +341,3 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
     e.set_defaults(func=cmd_episodes_import)
     return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    from sim import gl
-    from sim.errors import RenderError
-
-    # Before anything imports mujoco; a failure is reported, with the Debian packages to
-    # install, when a renderer is first made.
-    with contextlib.suppress(RenderError):
-        gl.configure()
-    parser = build_parser()
-    a = parser.parse_args(argv)
-    try:
-        return int(a.func(a))
-    except ClipNavError as exc:
-        print(f"clipnav {a.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(
-            "interrupted; finished episodes are saved, re-run the same command to resume",
-            file=sys.stderr,
-        )
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())
