@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Literal, get_args
 from navigator.base import Navigator
 from navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
 from navigator.scorers.base import GroundingScorer
+from navigator.scorers.precision import Precision, resolve_precision
 from sim.errors import ConfigError
 from sim.scene import Scene
 
@@ -43,6 +44,9 @@ class NavigatorSpec:
     """open_clip pretrained tag, or a path to a local checkpoint file"""
     clip_threads: int | None = None
     """torch CPU threads for CLIP"""
+    clip_precision: Precision = "auto"
+    """CLIP inference precision; auto: bf16 where the CPU (AMX / AVX-512-BF16) or GPU runs
+    it natively, else fp32. The precision that ran is recorded with the results"""
     semantic_reference_share: float = 0.05
     """Pixel share that counts as full grounding for the semantic oracle."""
     clipnav: ClipNavConfig = field(default_factory=ClipNavConfig)
@@ -70,6 +74,13 @@ class NavigatorSpec:
         """Torch CPU threads a worker process gives this navigator (1 unless set)."""
         return self.clip_threads or 1
 
+    def resolved(self) -> NavigatorSpec:
+        """This spec with ``clip_precision`` ``auto`` decided for this machine's CPU, so
+        that every worker runs (and the results record) one precision."""
+        if not self.uses_clip or self.clip_precision != "auto":
+            return self
+        return replace(self, clip_precision=resolve_precision("auto"))  # type: ignore[arg-type]
+
     @property
     def policy_config(self) -> ClipNavConfig:
         """``clipnav`` with ``sequence`` set from the navigator name."""
@@ -86,11 +97,12 @@ class NavigatorSpec:
                 "waypoints": d["clipnav"]["waypoints"],
             }
         if self.scorer == "semantic":
-            for k in ("clip_model", "clip_pretrained", "clip_threads"):
+            for k in ("clip_model", "clip_pretrained", "clip_threads", "clip_precision"):
                 d.pop(k)
         else:
             d.pop("semantic_reference_share")
             d.pop("clip_threads")  # speed only
+            d["clip_precision"] = self.resolved().clip_precision  # changes scores: recorded
         d.pop("random_steps")
         return d
 
@@ -112,6 +124,7 @@ class NavigatorFactory:
                     model_name=self.spec.clip_model,
                     pretrained=self.spec.clip_pretrained,
                     threads=self.spec.clip_threads,
+                    precision=self.spec.clip_precision,
                 )
             )
         return self._clip

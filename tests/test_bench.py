@@ -39,12 +39,16 @@ def test_bench_runs_every_row_and_writes_json(
         episode_steps=2,
         workers=2,
         memory_episodes=(1, 3),
+        precision_renders=2,
     )
     out = tmp_path / "bench.json"
     assert bench_command(out, cfg, scene_dir=house) == 0
     printed = capsys.readouterr().out
     r = json.loads(out.read_text())
-    assert set(r) == {"config", "machine", "render", "clip", "decision", "episodes", "memory"}
+    assert set(r) == {
+        "config", "machine", "render", "clip", "decision", "precision", "episodes",
+        "episodes_by_precision", "memory",
+    }  # fmt: skip
     assert set(r["render"]) >= {"clipnav_ms", "bare_ms", "ratio", "target"}
     assert r["render"]["revisit_bit_identical"] is True  # same pose, same bytes
     assert r["render"]["driven_return_offset_m"] <= 0.1 + 1e-6  # the reach tolerance
@@ -56,6 +60,21 @@ def test_bench_runs_every_row_and_writes_json(
         assert row["episodes"] == row["ok"] == 2  # CLIP workers ran (no crash, no failure)
         assert row["episodes_per_hour"] > 0 and row["steady_episodes_per_hour"] > 0
     assert set(r["episodes"]["speedup"]) == {"wall", "steady"}
+    prec = r["precision"]
+    assert prec["weights"] == "clip:clipnav-tiny-bench/random" and prec["renders"] == 2
+    assert set(prec["timings"]) == {"1_thread", "2_threads"}
+    for rows in prec["timings"].values():
+        assert set(rows) == {"fp32", "bf16", "int8"}
+        assert all(row["ratio"] > 0 and row["floor_ms"] > 0 for row in rows.values())
+    assert prec["fidelity"]["fp32"]["agreement"] == 1.0
+    for p in ("bf16", "int8"):  # computed on the renders: close to fp32, not fp32 itself
+        assert 0.99 < prec["fidelity"][p]["cosine_min"] < 1.0
+        assert prec["fidelity"][p]["pairs"] == 2 * len(prec["phrases"])
+    by_p = r["episodes_by_precision"]
+    assert set(by_p) == {"fp32", "bf16", "int8"}
+    assert all(row["ok"] == row["episodes"] == 2 for row in by_p.values())
+    assert by_p["fp32"]["wall_vs_fp32"] == 1.0
+    assert "bf16 targets: ratio" in printed and "per precision, serial, 2 threads" in printed
     mem = r["memory"]
     assert mem["episodes"] == [1, 3] and len(mem["rss_mb"]) == 2 and mem["statuses"]["ok"] == 3
     for ratio in (r["render"]["ratio"], r["clip"]["ratio"], 1 + r["decision"]["overhead"]):
@@ -70,3 +89,7 @@ def test_bench_config_is_validated() -> None:
         BenchConfig(memory_episodes=(5, 5))
     with pytest.raises(ConfigError, match="workers must be >= 1"):
         BenchConfig(workers=0)
+    with pytest.raises(ConfigError, match="precisions must include 'fp32'"):
+        BenchConfig(precisions=("bf16",))
+    with pytest.raises(ConfigError, match="precisions must include 'fp32'"):
+        BenchConfig(precisions=("fp32", "auto"))  # type: ignore[arg-type]

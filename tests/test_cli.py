@@ -91,3 +91,56 @@ def test_eval_then_summarize(
     assert main(["summarize", str(tmp_path / "random"), str(tmp_path / "clip-nav")]) == 0
     table = capsys.readouterr().out
     assert "random (random)" in table and "clip-nav (clip-nav)" in table and "SR" in table
+
+
+def test_clip_precision_is_recorded_and_mixing_precisions_is_refused(
+    house: Path,
+    tiny_clip: tuple[Path, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    cfg, ckpt = tiny_clip
+    out = tmp_path / "r"
+
+    def eval_at(precision: str, episodes: str) -> int:
+        return main([
+            "eval", "--scene", str(house), "--navigator", "clip-nav", "--scorer", "clip",
+            "--clip-model", str(cfg), "--clip-pretrained", str(ckpt), "--clip-threads", "1",
+            "--clip-precision", precision, "--max-steps", "2", "--episodes", episodes,
+            "--out", str(out), "--no-progress",
+        ])  # fmt: skip
+
+    assert eval_at("int8", "1") == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["config"]["navigator"]["clip_precision"] == "int8"
+    assert json.loads((out / "summary.json").read_text())["clip_precision"] == "int8"
+    capsys.readouterr()
+    assert eval_at("fp32", "2") == 2  # resuming at another precision would mix them
+    err = capsys.readouterr().err
+    assert 'navigator.clip_precision: "int8" -> "fp32"' in err
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 1
+    assert eval_at("int8", "2") == 0  # the same precision resumes
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 2
+
+
+def test_auto_precision_is_recorded_as_what_ran(
+    house: Path, tiny_clip: tuple[Path, Path], tmp_path: Path
+) -> None:
+    from navigator.scorers.precision import resolve_precision
+
+    cfg, ckpt = tiny_clip
+    assert main([
+        "eval", "--scene", str(house), "--navigator", "clip-nav", "--scorer", "clip",
+        "--clip-model", str(cfg), "--clip-pretrained", str(ckpt), "--clip-threads", "1",
+        "--max-steps", "1", "--episodes", "1", "--out", str(tmp_path / "r"), "--no-progress",
+    ]) == 0  # fmt: skip
+    run = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert run["config"]["navigator"]["clip_precision"] == resolve_precision("auto")
+
+
+def test_semantic_runs_record_no_clip_precision(house: Path, tmp_path: Path) -> None:
+    args = ["eval", "--scene", str(house), "--navigator", "clip-nav", "--scorer", "semantic"]
+    assert main([*args, "--episodes", "1", "--out", str(tmp_path / "s"), "--no-progress"]) == 0
+    run = json.loads((tmp_path / "s" / "run.json").read_text())
+    assert "clip_precision" not in run["config"]["navigator"]
+    assert json.loads((tmp_path / "s" / "summary.json").read_text())["clip_precision"] is None

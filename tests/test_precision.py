@@ -196,3 +196,19 @@ def test_reduced_precision_scores_are_deterministic() -> None:
         np.testing.assert_array_equal(
             scorer(precision).score(v, PHRASES), scorer(precision).score(v, PHRASES)
         )
+
+
+# -- the navigator spec -------------------------------------------------------------------
+def test_the_spec_records_the_resolved_precision(monkeypatch: pytest.MonkeyPatch) -> None:
+    import navigator.spec as spec_mod
+    from navigator.spec import NavigatorSpec
+
+    monkeypatch.setattr(spec_mod, "resolve_precision", lambda p, *a, **k: "bf16")
+    auto = NavigatorSpec(scorer="clip")
+    assert auto.clip_precision == "auto"
+    assert auto.resolved().clip_precision == "bf16"
+    assert auto.to_json()["clip_precision"] == "bf16"  # what ran, not "auto"
+    explicit = NavigatorSpec(scorer="clip", clip_precision="int8")
+    assert explicit.resolved() is explicit and explicit.to_json()["clip_precision"] == "int8"
+    oracle = NavigatorSpec(scorer="semantic")
+    assert oracle.resolved() is oracle and "clip_precision" not in oracle.to_json()

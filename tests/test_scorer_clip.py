@@ -39,7 +39,9 @@ def tiny_model_config() -> Iterator[None]:
 @pytest.fixture
 def scorer() -> ClipScorer:
     torch.manual_seed(0)
-    return ClipScorer.load(ClipConfig(model_name=TINY, pretrained=None, threads=1))
+    return ClipScorer.load(
+        ClipConfig(model_name=TINY, pretrained=None, threads=1, precision="fp32")
+    )
 
 
 def views(seed: int = 0, size: tuple[int, int] = (64, 64), n: int = 4) -> Views:
@@ -102,7 +104,9 @@ def test_one_batched_image_forward_and_image_cache(scorer: ClipScorer) -> None:
 
 def test_image_cache_is_a_bounded_lru() -> None:
     torch.manual_seed(0)
-    s = ClipScorer.load(ClipConfig(model_name=TINY, pretrained=None, image_cache_size=2))
+    s = ClipScorer.load(
+        ClipConfig(model_name=TINY, pretrained=None, image_cache_size=2, precision="fp32")
+    )
     calls = count_image_forwards(s)
     v = views(3)
     s.score(v, PHRASES)  # caches views 2 and 3 only
@@ -158,12 +162,12 @@ def test_threads_setting_is_applied() -> None:
 def test_checkpoint_round_trip(scorer: ClipScorer, tmp_path: Path) -> None:
     path = tmp_path / "tiny.pt"
     torch.save(scorer.model.state_dict(), path)
-    loaded = ClipScorer.load(ClipConfig(model_name=TINY, pretrained=str(path)))
+    loaded = ClipScorer.load(ClipConfig(model_name=TINY, pretrained=str(path), precision="fp32"))
     assert loaded.name == "clip:clipnav-tiny/tiny.pt"
     v = views(5)
     np.testing.assert_array_equal(loaded.score(v, PHRASES), scorer.score(v, PHRASES))
     torch.manual_seed(1)
-    other = ClipScorer.load(ClipConfig(model_name=TINY, pretrained=None))
+    other = ClipScorer.load(ClipConfig(model_name=TINY, pretrained=None, precision="fp32"))
     assert not np.allclose(other.score(v, PHRASES), scorer.score(v, PHRASES))
 
 

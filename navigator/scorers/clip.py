@@ -37,6 +37,7 @@ from navigator.scorers.precision import (
     PRECISIONS,
     CpuCapabilities,
     InferencePrecision,
+    Precision,
     probe_cpu,
     resolve_precision,
 )
@@ -92,7 +93,7 @@ class ClipConfig:
     image_cache_size: int = 256
     cache_dir: str | None = None
     neutral_prompts: tuple[str, ...] = DEFAULT_NEUTRAL_PROMPTS
-    precision: str = "fp32"
+    precision: Precision = "auto"
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:

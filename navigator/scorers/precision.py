@@ -28,14 +28,15 @@ import copy
 import warnings
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any
-
-import torch
-import torch.nn.functional as F
+from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from sim.errors import ConfigError
 
-PRECISIONS = ("auto", "fp32", "bf16", "int8")
+if TYPE_CHECKING:  # torch loads on first use: navigator.spec imports the names above
+    import torch
+
+Precision = Literal["auto", "fp32", "bf16", "int8"]
+PRECISIONS: tuple[str, ...] = get_args(Precision)
 """Values of ``ClipConfig.precision``; every one but ``auto`` is a resolved precision."""
 RESOLVED = ("fp32", "bf16", "int8")
 
@@ -61,6 +62,8 @@ def probe_cpu() -> CpuCapabilities:
     AMX-BF16 or AVX-512-BF16 (``torch.cpu.get_capabilities``): oneDNN's own check also
     accepts plain AVX-512, where it emulates bf16 at no gain.
     """
+    import torch
+
     caps: Mapping[str, Any] = torch.cpu.get_capabilities()
     features = tuple(f for f in ("amx_bf16", "avx512_bf16") if caps.get(f))
     onednn_bf16 = bool(
@@ -90,6 +93,8 @@ def resolve_precision(
     Raises :class:`ConfigError` for an unknown name, ``int8`` on a GPU, or ``int8`` on a
     CPU build of torch without a quantised engine.
     """
+    import torch
+
     _check_name(precision)
     dev = torch.device(device)
     if dev.type == "cuda":
@@ -136,6 +141,8 @@ class InferencePrecision:
                 f"InferencePrecision takes a resolved precision {RESOLVED}, got {precision!r}; "
                 "resolve 'auto' with resolve_precision first"
             )
+        import torch
+
         self.precision = precision
         self.device = torch.device(device)
         self._autocast = precision == "bf16" and self.device.type == "cuda"
@@ -149,6 +156,8 @@ class InferencePrecision:
     def prepare(self, model: torch.nn.Module) -> torch.nn.Module:
         """The model to run at this precision, in eval mode (``model`` is not modified
         for ``bf16`` / ``int8`` on a CPU: those get a converted copy)."""
+        import torch
+
         model = model.eval()
         if self.precision == "int8":
             return _quantize_linear(model)
@@ -159,6 +168,8 @@ class InferencePrecision:
     @contextlib.contextmanager
     def running(self) -> Iterator[None]:
         """Inference mode, plus CUDA autocast for ``bf16`` on a GPU."""
+        import torch
+
         with torch.inference_mode():
             if self._autocast:
                 with torch.autocast("cuda", dtype=torch.bfloat16):
@@ -170,17 +181,25 @@ class InferencePrecision:
         """[N, 3, h, w] float32 normalised input -> [N, D] float32 unit embeddings."""
         with self.running():
             emb = model.encode_image(batch.to(self.input_dtype))
-            return F.normalize(emb.float(), dim=-1)  # in float32: unit to float32 precision
+            return _unit(emb)  # in float32: unit to float32 precision
 
     def encode_text(self, model: Any, tokens: torch.Tensor) -> torch.Tensor:
         """[n, context_length] int64 tokens -> [n, D] float32 unit embeddings."""
         with self.running():
-            emb = model.encode_text(tokens)
-            return F.normalize(emb.float(), dim=-1)
+            return _unit(model.encode_text(tokens))
+
+
+def _unit(emb: torch.Tensor) -> torch.Tensor:
+    """[n, D] -> [n, D] float32, normalised in float32 (open_clip's ``normalize=True``)."""
+    import torch.nn.functional as F
+
+    return F.normalize(emb.float(), dim=-1)
 
 
 def _quantize_linear(model: torch.nn.Module) -> torch.nn.Module:
     """A copy of ``model`` with every ``nn.Linear`` dynamically quantised to int8."""
+    import torch
+
     with warnings.catch_warnings():  # torch's deprecation notices for torch.ao, per load
         warnings.filterwarnings("ignore", category=DeprecationWarning)
         warnings.filterwarnings("ignore", message=r".*(torch\.ao\.quantization|quantize_per).*")

@@ -32,6 +32,7 @@ from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_s
 from tools.evaluation.runner import run_episode
 from tools.evaluation.tasks import ParallelConfig, episode_seed
 from tools.evaluation.worker import open_env
+from tools.perf.floors import BenchConfig
 from tools.perf.report import bench_command
 from tools.results.report import finish_run
 from tools.results.summary import compare
@@ -47,6 +48,7 @@ NAVIGATOR = Options(
         "clip_model",
         "clip_pretrained",
         "clip_threads",
+        "clip_precision",
         "clipnav.breakdown",
         "clipnav.kgs_threshold",
         "clipnav.ac_threshold",
@@ -67,6 +69,9 @@ PARALLEL = Options(
     metavars={"ray_address": "ADDRESS"},
 )
 IMAGE_SIZE = Options(RobotConfig, ("width", "height"))
+BENCH = Options(
+    BenchConfig, ("clip_model", "clip_pretrained"), metavars={"clip_pretrained": "PATH"}
+)
 IMPORT = Options(
     ImportConfig,
     (
@@ -182,7 +187,7 @@ def cmd_eval(a: argparse.Namespace) -> int:
 
 
 def cmd_bench(a: argparse.Namespace) -> int:
-    return bench_command(Path(a.out) if a.out else None)
+    return bench_command(Path(a.out) if a.out else None, BENCH.build(a))
 
 
 def cmd_summarize(a: argparse.Namespace) -> int:
@@ -292,6 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("bench", help="time rendering, CLIP and decisions against their floors")
     s.add_argument("--out", default=None, help="also write the results to FILE.json")
+    BENCH.add(s)
     s.set_defaults(func=cmd_bench)
 
     s = sub.add_parser("summarize", help="side-by-side table of several results directories")

@@ -110,6 +110,7 @@ def evaluate(
             f"a prebuilt factory cannot be shared with {backend} workers; "
             "leave factory=None (each worker loads the model once)"
         )
+    spec = spec.resolved()  # workers run, and run.json records, this machine's precision
     store = ResultsStore(Path(out), run_config(spec, seed, jobs, parallel))
     tasks = pending_tasks(jobs, seed, store.done_ids())
     bar = tqdm(total=len(tasks), disable=not progress, unit="ep", desc=f"eval {spec.navigator}")

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from navigator.scorers.precision import PRECISIONS, Precision
 from sim.errors import ConfigError
 
 TARGETS = {"render": 1.2, "clip": 1.1, "decision": 0.15, "memory": 0.10}
@@ -46,9 +47,16 @@ class BenchConfig:
     episodes-per-hour rows, run serially (1 and ``workers`` threads) and on ``workers``
     processes (1 thread each).
     memory_episodes: (N1, N2) episodes after which resident memory is read.
+    precisions: CLIP precisions of the per-precision rows (:mod:`tools.perf.precision`).
+    precision_renders: four-view renders of the precision rows' cosine and agreement.
+    The floor rows (render, clip, decision) run CLIP at fp32, as the bare floor does.
     """
 
     clip_model: str = "ViT-B-32"
+    """open_clip architecture or model-config JSON path"""
+    clip_pretrained: str | None = None
+    """CLIP weights for every row: a checkpoint file (e.g. a trained grounder); none: random
+    weights, which time the same"""
     width: int = 224
     height: int = 224
     threads: int = 1
@@ -58,8 +66,18 @@ class BenchConfig:
     workers: int = 2
     memory_episodes: tuple[int, int] = (20, 200)
     seed: int = 0
+    precisions: tuple[Precision, ...] = ("fp32", "bf16", "int8")
+    precision_renders: int = 40
 
     def __post_init__(self) -> None:
+        bad = [p for p in self.precisions if p not in PRECISIONS[1:]]
+        if bad or "fp32" not in self.precisions:
+            raise ConfigError(
+                f"precisions must include 'fp32' (the floor) and be from {PRECISIONS[1:]}, "
+                f"got {self.precisions}"
+            )
+        if self.precision_renders < 1:
+            raise ConfigError(f"precision_renders must be >= 1, got {self.precision_renders}")
         if min(self.width, self.height, self.threads, self.repeats) < 1:
             raise ConfigError("width, height, threads and repeats must be >= 1")
         if min(self.episodes, self.episode_steps, self.workers) < 1:
@@ -122,7 +140,12 @@ def load_scorer(cfg: BenchConfig) -> Any:
     from navigator.scorers.clip import ClipConfig, ClipScorer
 
     return ClipScorer.load(
-        ClipConfig(model_name=cfg.clip_model, pretrained=None, threads=cfg.threads)
+        ClipConfig(
+            model_name=cfg.clip_model,
+            pretrained=cfg.clip_pretrained,
+            threads=cfg.threads,
+            precision="fp32",  # the floors are bare fp32 open_clip
+        )
     )
 
 

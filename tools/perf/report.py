@@ -18,7 +18,8 @@ from tools.perf.floors import (
     load_scorer,
     open_bench_env,
 )
-from tools.perf.throughput import bench_episodes, bench_memory
+from tools.perf.precision import bench_precision_rows, format_precision_rows, weights_label
+from tools.perf.throughput import bench_episodes, bench_episodes_by_precision, bench_memory
 
 
 def _machine() -> dict[str, Any]:
@@ -59,11 +60,15 @@ def run_bench(
             out["clip"] = bench_clip(scorer, cfg)
             log("decision ...")
             out["decision"] = bench_decision(env, scorer, cfg)
+            log(f"clip precisions {', '.join(cfg.precisions)} ...")
+            out["precision"] = bench_precision_rows(env, scorer, cfg)
         finally:
             env.close()
         del scorer
         log("episodes per hour ...")
         out["episodes"] = bench_episodes(scene_dir, cfg)
+        log("episodes per hour per precision ...")
+        out["episodes_by_precision"] = bench_episodes_by_precision(scene_dir, cfg)
         log(f"memory over {cfg.memory_episodes[1]} episodes ...")
         out["memory"] = bench_memory(scene_dir, cfg)
     return out
@@ -77,6 +82,7 @@ def format_report(r: dict[str, Any]) -> str:
 
     c, m = r["config"], r["machine"]
     ren, clip, dec, mem = r["render"], r["clip"], r["decision"], r["memory"]
+    weights = weights_label(r["precision"]["weights"])
     rows = (
         ("render 4 cameras (ms)", ren["clipnav_ms"], ren["bare_ms"], ren["ratio"], "<= 1.2",
          ren["ratio"] <= ren["target"]),
@@ -86,8 +92,8 @@ def format_report(r: dict[str, Any]) -> str:
          1 + dec["overhead"], "< 1.15", dec["overhead"] < dec["target"]),
     )  # fmt: skip
     lines = [
-        f"clipnav bench: {c['clip_model']} (random weights), {c['width']}x{c['height']} x 4 "
-        f"cameras, {c['threads']} torch thread(s), medians of {c['repeats']}; "
+        f"clipnav bench: {c['clip_model']} ({weights}), {c['width']}x{c['height']} x 4 "
+        f"cameras, {c['threads']} torch thread(s), fp32, medians of {c['repeats']}; "
         f"{m['cpus']} CPUs, torch {m['torch']}, mujoco {m['mujoco']}",
         f"{'row':<30}{'clipnav':>10}{'floor':>10}{'ratio':>8}{'target':>9}{'met':>5}",
         *(f"{a:<30}{b:>10.2f}{f:>10.2f}{q:>8.3f}{t:>9}{met(ok):>5}" for a, b, f, q, t, ok in rows),
@@ -95,8 +101,10 @@ def format_report(r: dict[str, Any]) -> str:
         f"  same pose re-rendered: bit-identical={ren['revisit_bit_identical']}; driven away "
         f"and back: bit-identical={ren['driven_return_bit_identical']} (off by "
         f"{ren['driven_return_offset_m']:.3f} m, {ren['driven_return_yaw_deg']:.1f} deg)",
-        f"Seq CLIP-Nav, {c['episodes']} episodes x max {c['episode_steps']} decisions (wall: "
-        "model load and worker start included; steady: workers / s per episode)",
+        *format_precision_rows(r["precision"]),
+        f"Seq CLIP-Nav, {c['episodes']} episodes x max {c['episode_steps']} decisions, CLIP "
+        f"precision auto = {r['precision']['auto']} (wall: model load and worker start "
+        "included; steady: workers / s per episode)",
         f"  {'episodes/hour':<16}{'wall':>10}{'steady':>10}",
     ]
     for label, row in r["episodes"].items():
@@ -109,6 +117,15 @@ def format_report(r: dict[str, Any]) -> str:
             f"{row['steady_episodes_per_hour']:>10.0f}"
             f"   {row['ok']}/{row['episodes']} ok, {row['wall_s']:.1f} s wall, "
             f"{row['episode_s_mean']:.2f} s per episode"
+        )
+    lines.append(
+        f"  per precision, serial, {c['workers']} threads    wall    steady   wall vs fp32"
+    )
+    for p, row in r["episodes_by_precision"].items():
+        lines.append(
+            f"  {p:<31}{row['episodes_per_hour']:>7.0f}{row['steady_episodes_per_hour']:>10.0f}"
+            f"{row['wall_vs_fp32']:>14.2f}x   {row['ok']}/{row['episodes']} ok, "
+            f"{row['wall_s']:.1f} s wall, {row['episode_s_mean']:.2f} s per episode"
         )
     n1, n2 = mem["episodes"]
     lines.append(

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from navigator.policies import ClipNavConfig
+from navigator.scorers.precision import Precision
 from navigator.spec import NavigatorFactory, NavigatorSpec
 from tools.episodes.episode import SceneJob, load_episodes
 from tools.evaluation.evaluate import evaluate, jobs_from_scenes
@@ -56,15 +57,28 @@ def time_evaluation(
     return EpisodeRate(n, counts["ok"], counts["failed"], wall, mean)
 
 
-def _clip_spec(cfg: BenchConfig, threads: int) -> NavigatorSpec:
+def _clip_spec(cfg: BenchConfig, threads: int, precision: Precision = "auto") -> NavigatorSpec:
     return NavigatorSpec(
         navigator="seq-clip-nav",
         scorer="clip",
         clip_model=cfg.clip_model,
-        clip_pretrained=None,  # random weights: timing only
+        clip_pretrained=cfg.clip_pretrained,  # None: random weights, timing only
         clip_threads=threads,
+        clip_precision=precision,
         clipnav=ClipNavConfig(max_steps=cfg.episode_steps, sequence=True),
     )
+
+
+def _row(rate: EpisodeRate, threads: int, workers: int) -> dict[str, Any]:
+    return {
+        "episodes": rate.episodes,
+        "ok": rate.ok,
+        "threads": threads,
+        "wall_s": rate.wall_s,
+        "episodes_per_hour": rate.episodes_per_hour,
+        "episode_s_mean": rate.episode_s_mean,
+        "steady_episodes_per_hour": rate.steady_episodes_per_hour(workers),
+    }
 
 
 def bench_episodes(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
@@ -78,15 +92,7 @@ def bench_episodes(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
     rows: dict[str, Any] = {}
     for label, threads, parallel in sorted(runs, key=lambda r: (r[2].backend != "serial", r[1])):
         rate = time_evaluation(jobs, _clip_spec(cfg, threads), parallel)
-        rows[label] = {
-            "episodes": rate.episodes,
-            "ok": rate.ok,
-            "threads": threads,
-            "wall_s": rate.wall_s,
-            "episodes_per_hour": rate.episodes_per_hour,
-            "episode_s_mean": rate.episode_s_mean,
-            "steady_episodes_per_hour": rate.steady_episodes_per_hour(parallel.workers or 1),
-        }
+        rows[label] = _row(rate, threads, parallel.workers or 1)
     if cfg.workers > 1:
         par = rows[f"{cfg.workers}_workers"]
         serial = [r for k, r in rows.items() if k.startswith("serial")]
@@ -95,6 +101,21 @@ def bench_episodes(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
             "steady": par["steady_episodes_per_hour"]
             / max(r["steady_episodes_per_hour"] for r in serial),
         }
+    return rows
+
+
+def bench_episodes_by_precision(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
+    """Seq CLIP-Nav episodes per hour per CLIP precision, serial with ``workers`` torch
+    threads (the episodes rows' fastest serial setting), in one run: ratios to fp32."""
+    jobs = jobs_from_scenes([scene_dir], str(cfg.episodes))
+    rows: dict[str, Any] = {}
+    for p in cfg.precisions:
+        rate = time_evaluation(jobs, _clip_spec(cfg, cfg.workers, p))
+        rows[p] = _row(rate, cfg.workers, 1)
+    fp32 = rows["fp32"]
+    for row in rows.values():
+        row["wall_vs_fp32"] = row["episodes_per_hour"] / fp32["episodes_per_hour"]
+        row["steady_vs_fp32"] = row["steady_episodes_per_hour"] / fp32["steady_episodes_per_hour"]
     return rows
 
 

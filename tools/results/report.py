@@ -10,13 +10,13 @@ from sim.scene import load_meta
 from tools.episodes.episode import SceneJob
 from tools.results.plots import plot_metrics_per_split, plot_trajectories
 from tools.results.store import ResultsStore
-from tools.results.summary import summarize, write_summary
+from tools.results.summary import clip_precision_of, summarize, write_summary
 
 
 def finish_run(store: ResultsStore, jobs: Sequence[SceneJob]) -> str:
     """Write summary files and plots for ``store``; return the printable report."""
     records = store.records()
-    summary = summarize(records)
+    summary = summarize(records, clip_precision=clip_precision_of(store.config))
     json_path, md_path = write_summary(store.directory, summary)
     bars = plot_metrics_per_split(summary, store.directory / "metrics_per_split.png")
     maps = plot_scene_maps(store, jobs)

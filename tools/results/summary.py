@@ -61,12 +61,14 @@ class Summary:
     """Per-split and overall statistics; ``rcs`` compares ``split_names[0]`` to ``[1]``.
 
     ``rcs`` maps each metric to percent, or is None when either split has no ok episode.
+    ``clip_precision`` is the CLIP inference precision of the run (None: no CLIP scorer).
     """
 
     splits: dict[str, SplitStats]
     overall: SplitStats
     split_names: tuple[str, str]
     rcs: dict[str, float | None] | None
+    clip_precision: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -74,6 +76,7 @@ class Summary:
             "splits": {name: asdict(s) for name, s in self.splits.items()},
             "overall": asdict(self.overall),
             "rcs": self.rcs,
+            "clip_precision": self.clip_precision,
         }
 
     def to_json(self) -> str:
@@ -150,8 +153,17 @@ def _stats(records: Sequence[Mapping[str, Any]]) -> SplitStats:
     )
 
 
+def clip_precision_of(run_config: Mapping[str, Any]) -> str | None:
+    """The CLIP precision a run's config (run.json ``config``) records; None without CLIP."""
+    nav = run_config.get("navigator")
+    return nav.get("clip_precision") if isinstance(nav, Mapping) else None
+
+
 def summarize(
-    records: Sequence[Mapping[str, Any]], split_names: tuple[str, str] = ("seen", "unseen")
+    records: Sequence[Mapping[str, Any]],
+    split_names: tuple[str, str] = ("seen", "unseen"),
+    *,
+    clip_precision: str | None = None,
 ) -> Summary:
     """Per-split and overall means of result records, RCS between the two named splits.
 
@@ -179,6 +191,7 @@ def summarize(
         overall=_stats(records),
         split_names=(split_names[0], split_names[1]),
         rcs=rcs_values,
+        clip_precision=clip_precision,
     )
 
 

@@ -13,7 +13,7 @@ import torch
 from navigator.scorers.clip import ClipScorer
 from sim.errors import ConfigError
 from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.bench_precision import (
+from tools.perf.precision import (
     KEYPHRASES,
     PRECISION_ROWS,
     bench_precision,
@@ -112,8 +112,10 @@ def test_rows_are_present_and_computed() -> None:
     scores = {p: np.stack([s[p].score(Views(rgb=x), KEYPHRASES) for x in renders]) for p in s}
     assert fid["bf16"]["agreement"] == view_agreement(scores["fp32"], scores["bf16"])
     lines = format_precision_rows(r)
-    assert len(lines) == 2 + len(PRECISION_ROWS)
-    assert lines[2].split()[:2] == ["fp32", "1"]
+    assert [line.split()[:2] for line in lines[2:5]] == [[p, "1"] for p in PRECISION_ROWS]
+    assert lines[1].split()[:3] == ["precision", "threads", "ms"]
+    assert lines[5].startswith("  bf16 targets: ratio ")
+    assert "random weights" in lines[0]
 
 
 def test_bench_precision_checks_its_sizes() -> None:

@@ -16,15 +16,13 @@ scorer's name says which, and so does the row).
 
 from __future__ import annotations
 
-import math
-import statistics
-import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from sim.errors import ConfigError
+from tools.perf.floors import BenchConfig, _interleaved, _ms, _paired_ratio, _poses
 
 PRECISION_ROWS = ("fp32", "bf16", "int8")
 KEYPHRASES: tuple[str, ...] = (
@@ -85,6 +83,8 @@ def precision_scorers(fp32: Any, precisions: Sequence[str] = PRECISION_ROWS) -> 
 
     if fp32.precision != "fp32":
         raise ConfigError(f"the reference scorer must run fp32, got {fp32.precision!r}")
+    if "fp32" not in precisions:
+        raise ConfigError(f"precisions must include 'fp32' (the reference), got {precisions}")
     out: dict[str, Any] = {}
     for p in precisions:
         if p == "fp32":
@@ -163,44 +163,14 @@ def _timings(
         scorer.begin_episode()
         a, b = _interleaved(repeats, ours, floor)
         scorer.begin_episode()
-        out[p] = {
-            "score_ms": 1e3 * statistics.median(a),
-            "floor_ms": 1e3 * statistics.median(b),
-            "ratio": statistics.median(x / y for x, y in zip(a, b, strict=True)),
-        }
+        out[p] = {"score_ms": _ms(a), "floor_ms": _ms(b), "ratio": _paired_ratio(a, b)}
     return out
-
-
-def _interleaved(
-    n: int, a: Callable[[int], object], b: Callable[[int], object]
-) -> tuple[list[float], list[float]]:
-    """Seconds of ``a(i)`` and ``b(i)`` for i in 1..n, alternating which goes first,
-    after one untimed warm-up of each with i = 0."""
-    a(0), b(0)
-    ta: list[float] = []
-    tb: list[float] = []
-    for i in range(1, n + 1):
-        order = ((a, ta), (b, tb)) if i % 2 else ((b, tb), (a, ta))
-        for fn, out in order:
-            t0 = time.perf_counter()
-            fn(i)
-            out.append(time.perf_counter() - t0)
-    return ta, tb
 
 
 def render_fixed_views(env: Any, n: int, seed: int) -> list[np.ndarray]:
     """n four-camera renders, (4, H, W, 3) uint8 each, at navigable poses with random yaw
     drawn from ``seed`` (the same set for every precision)."""
-    from sim.geometry import Pose2D
-
-    rng = np.random.default_rng(seed)
-    pts = env.navmap.free_points()
-    idx = rng.choice(len(pts), size=n, replace=len(pts) < n)
-    out: list[np.ndarray] = []
-    for i in idx:
-        pose = Pose2D(float(pts[i, 0]), float(pts[i, 1]), float(rng.uniform(-math.pi, math.pi)))
-        out.append(env.teleport(pose).views.rgb.copy())
-    return out
+    return [env.teleport(pose).views.rgb.copy() for pose in _poses(env, n, seed)]
 
 
 def bench_precision(
@@ -211,6 +181,7 @@ def bench_precision(
     repeats: int = 8,
     seed: int = 0,
     phrases: Sequence[str] = KEYPHRASES,
+    precisions: Sequence[str] = PRECISION_ROWS,
     auto: str | None = None,
 ) -> dict[str, Any]:
     """The per-precision rows: timings for each torch thread count in ``threads``
@@ -225,7 +196,7 @@ def bench_precision(
         raise ConfigError(f"repeats and threads must be >= 1, got {repeats}, {threads}")
     if not renders:
         raise ConfigError("bench_precision needs at least one four-view render")
-    scorers = precision_scorers(fp32)
+    scorers = precision_scorers(fp32, precisions)
     before = torch.get_num_threads()
     timings: dict[str, Any] = {}
     try:
@@ -248,12 +219,37 @@ def bench_precision(
     }
 
 
+def bench_precision_rows(env: Any, fp32: Any, cfg: BenchConfig) -> dict[str, Any]:
+    """The rows for `clipnav bench`: ``cfg.precision_renders`` renders of ``env`` (seeded
+    by ``cfg.seed``), timings on 1 and ``cfg.workers`` threads, ``cfg.repeats`` pairs."""
+    from navigator.scorers.precision import resolve_precision
+
+    renders = render_fixed_views(env, cfg.precision_renders, cfg.seed + 2)
+    threads = tuple(dict.fromkeys((1, cfg.workers)))
+    return bench_precision(
+        fp32,
+        renders,
+        threads=threads,
+        repeats=cfg.repeats,
+        seed=cfg.seed,
+        precisions=cfg.precisions,
+        auto=resolve_precision("auto", fp32.device),
+    )
+
+
+def weights_label(scorer_name: str) -> str:
+    """``"clip:ViT-B-32/random"`` -> ``"random weights"``; else ``"weights <label>"``."""
+    label = scorer_name.rsplit("/", 1)[-1]
+    return "random weights" if label == "random" else f"weights {label}"
+
+
 def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
-    """Printed lines: one per precision and thread count, then the fidelity columns."""
+    """Printed lines: one per precision and thread count, then the targets of bf16."""
     lines = [
-        f"CLIP precision ({r['weights']}; auto = {r['auto']}): score 4 unseen views vs the "
-        f"fp32 eager floor (bare encode_image), {r['renders']} renders x "
-        f"{len(r['phrases'])} keyphrases for cosine and chosen-view agreement",
+        f"CLIP precision ({r['weights']}, {weights_label(r['weights'])}; auto = {r['auto']} "
+        f"here): score of 4 unseen views vs the fp32 eager floor (bare encode_image) in "
+        f"pairs; cosine and chosen-view agreement with fp32 on {r['renders']} renders x "
+        f"{len(r['phrases'])} keyphrases",
         f"  {'precision':<10}{'threads':>8}{'ms':>9}{'floor':>9}{'ratio':>8}"
         f"{'cos min':>10}{'agree':>8}",
     ]
@@ -264,5 +260,25 @@ def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
             lines.append(
                 f"  {p:<10}{n:>8}{row['score_ms']:>9.1f}{row['floor_ms']:>9.1f}"
                 f"{row['ratio']:>8.3f}{fid['cosine_min']:>10.5f}{100 * fid['agreement']:>7.1f}%"
+            )
+    t, fid, one = r["targets"], r["fidelity"], r["timings"].get("1_thread", {})
+    if "bf16" in fid and "bf16" in one:
+        b = fid["bf16"]
+        checks = (
+            (f"ratio {one['bf16']['ratio']:.3f} <= {t['bf16_ratio_1_thread']} on 1 thread",
+             one["bf16"]["ratio"] <= t["bf16_ratio_1_thread"]),
+            (f"agreement {100 * b['agreement']:.1f}% >= {100 * t['agreement']:.0f}%",
+             b["agreement"] >= t["agreement"]),
+            (f"cosine {b['cosine_min']:.5f} >= {t['cosine']}", b["cosine_min"] >= t["cosine"]),
+        )  # fmt: skip
+        lines.append(
+            "  bf16 targets: " + "; ".join(f"{c} {'yes' if ok else 'NO'}" for c, ok in checks)
+        )
+    for p, f in fid.items():
+        if p != "fp32" and f["agreement"] < 1.0:
+            lines.append(
+                f"  {p}: the choices it flips had fp32 top-2 margins <= "
+                f"{f['flipped_fp32_margin_max']:.4f} (median margin of all pairs "
+                f"{f['fp32_margin_median']:.4f}; largest score change {f['max_score_diff']:.4f})"
             )
     return lines
