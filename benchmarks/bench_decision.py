@@ -1,6 +1,7 @@
 """Milliseconds per decision, split into rendering, scoring, waypoint choice and control.
 
     .venv/bin/python benchmarks/bench_decision.py [--decisions 20] [--threads 2]
+        [--clip-precision auto|fp32|bf16|int8]
 
 Scorers: CLIP at ViT-B-32 size with random weights (they time the same as trained ones;
 no weights can be downloaded here) and the semantic oracle. One generated apartment; the
@@ -14,6 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from navigator.scorers.precision import PRECISIONS
 from sim import gl
 
 
@@ -22,6 +24,7 @@ def main() -> None:
     p.add_argument("--decisions", type=int, default=20)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--clip-precision", default="auto", choices=PRECISIONS)
     a = p.parse_args()
     gl.configure()
     import numpy as np
@@ -48,7 +51,9 @@ def main() -> None:
             if semantic:
                 scorer = SemanticScorer.from_scene(env.scene)
             else:
-                scorer = ClipScorer.load(ClipConfig(pretrained=None, threads=a.threads))
+                scorer = ClipScorer.load(
+                    ClipConfig(pretrained=None, threads=a.threads, precision=a.clip_precision)
+                )
             chooser = WaypointChooser(env.navmap)
             rng = np.random.default_rng(0)
             phrases = ["go to the kitchen", "clean the sink"]
@@ -78,6 +83,8 @@ def main() -> None:
             env.close()
             n = a.decisions
             total = sum(t.values())
+            if isinstance(scorer, ClipScorer):
+                label = f"{label}, {scorer.precision}"
             rows.append((label, *(1e3 * t[k] / n for k in t), 1e3 * total / n))
     print(f"ms per decision ({a.decisions} decisions, torch threads {a.threads}, 4 x 224x224)")
     header = ("scorer", "render", "score", "waypoint", "control", "total")
