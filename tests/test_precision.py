@@ -212,3 +212,19 @@ def test_the_spec_records_the_resolved_precision(monkeypatch: pytest.MonkeyPatch
     assert explicit.resolved() is explicit and explicit.to_json()["clip_precision"] == "int8"
     oracle = NavigatorSpec(scorer="semantic")
     assert oracle.resolved() is oracle and "clip_precision" not in oracle.to_json()
+
+
+def test_training_autocast_keeps_fp32_weights_and_computes_in_bf16() -> None:
+    from navigator.scorers.precision import training_autocast
+
+    layer = torch.nn.Linear(8, 4)
+    x = torch.randn(2, 8)
+    with training_autocast("bf16"):
+        y = layer(x)
+    assert y.dtype == torch.bfloat16 and layer.weight.dtype == torch.float32
+    y.float().sum().backward()
+    assert layer.weight.grad is not None and layer.weight.grad.dtype == torch.float32
+    with training_autocast("fp32"):
+        assert layer(x).dtype == torch.float32
+    with pytest.raises(ConfigError, match="'int8' is for inference only"):
+        training_autocast("int8")

@@ -189,6 +189,21 @@ class InferencePrecision:
             return _unit(model.encode_text(tokens))
 
 
+def training_autocast(precision: str, device: str | torch.device = "cpu") -> Any:
+    """The context to run a training step's forward pass in: ``torch.autocast`` to
+    bfloat16 on the device for ``bf16`` (the weights and the optimizer stay float32, as
+    training needs), a no-op for ``fp32``. ``auto`` is resolved first (with
+    :func:`probe_cpu` on a CPU); ``int8`` does not train and is refused."""
+    import torch
+
+    resolved = resolve_precision(precision, device)
+    if resolved == "int8":
+        raise ConfigError("precision 'int8' is for inference only; train at 'fp32' or 'bf16'")
+    if resolved == "fp32":
+        return contextlib.nullcontext()
+    return torch.autocast(torch.device(device).type, dtype=torch.bfloat16)
+
+
 def _unit(emb: torch.Tensor) -> torch.Tensor:
     """[n, D] -> [n, D] float32, normalised in float32 (open_clip's ``normalize=True``)."""
     import torch.nn.functional as F
