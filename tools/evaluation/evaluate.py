@@ -118,6 +118,7 @@ def evaluate(
             f"a prebuilt factory cannot be shared with {backend} workers; "
             "leave factory=None (each worker loads the model once)"
         )
+    spec = spec.resolved()  # workers run, and run.json records, this machine's precision
     if backend == "serial":
         factory = factory or NavigatorFactory(spec)
     offmap = preflight(

@@ -68,6 +68,7 @@ class Summary:
     ``rcs`` maps each metric to percent, or is None when either split has no ok episode.
     ``taxonomy`` holds the outcome counts per split and ``"all"``, or None for records
     written before the runner recorded where episodes stopped.
+    ``clip_precision`` is the CLIP inference precision of the run (None: no CLIP scorer).
     """
 
     splits: dict[str, SplitStats]
@@ -75,6 +76,7 @@ class Summary:
     split_names: tuple[str, str]
     rcs: dict[str, float | None] | None
     taxonomy: dict[str, Taxonomy] | None = None
+    clip_precision: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -85,6 +87,7 @@ class Summary:
             "taxonomy": None
             if self.taxonomy is None
             else {name: t.to_dict() for name, t in self.taxonomy.items()},
+            "clip_precision": self.clip_precision,
         }
 
     def to_json(self) -> str:
@@ -176,8 +179,17 @@ def _stats(records: Sequence[Mapping[str, Any]]) -> SplitStats:
     )
 
 
+def clip_precision_of(run_config: Mapping[str, Any]) -> str | None:
+    """The CLIP precision a run's config (run.json ``config``) records; None without CLIP."""
+    nav = run_config.get("navigator")
+    return nav.get("clip_precision") if isinstance(nav, Mapping) else None
+
+
 def summarize(
-    records: Sequence[Mapping[str, Any]], split_names: tuple[str, str] = ("seen", "unseen")
+    records: Sequence[Mapping[str, Any]],
+    split_names: tuple[str, str] = ("seen", "unseen"),
+    *,
+    clip_precision: str | None = None,
 ) -> Summary:
     """Per-split and overall means of result records, RCS between the two named splits.
 
@@ -206,6 +218,7 @@ def summarize(
         split_names=(split_names[0], split_names[1]),
         rcs=rcs_values,
         taxonomy=taxonomy_by_split(records),
+        clip_precision=clip_precision,
     )
 
 
