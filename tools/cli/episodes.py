@@ -1,0 +1,103 @@
+"""`clipnav episodes make`, `episodes import`, `breakdown-report`: the commands that make,
+import or inspect episode files, each parser beside its function."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from navigator.policies import ClipNavConfig
+from tools.cli.options import Options
+from tools.episodes.apartment import EpisodeGenConfig
+from tools.episodes.breakdown_report import build_report, format_report, read_instructions
+from tools.episodes.datasets import import_episodes
+from tools.episodes.scene import make_episodes
+
+EPISODE_GEN = Options(EpisodeGenConfig, ("count", "seed", "split", "generic_activities"))
+"""`episodes make`: the generator's choices."""
+
+
+def cmd_episodes_make(a: argparse.Namespace) -> int:
+    out = Path(a.out) if a.out else Path(a.scene) / "episodes.json"
+    episodes, report = make_episodes(Path(a.scene), EPISODE_GEN.build(a), out)
+    print(f"wrote {out}: {len(episodes)} episodes")
+    print(report.text())
+    for e in episodes[:3]:
+        print(f"  {e.id}: {e.instruction[:72]}  ({e.shortest_path_length:.1f} m)")
+    given = "" if a.out is None else f" --episodes-file {out}"
+    print(f"run them with: clipnav eval --scene {a.scene}{given} --out RESULTS")
+    return 0
+
+
+def cmd_episodes_import(a: argparse.Namespace) -> int:
+    episodes = import_episodes(
+        scan=a.scan,
+        out=Path(a.out),
+        reverie=Path(a.reverie) if a.reverie else None,
+        r2rce=Path(a.r2rce) if a.r2rce else None,
+        connectivity=Path(a.connectivity) if a.connectivity else None,
+        house=Path(a.house) if a.house else None,
+        split=a.split,
+        scene=a.scene_name,
+    )
+    kind = "REVERIE" if a.reverie else "R2R-CE"
+    targets = sum(e.goal.object_id is not None for e in episodes)
+    print(
+        f"wrote {a.out}: {len(episodes)} {kind} episodes of scan {a.scan} "
+        f"({targets} with a target object, {len(episodes) - targets} with a goal point)"
+    )
+    for e in episodes[:3]:
+        print(f"  {e.id}: {e.instruction[:72]}  ({e.shortest_path_length:.1f} m)")
+    print(f"run them with: clipnav eval --scene DIR --episodes-file {a.out} --out RESULTS")
+    return 0
+
+
+BREAKDOWN = Options(ClipNavConfig, ("breakdown", "max_words"), flags={"breakdown": "--method"})
+"""`breakdown-report`: the keyphrase method and word limit, as CLIP-Nav uses them."""
+
+
+def cmd_breakdown_report(a: argparse.Namespace) -> int:
+    cfg = BREAKDOWN.build(a)
+    path = Path(a.reverie or a.r2rce)
+    texts = read_instructions(path, "reverie" if a.reverie else "r2rce")
+    report = build_report(texts, path.name, method=cfg.breakdown, max_words=cfg.max_words)
+    print(format_report(report, worst=a.worst))
+    return 0
+
+
+def add_episodes(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser(
+        "episodes", help="episode files: make them for any scene, or import REVERIE / R2R-CE"
+    )
+    esub = s.add_subparsers(dest="episodes_command", required=True)
+    e = esub.add_parser(
+        "make", help="REVERIE-style, true-by-construction episodes for a scene with rooms, objects"
+    )
+    e.add_argument("--scene", required=True, help="scene directory")
+    EPISODE_GEN.add(e)
+    e.add_argument("--out", default=None, help="episodes file (default: SCENE/episodes.json)")
+    e.set_defaults(func=cmd_episodes_make)
+    e = esub.add_parser("import", help="REVERIE or R2R-CE -> clipnav episodes (no mesh needed)")
+    src = e.add_mutually_exclusive_group(required=True)
+    src.add_argument("--reverie", help="REVERIE_<split>.json")
+    src.add_argument("--r2rce", help="R2R-CE <split>.json or .json.gz")
+    e.add_argument("--connectivity", help="folder with <scan>_connectivity.json (REVERIE)")
+    e.add_argument("--house", help="the scan's .house: REVERIE targets, R2R-CE goal rooms")
+    e.add_argument("--scan", required=True, help="Matterport scan id, e.g. ac26ZMwG7aT")
+    e.add_argument("--out", required=True, help="episodes file to write, FILE.json")
+    e.add_argument("--split", default=None, help="split name (default: from the file name)")
+    e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
+    e.set_defaults(func=cmd_episodes_import)
+
+
+def add_breakdown_report(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser(
+        "breakdown-report",
+        help="how well the instruction breakdown keeps the landmarks of a REVERIE / R2R-CE file",
+    )
+    src = s.add_mutually_exclusive_group(required=True)
+    src.add_argument("--reverie", help="REVERIE_<split>.json")
+    src.add_argument("--r2rce", help="R2R-CE <split>.json or .json.gz")
+    BREAKDOWN.add(s)
+    s.add_argument("--worst", type=int, default=5, help="how many worst examples to show")
+    s.set_defaults(func=cmd_breakdown_report)

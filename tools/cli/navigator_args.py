@@ -1,0 +1,76 @@
+"""The navigator flags of `run`, `eval` and `demo`, and the `NavigatorSpec` they make.
+
+The group comes from :class:`NavigatorSpec` and its nested configs (:mod:`.options`);
+the threshold flags default to None so that a grounder run's stored thresholds apply
+unless a flag is given.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from navigator.policies import ClipNavConfig
+from navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
+from navigator.spec import NavigatorSpec
+from tools.cli.options import Options
+
+NAVIGATOR = Options(
+    NavigatorSpec,
+    (
+        "navigator",
+        "scorer",
+        "clip_model",
+        "clip_pretrained",
+        "clip_threads",
+        "clip_precision",
+        "clipnav.breakdown",
+        "clipnav.kgs_threshold",
+        "clipnav.ac_threshold",
+        "clipnav.max_steps",
+        "clipnav.max_words",
+        "clipnav.sgs_window",
+        "clipnav.sgs_threshold",
+        "clipnav.backtrack_nodes",
+        "clipnav.max_backtracks",
+        "clipnav.backtrack_to_anchor",
+        "clipnav.approach",
+        "clipnav.approach_distance",
+        "clipnav.memory",
+        "valuemap.step",
+        "valuemap.distance_weight",
+        "valuemap.gain_weight",
+        "valuemap.max_gain",
+        "valuemap.context_weight",
+        "valuemap.context_gate",
+        "clipnav.follow_hints",
+        "random_steps",
+    ),
+    flags={"clipnav.follow_hints": "--no-follow-hints"},
+)
+"""`run`, `eval` and `demo`: the navigator group."""
+
+
+def add_navigator_args(p: argparse.ArgumentParser) -> None:
+    NAVIGATOR.add(p.add_argument_group("navigator"))
+    # None = not given: a grounder run's stored thresholds, else ClipNavConfig's defaults
+    p.set_defaults(**dict.fromkeys(THRESHOLD_FIELDS))
+
+
+def explicit_thresholds(a: argparse.Namespace) -> set[str]:
+    """The threshold flags given on the command line."""
+    return {name for name in THRESHOLD_FIELDS if getattr(a, name) is not None}
+
+
+def navigator_spec(a: argparse.Namespace) -> NavigatorSpec:
+    """The spec of the navigator flags. With ``--clip-pretrained RUN`` (a grounder run
+    directory) its model, weights and stored thresholds, unless flags override them."""
+    defaults = ClipNavConfig()
+    given = explicit_thresholds(a)
+    overrides = {
+        f"clipnav.{name}": getattr(a, name) if name in given else getattr(defaults, name)
+        for name in THRESHOLD_FIELDS
+    }
+    spec = NAVIGATOR.build(a, **overrides)
+    if spec.uses_clip and spec.clip_pretrained is not None and is_run_dir(spec.clip_pretrained):
+        spec = spec.with_learned_run(spec.clip_pretrained, given)
+    return spec

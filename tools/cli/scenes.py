@@ -1,0 +1,179 @@
+"""`clipnav apartment`, `render`, `import`, `benchmark-build`: the commands that make or
+look at scene directories, each parser beside its function."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+from sim.env import EnvConfig, NavEnv
+from sim.errors import ConfigError
+from sim.geometry import Pose2D
+from sim.importer import ImportConfig, ScanImportWarning, import_scene
+from sim.robot import RobotConfig
+from sim.scene import load_scene
+from tools.cli.options import Options
+from tools.episodes.apartment import EpisodeGenConfig
+from tools.episodes.benchmark_set import (
+    BenchmarkConfig,
+    build_benchmark,
+    build_benchmark_from_scenes,
+    build_scene,
+)
+from tools.evaluation.preflight import check_output_file, scene_directory
+from tools.viz.figures import compose, topdown_map, views_strip
+
+IMAGE_SIZE = Options(RobotConfig, ("width", "height"))
+IMPORT = Options(
+    ImportConfig,
+    (
+        "mesh",
+        "out",
+        "up",
+        "house",
+        "semantic",
+        "semantic_txt",
+        "max_faces",
+        "scale",
+        "level",
+        "name",
+        "max_texture_size",
+        "overwrite",
+        "check_up",
+    ),
+    flags={"mesh": "mesh", "max_texture_size": "--max-texture", "check_up": "--no-up-check"},
+)
+
+
+def cmd_apartment(a: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    meta, eps = build_scene(a.seed, a.style, Path(a.out), episodes=a.episodes)
+    area = sum(r.area for r in meta.rooms)
+    rooms = ", ".join(r.name for r in meta.rooms)
+    print(
+        f"wrote {a.out}: {meta.name}, {len(meta.rooms)} rooms ({rooms}), "
+        f"{len(meta.objects)} objects, {area:.0f} m2"
+    )
+    if a.episodes:
+        print(f"wrote {Path(a.out) / 'episodes.json'}: {len(eps)} episodes, e.g.")
+        for e in eps[:3]:
+            print(f"  {e.id}: {e.instruction}  ({e.shortest_path_length:.1f} m)")
+    print(f"done in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def cmd_render(a: argparse.Namespace) -> int:
+    pose = Pose2D.parse(a.pose)
+    robot = IMAGE_SIZE.build(a)
+    scene = load_scene(scene_directory(Path(a.scene)), robot)
+    check_output_file(Path(a.out))
+    env = NavEnv(scene, EnvConfig(robot=robot))
+    try:
+        obs = env.teleport(pose)
+        img = compose(views_strip(obs.views.rgb), topdown_map(env.navmap, scene.meta, pose))
+        Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+        img.save(a.out)
+    finally:
+        env.close()
+    print(f"wrote {a.out} ({img.width}x{img.height}): views front, left, back, right at {a.pose}")
+    return 0
+
+
+def cmd_benchmark_build(a: argparse.Namespace) -> int:
+    if a.scenes:
+        gen = EpisodeGenConfig(
+            count=a.episodes,
+            seed=0 if a.seed is None else a.seed,
+            split=a.split or "seen",
+            generic_activities=a.generic_activities,
+        )
+        path, reports = build_benchmark_from_scenes(
+            [Path(d) for d in a.scenes], Path(a.out), gen, progress=not a.no_progress
+        )
+        for report in reports:
+            print(report.text())
+        total = sum(r.episodes for r in reports)
+        print(f"wrote {path}: {len(reports)} scenes ({gen.split}), {total} episodes")
+        return 0
+    if a.split is not None or a.seed is not None or a.generic_activities:
+        raise ConfigError(
+            "--split, --seed and --generic-activities apply to --scenes; generated apartments "
+            "are split by style (A seen, B unseen) and seeded by scene"
+        )
+    cfg = BenchmarkConfig(
+        seen_seeds=tuple(range(a.seen)),
+        unseen_seeds=tuple(range(100, 100 + a.unseen)),
+        episodes=a.episodes,
+    )
+    path = build_benchmark(Path(a.out), cfg, progress=not a.no_progress)
+    scenes = f"{a.seen} seen (style A) + {a.unseen} unseen (style B) scenes"
+    print(f"wrote {path}: {scenes}, {a.episodes} episodes each")
+    return 0
+
+
+def cmd_import(a: argparse.Namespace) -> int:
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ScanImportWarning)
+        summary = import_scene(IMPORT.build(a), progress=not a.no_progress)
+    for w in caught:
+        print(f"clipnav import: warning: {w.message}", file=sys.stderr)
+    print(summary.text())
+    return 0
+
+
+def add_apartment(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser("apartment", help="build a procedural apartment scene directory")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True)
+    s.add_argument("--style", choices=("A", "B"), default="A")
+    s.add_argument("--episodes", type=int, default=0, help="also write K REVERIE-style episodes")
+    s.set_defaults(func=cmd_apartment)
+
+
+def add_render(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser("render", help="render the four camera views and a map at a pose")
+    s.add_argument("--scene", required=True)
+    s.add_argument("--pose", required=True, help="X,Y,YAW (metres, metres, radians)")
+    s.add_argument("--out", required=True)
+    IMAGE_SIZE.add(s)
+    s.set_defaults(func=cmd_render)
+
+
+def add_benchmark_build(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser(
+        "benchmark-build",
+        help="build the fixed seen/unseen apartment benchmark, or one from existing scenes",
+    )
+    s.add_argument("--out", required=True)
+    s.add_argument(
+        "--scenes",
+        nargs="+",
+        default=None,
+        metavar="DIR",
+        help="existing scene directories (imported scans, apartments) instead of apartments",
+    )
+    s.add_argument("--split", default=None, help="with --scenes: split name (default seen)")
+    s.add_argument("--seed", type=int, default=None, help="with --scenes: episode seed (0)")
+    s.add_argument(
+        "--generic-activities",
+        action="store_true",
+        help="with --scenes: also target categories without an activity template",
+    )
+    s.add_argument("--seen", type=int, default=10, help="style A scenes")
+    s.add_argument("--unseen", type=int, default=10, help="style B scenes")
+    s.add_argument("--episodes", type=int, default=10, help="episodes per scene")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=cmd_benchmark_build)
+
+
+def add_import(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser(
+        "import",
+        help="convert a scan mesh (Matterport OBJ, habitat/HM3D GLB, OBJ/GLB/PLY/DAE) to a scene",
+    )
+    IMPORT.add(s)
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(func=cmd_import)
