@@ -90,3 +90,22 @@ class Navigator(Protocol):
 
     @property
     def needs_segmentation(self) -> bool: ...
+
+
+def decision(
+    step: int,
+    action: str,
+    pose: Any,
+    waypoint: tuple[float, float] | None = None,
+    stop_reason: str | None = None,
+    data: dict[str, Any] | None = None,
+) -> Decision:
+    """The record of one decision at ``pose`` (a Pose2D: x, y metres, yaw radians)."""
+    return Decision(
+        step=step,
+        action=action,
+        pose=(float(pose.x), float(pose.y), float(pose.yaw)),
+        waypoint=waypoint,
+        stop_reason=stop_reason,
+        data=dict(data or {}),
+    )

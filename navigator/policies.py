@@ -32,7 +32,8 @@ Continuous-space options (all off by default, which is the paper's method):
 - ``memory``: exploration memory. The cameras' footprints mark the navmap explored
   (:mod:`navigator.coverage`); among the views whose KGS is within ``tie_margin`` of the
   best, and among each view's candidate waypoints, the one with the most unexplored
-  navigable space within ``gain_radius`` wins (not only "not near a visited node").
+  navigable space within ``gain_radius`` wins (not only "not near a visited node";
+  :mod:`navigator.memory`).
 """
 
 from __future__ import annotations
@@ -44,12 +45,15 @@ import numpy as np
 
 from navigator.anchor import AnchorTrail
 from navigator.approach import ApproachConfig, approach_goal, grounded_points
-from navigator.base import Action, Decision, NavContext
+from navigator.base import Action, Decision, NavContext, decision
 from navigator.coverage import ExploredMap, footprints
 from navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod, NavHint, break_down
 from navigator.llm import LLMConfig
+from navigator.memory import most_unexplored
 from navigator.planning import Planner
 from navigator.projection import CameraModel
+from navigator.random_walk import RandomWalk as RandomWalk  # re-exported: navigator.spec
+from navigator.random_walk import RandomWalkConfig as RandomWalkConfig
 from navigator.scorers.base import GroundingScorer
 from navigator.waypoints import WaypointChooser, WaypointConfig
 from sim.env import STOP, Observation, Waypoint
@@ -57,53 +61,6 @@ from sim.errors import ConfigError
 from sim.robot import CAMERA_NAMES
 
 BREAKDOWNS = BREAKDOWN_METHODS
-
-
-@dataclass(frozen=True)
-class RandomWalkConfig:
-    """steps: waypoints before STOP (the paper used 8, REVERIE's longest path)."""
-
-    steps: int = 8
-    waypoints: WaypointConfig = field(default_factory=WaypointConfig)
-
-    def __post_init__(self) -> None:
-        if self.steps < 0:
-            raise ConfigError(f"steps must be >= 0, got {self.steps}")
-
-
-class RandomWalk:
-    """A random navigable waypoint per step for a fixed budget, then STOP; it reads neither
-    the instruction nor its hints (the baseline)."""
-
-    name = "random"
-    needs_segmentation = False
-
-    def __init__(self, config: RandomWalkConfig = RandomWalkConfig()) -> None:
-        self.config = config
-        self._chooser: WaypointChooser | None = None
-        self._navmap_id: int | None = None
-
-    def config_dict(self) -> dict[str, Any]:
-        return {"navigator": self.name, **asdict(self.config)}
-
-    def reset(self, instruction: str, context: NavContext) -> None:
-        if self._chooser is None or self._navmap_id != id(context.navmap):
-            self._chooser = WaypointChooser(context.navmap, self.config.waypoints)
-            self._navmap_id = id(context.navmap)
-        self._rng = context.rng
-        self._step = 0
-
-    def act(self, obs: Observation) -> tuple[Action, Decision]:
-        if self._chooser is None:
-            raise RuntimeError("call reset() before act()")
-        step = self._step
-        self._step += 1
-        if step >= self.config.steps:
-            return STOP, _decision(step, "stop", obs.pose, stop_reason="budget")
-        wp = self._chooser.random(obs.pose, self._rng)
-        if wp is None:
-            return STOP, _decision(step, "stop", obs.pose, stop_reason="no_waypoint")
-        return Waypoint(*wp), _decision(step, "waypoint", obs.pose, waypoint=wp)
 
 
 @dataclass(frozen=True)
@@ -256,7 +213,7 @@ class ClipNav:
             "backtracks": self.backtracks,
         }
         if step >= cfg.max_steps:
-            return STOP, _decision(step, "stop", pose, stop_reason="budget", data=data)
+            return STOP, decision(step, "stop", pose, stop_reason="budget", data=data)
         phrases = [self.phrase, self.activity]
         if self.trail is not None:
             phrases.append(self.trail.phrase)
@@ -275,7 +232,7 @@ class ClipNav:
             view = int(np.argmax(ac))
             data["chosen_view"] = CAMERA_NAMES[view]
             if not cfg.approach:
-                return STOP, _decision(
+                return STOP, decision(
                     step, "stop", pose, stop_reason="activity_grounded", data=data
                 )
             self.target = grounded_points(
@@ -286,7 +243,7 @@ class ClipNav:
         if self.returning is not None:
             back = self._return_step(pose)
             if back is not None:
-                return Waypoint(*back), _decision(step, "backtrack", pose, waypoint=back, data=data)
+                return Waypoint(*back), decision(step, "backtrack", pose, waypoint=back, data=data)
         self.visited.append(here)
         prefer = None
         if cfg.follow_hints and self.hinted != self.k:
@@ -296,7 +253,7 @@ class ClipNav:
                 data["hint_view"] = CAMERA_NAMES[prefer]
         chosen, wp = self._choose(pose, kgs, prefer)
         if wp is None:
-            return STOP, _decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
+            return STOP, decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
         chosen_kgs = float(kgs[chosen])
         data["chosen_view"] = CAMERA_NAMES[chosen]
         self.nodes.append((here, chosen_kgs))
@@ -306,14 +263,14 @@ class ClipNav:
                 back = self._start_return(data)
                 if back is not None:
                     self.excluded.append(wp)
-                    return Waypoint(*back), _decision(
+                    return Waypoint(*back), decision(
                         step, "backtrack", pose, waypoint=back, data=data
                     )
         elif cfg.sequence and not self._anchored:
             back = self._sequence_check(data)
             if back is not None:
                 self.excluded.append(wp)
-                return Waypoint(*back), _decision(step, "backtrack", pose, waypoint=back, data=data)
+                return Waypoint(*back), decision(step, "backtrack", pose, waypoint=back, data=data)
         if not in_activity and chosen_kgs >= cfg.kgs_threshold:
             if self._anchored:
                 self.trail = AnchorTrail(position=here, phrase=self.phrase)
@@ -321,7 +278,7 @@ class ClipNav:
             self.since_advance = 0
             self.best_sgs = 0.0
             data["advanced_to"] = self.k
-        return Waypoint(*wp), _decision(step, "waypoint", pose, waypoint=wp, data=data)
+        return Waypoint(*wp), decision(step, "waypoint", pose, waypoint=wp, data=data)
 
     def _start_return(self, data: dict[str, Any]) -> tuple[float, float] | None:
         """backtrack_to_anchor: exclude the trail, head back to its anchor."""
@@ -361,8 +318,8 @@ class ClipNav:
         goal = approach_goal(self.navmap, self._planner.distance, self.target, pose.xy, config)
         wp = None if goal is None else self._planner.waypoint_to(goal, 2.5)
         if wp is None:
-            return STOP, _decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
-        return Waypoint(*wp), _decision(step, "approach", pose, waypoint=wp, data=data)
+            return STOP, decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
+        return Waypoint(*wp), decision(step, "approach", pose, waypoint=wp, data=data)
 
     def _choose(
         self, pose: Any, kgs: np.ndarray, prefer: int | None = None
@@ -376,7 +333,16 @@ class ClipNav:
         if prefer is not None:
             order = [prefer] + [v for v in order if v != prefer]
         elif self.explored is not None:
-            found = self._choose_by_gain(pose, kgs, order)
+            found = most_unexplored(
+                self._chooser,
+                self.explored,
+                pose,
+                kgs,
+                order,
+                self.visited + self.excluded,
+                gain_radius=self.config.gain_radius,
+                tie_margin=self.config.tie_margin,
+            )
             if found[1] is not None:
                 return found
         for avoid in (self.visited + self.excluded, self.excluded, []):
@@ -385,30 +351,6 @@ class ClipNav:
                 if wp is not None:
                     return view, wp
         return -1, None
-
-    def _choose_by_gain(
-        self, pose: Any, kgs: np.ndarray, order: list[int]
-    ) -> tuple[int, tuple[float, float] | None]:
-        """Among views within tie_margin of the best KGS, the candidate waypoint (not near
-        a visited or excluded node) with the most unexplored navigable space around it."""
-        assert self._chooser is not None and self.explored is not None
-        gain = self.explored.unexplored_gain(self.config.gain_radius)
-        best: tuple[float, int, tuple[float, float]] | None = None
-        top = float(kgs.max())
-        for view in order:
-            if float(kgs[view]) < top - self.config.tie_margin:
-                break
-            cand = self._chooser.candidates(pose, view, avoid=self.visited + self.excluded)
-            if len(cand) == 0:
-                continue
-            rc = self.navmap.world_to_cell(cand)
-            g = gain[rc[:, 0], rc[:, 1]]
-            i = int(np.argmax(g))  # first of the ties: the rule's ranking
-            if best is None or g[i] > best[0]:
-                best = (float(g[i]), view, (float(cand[i][0]), float(cand[i][1])))
-        if best is None:
-            return -1, None
-        return best[1], best[2]
 
     def _sequence_check(self, data: dict[str, Any]) -> tuple[float, float] | None:
         """Seq CLIP-Nav: SGS over the last n nodes of the current keyphrase. Backtrack k
@@ -449,21 +391,3 @@ def preferred_view(hints: tuple[NavHint, ...], keyphrase_index: int) -> int | No
     mine = [h for h in hints if h.keyphrase_index == keyphrase_index]
     turns = [h for h in mine if h.kind == "turn"] or [h for h in mine if h.kind == "straight"]
     return CAMERA_NAMES.index(_HINT_VIEWS[turns[0].value]) if turns else None
-
-
-def _decision(
-    step: int,
-    action: str,
-    pose: Any,
-    waypoint: tuple[float, float] | None = None,
-    stop_reason: str | None = None,
-    data: dict[str, Any] | None = None,
-) -> Decision:
-    return Decision(
-        step=step,
-        action=action,
-        pose=(float(pose.x), float(pose.y), float(pose.yaw)),
-        waypoint=waypoint,
-        stop_reason=stop_reason,
-        data=dict(data or {}),
-    )
