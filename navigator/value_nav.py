@@ -32,7 +32,7 @@ import numpy as np
 from scipy import ndimage
 
 from navigator.approach import ApproachConfig, approach_goal, grounded_points
-from navigator.base import Action, Decision, NavContext, NavigatorMaps
+from navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
 from navigator.coverage import ExploredMap, footprints
 from navigator.frontiers import Frontier, frontier_clusters
 from navigator.instructions import break_down
@@ -175,7 +175,7 @@ class ValueMapNavigator:
         self.step += 1
         data: dict[str, Any] = {"keyphrase_index": self.k, "keyphrase": self.phrase}
         if step >= policy.max_steps:
-            return STOP, _decision(step, "stop", pose, stop_reason="budget", data=data)
+            return STOP, decision(step, "stop", pose, stop_reason="budget", data=data)
         scores = self.scorer.score(obs.views, self.phrases)  # [4 views, n_phrases]
         prints = footprints(obs.views.depth, pose, policy.camera, self.navmap, cfg.stride)
         self.explored.update(prints)
@@ -207,8 +207,8 @@ class ValueMapNavigator:
             data["advanced_to"] = self.k
         wp = self._explore(pose, data)
         if wp is None:
-            return STOP, _decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
-        return Waypoint(*wp), _decision(step, "waypoint", pose, waypoint=wp, data=data)
+            return STOP, decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
+        return Waypoint(*wp), decision(step, "waypoint", pose, waypoint=wp, data=data)
 
     def _in_context(self, points: np.ndarray, data: dict[str, Any]) -> bool:
         """Whether the last keyphrase was grounded near ``points`` (see context_gate)."""
@@ -243,11 +243,11 @@ class ValueMapNavigator:
                 self.target = None
                 data["rejected_target"] = True
                 return None
-            return STOP, _decision(
+            return STOP, decision(
                 self.step - 1, "stop", pose, stop_reason="activity_grounded", data=data
             )
         data["approach_goal"] = [float(v) for v in self.navmap.cell_to_world(goal)]
-        return Waypoint(*wp), _decision(self.step - 1, "approach", pose, waypoint=wp, data=data)
+        return Waypoint(*wp), decision(self.step - 1, "approach", pose, waypoint=wp, data=data)
 
     def _explore(self, pose: Pose2D, data: dict[str, Any]) -> tuple[float, float] | None:
         """Waypoint toward the best frontier, else toward the best unvisited value."""
@@ -300,21 +300,3 @@ class ValueMapNavigator:
         cell = np.unravel_index(int(np.argmax(cost)), cost.shape)
         data["goal"] = [float(v) for v in self.navmap.cell_to_world(cell)]
         return self._planner.waypoint_to((int(cell[0]), int(cell[1])), cfg.step)
-
-
-def _decision(
-    step: int,
-    action: str,
-    pose: Pose2D,
-    waypoint: tuple[float, float] | None = None,
-    stop_reason: str | None = None,
-    data: dict[str, Any] | None = None,
-) -> Decision:
-    return Decision(
-        step=step,
-        action=action,
-        pose=(float(pose.x), float(pose.y), float(pose.yaw)),
-        waypoint=waypoint,
-        stop_reason=stop_reason,
-        data=dict(data or {}),
-    )

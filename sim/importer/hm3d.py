@@ -23,7 +23,7 @@ Derived here, in the importer's frame (Z up, floor at z = 0):
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +34,7 @@ from sim.house import STRUCTURAL_CATEGORIES, object_id, room_id
 from sim.importer.errors import ScanImportError
 from sim.importer.levels import Level
 from sim.importer.mesh import UP_ROTATIONS, Surface, UpAxis, compact, read_scene
+from sim.importer.semantics import numbered_names
 from sim.scene import Room, SceneObject
 
 SEMANTIC_HEADER = "HM3D Semantic Annotations"
@@ -261,7 +262,8 @@ def semantic_scene(
                 floor_height=round(floor_z, 4),
             )
         )
-    rooms = _numbered(rooms)
+    names = numbered_names([r.type for r in rooms])
+    rooms = [replace(r, name=name) for r, name in zip(rooms, names, strict=True)]
     kept_rooms = {r.id for r in rooms}
     owners: list[str] = ["scan"]
     owner_of_entry = np.zeros(len(entries), dtype=np.int64)  # 0: "scan"
@@ -315,20 +317,6 @@ def _index(names: list[str], name: str) -> int:
     if name not in names:
         names.append(name)
     return names.index(name)
-
-
-def _numbered(rooms: list[Room]) -> list[Room]:
-    """Names numbered when a type repeats ("bedroom 2"), in region order."""
-    counts: dict[str, int] = {}
-    for r in rooms:
-        counts[r.type] = counts.get(r.type, 0) + 1
-    seen: dict[str, int] = {}
-    out = []
-    for r in rooms:
-        seen[r.type] = seen.get(r.type, 0) + 1
-        name = r.type if counts[r.type] == 1 else f"{r.type} {seen[r.type]}"
-        out.append(Room(r.id, r.type, name, r.polygon, r.floor_height))
-    return out
 
 
 def assign_semantic_owners(surfaces: list[Surface], sem: SemanticScene) -> list[Surface]:

@@ -13,6 +13,8 @@ unlabeled) are left out of the objects; their triangles go to the room.
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 from sim.house import House, HouseObject, HouseRegion, object_id, room_id
@@ -54,6 +56,17 @@ def _region_level(region: HouseRegion, levels: tuple[Level, ...]) -> int:
     return level_of_height(levels, region.bbox[0][2] + 0.1)
 
 
+def numbered_names(types: list[str]) -> list[str]:
+    """Room names: the type, numbered in order when it repeats ("bedroom 2")."""
+    counts = Counter(types)
+    seen: Counter[str] = Counter()
+    names = []
+    for t in types:
+        seen[t] += 1
+        names.append(t if counts[t] == 1 else f"{t} {seen[t]}")
+    return names
+
+
 def house_rooms(
     house: House, levels: tuple[Level, ...], level: int | None, z_shift: float
 ) -> tuple[Room, ...]:
@@ -61,14 +74,9 @@ def house_rooms(
 
     Names: the type, numbered when it repeats ("bedroom 2"), in region order."""
     regions = [r for r in house.regions if level is None or _region_level(r, levels) == level]
-    counts: dict[str, int] = {}
-    for r in regions:
-        counts[r.room_type] = counts.get(r.room_type, 0) + 1
-    seen: dict[str, int] = {}
+    names = numbered_names([r.room_type for r in regions])
     rooms = []
-    for r in regions:
-        seen[r.room_type] = seen.get(r.room_type, 0) + 1
-        name = r.room_type if counts[r.room_type] == 1 else f"{r.room_type} {seen[r.room_type]}"
+    for r, name in zip(regions, names, strict=True):
         poly = house.region_polygon(r)
         rooms.append(
             Room(
