@@ -9,7 +9,10 @@ cells each view shows (:mod:`navigator.value_map`) and mark those cells explored
 CLIP-Nav's thresholds (:mod:`navigator.policies`), the stop preceded by an approach
 toward the grounded points (:mod:`navigator.approach`); a target that is no longer
 grounded on arrival is dropped, and one where the last keyphrase (the room) was not
-grounded is ignored (``context_gate``). Otherwise the robot heads for the frontier
+grounded is ignored (``context_gate``). A keyphrase with an ordinal ("the second bedroom") counts
+only at the instance of that rank by distance from the start (:mod:`navigator.instances`,
+``count_ordinals``): until it is seen, the other instances' values are masked out of the
+guide, and afterwards out of the context gate. Otherwise the robot heads for the frontier
 (:mod:`navigator.frontiers`) of highest utility
 
     u(f) = V(f) + context_weight * max_{earlier keyphrases} V'(f)
@@ -35,6 +38,7 @@ from navigator.approach import ApproachConfig, approach_goal, grounded_points
 from navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
 from navigator.coverage import ExploredMap, footprints
 from navigator.frontiers import Frontier, frontier_clusters
+from navigator.instances import Instances, ordinal_of
 from navigator.instructions import break_down
 from navigator.llm import LLMConfig
 from navigator.planning import Planner
@@ -66,6 +70,12 @@ class ValueMapConfig:
     context_gate: float = 0.3
     """value-map: a target counts only where the last keyphrase's value within 0.5 m
     reaches this (0: off; tells instances in other rooms apart)"""
+    overshoot: float = 1.0
+    """value-map: metres to drive past the chosen frontier into unseen space (0: stop at
+    the frontier)"""
+    count_ordinals: bool = True
+    """value-map: ignore ordinals (by default "the second bedroom" counts only at the bedroom
+    second nearest the start among those seen)"""
     value_radius: float = 0.3
     min_frontier: int = 8
     visited_radius: float = 1.0
@@ -81,7 +91,13 @@ class ValueMapConfig:
         for name in ("step", "value_radius", "max_gain"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
-        for name in ("distance_weight", "gain_weight", "context_weight", "visited_radius"):
+        for name in (
+            "distance_weight",
+            "gain_weight",
+            "context_weight",
+            "visited_radius",
+            "overshoot",
+        ):
             if getattr(self, name) < 0:
                 raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
 
@@ -138,10 +154,18 @@ class ValueMapNavigator:
         self.values = ValueMap(navmap.shape, self.phrases)
         self.k = 0
         self.step = 0
+        self._start_distance: np.ndarray | None = None
         self.visited: list[tuple[float, float]] = []
         self.target: np.ndarray | None = None  # (N, 2) points being approached
         self.rejected: list[np.ndarray] = []  # centres of looked-at, not confirmed targets
         self.frontiers: list[tuple[Frontier, float]] = []  # with utility, for traces
+        self.ordinals: dict[int, int] = {
+            k: n
+            for k, p in enumerate(self.keyphrases)
+            if self.config.count_ordinals and (n := ordinal_of(p)) is not None
+        }
+        self.instances: dict[int, Instances] = {}  # keyphrase index -> its instances
+        self.chosen: dict[int, int] = {}  # keyphrase index -> the instance it was grounded at
 
     @property
     def phrase(self) -> str:
@@ -149,12 +173,54 @@ class ValueMapNavigator:
 
     def guide(self) -> np.ndarray:
         """(H, W) the value that guides exploration now (see the module docstring)."""
-        value = self.values.of(self.phrase).copy()
-        earlier = self.keyphrases[: self.k]
-        if earlier and self.config.context_weight > 0:
-            context = np.max([self.values.of(p) for p in earlier], axis=0)
+        value = self.values.of(self.phrase) * self._instance_mask(self.k)
+        if self.k and self.config.context_weight > 0:
+            context = np.max(
+                [
+                    self.values.of(p) * self._instance_mask(i)
+                    for i, p in enumerate(self.keyphrases[: self.k])
+                ],
+                axis=0,
+            )
             value += self.config.context_weight * context
         return value
+
+    def _instance_mask(self, k: int) -> np.ndarray | float:
+        """Where keyphrase ``k``'s values count: away from the instances of the wrong rank
+        (1.0 everywhere without an ordinal or before any instance is seen)."""
+        instances = self.instances.get(k)
+        if instances is None:
+            return 1.0
+        if k in self.chosen:
+            keep: int | None = self.chosen[k]
+        else:
+            ranked = [
+                i for i in range(len(instances.centres)) if instances.rank(i) == self.ordinals[k]
+            ]
+            keep = ranked[0] if ranked and len(instances.centres) >= self.ordinals[k] else None
+        return instances.mask_except(keep)
+
+    def _counts_here(self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]) -> bool:
+        """Whether the current keyphrase's grounding counts: always without an ordinal;
+        with ordinal n, only at the instance ranked n once n instances are known."""
+        n = self.ordinals.get(self.k)
+        if n is None:
+            return True
+        assert self._start_distance is not None
+        view = int(np.argmax(kgs))
+        points = grounded_points(
+            obs, view, self.phrase, self.scorer, self.policy.camera, self.approach.stride
+        )
+        if len(points) == 0:
+            return False
+        instances = self.instances.setdefault(self.k, Instances(self.navmap, self._start_distance))
+        i = instances.add(points)
+        rank = instances.rank(i)
+        data.update(instance=i, instance_rank=rank, instances=len(instances.centres))
+        if len(instances.centres) >= n and rank == n:
+            self.chosen[self.k] = i
+            return True
+        return False
 
     def maps(self) -> NavigatorMaps:
         """The guiding value map, the explored cells and the last decision's frontiers."""
@@ -181,6 +247,8 @@ class ValueMapNavigator:
         self.explored.update(prints)
         self.values.update(prints, scores)
         self._planner.plan_from(pose.xy)
+        if step == 0:
+            self._start_distance = self._planner.distance.copy()
         self.visited.append((pose.x, pose.y))
         kgs = scores[:, self.values.index(self.phrase)]
         ac = scores[:, self.values.index(self.activity)]
@@ -202,7 +270,11 @@ class ValueMapNavigator:
             action = self._approach(pose, data, confirmed)
             if action is not None:
                 return action
-        if not in_activity and kgs.max() >= policy.kgs_threshold:
+        if (
+            not in_activity
+            and kgs.max() >= policy.kgs_threshold
+            and self._counts_here(obs, kgs, data)
+        ):
             self.k += 1
             data["advanced_to"] = self.k
         wp = self._explore(pose, data)
@@ -215,7 +287,9 @@ class ValueMapNavigator:
         if self.config.context_gate <= 0 or self.keyphrases[-1] == self.activity:
             return True
         r = max(1, int(round(0.5 / self.navmap.resolution)))
-        near = ndimage.maximum_filter(self.values.of(self.keyphrases[-1]), size=2 * r + 1)
+        last = len(self.keyphrases) - 1
+        value = self.values.of(self.keyphrases[last]) * self._instance_mask(last)
+        near = ndimage.maximum_filter(value, size=2 * r + 1)
         rc = self.navmap.world_to_cell(points)
         h, w = self.navmap.shape
         ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
@@ -275,12 +349,43 @@ class ValueMapNavigator:
         self.frontiers = [(f, u) for u, f in ranked]
         data["frontiers"] = len(ranked)
         for utility, f in ranked:
-            wp = self._planner.waypoint_to(f.cell, cfg.step)
+            wp = None
+            beyond = self._beyond(f.cell, pose.xy)
+            if beyond is not None:
+                wp = self._planner.waypoint_to(beyond, cfg.step)
+            if wp is None:
+                wp = self._planner.waypoint_to(f.cell, cfg.step)
             if wp is not None:
                 data["goal"] = [float(v) for v in self.navmap.cell_to_world(f.cell)]
                 data["goal_utility"] = utility
                 return wp
         return self._best_unvisited(guide, data)
+
+    def _beyond(self, cell: tuple[int, int], here: np.ndarray) -> tuple[int, int] | None:
+        """The reachable unseen navigable cell within ``overshoot`` metres of frontier
+        ``cell`` that lies farthest along the line from the robot (``here``, metres)
+        through it (None: overshoot off or no such cell)."""
+        assert self._planner is not None
+        if self.config.overshoot <= 0:
+            return None
+        r = int(round(self.config.overshoot / self.navmap.resolution))
+        h, w = self.navmap.shape
+        r0, r1 = max(0, cell[0] - r), min(h, cell[0] + r + 1)
+        c0, c1 = max(0, cell[1] - r), min(w, cell[1] + r + 1)
+        rows, cols = np.mgrid[r0:r1, c0:c1]
+        ok = (
+            self.navmap.navigable[r0:r1, c0:c1]
+            & ~self.explored.seen[r0:r1, c0:c1]
+            & np.isfinite(self._planner.distance[r0:r1, c0:c1])
+            & ((rows - cell[0]) ** 2 + (cols - cell[1]) ** 2 <= r * r)
+        )
+        if not ok.any():
+            return None
+        rc_here = (here - self.navmap.origin)[::-1] / self.navmap.resolution - 0.5
+        direction = np.asarray(cell, dtype=np.float64) - rc_here
+        along = (rows - cell[0]) * direction[0] + (cols - cell[1]) * direction[1]
+        k = int(np.argmax(np.where(ok, along, -np.inf)))
+        return (int(rows.flat[k]), int(cols.flat[k]))
 
     def _best_unvisited(
         self, guide: np.ndarray, data: dict[str, Any]

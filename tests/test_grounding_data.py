@@ -11,6 +11,7 @@ from tools.episodes.benchmark_set import BenchmarkConfig
 from tools.grounding.data import (
     BENCHMARK_SEEDS,
     DataConfig,
+    apartment_sources,
     build_data,
     parse_apartments,
     scene_sources,
@@ -61,6 +62,25 @@ def test_training_apartments_exclude_style_b_and_benchmark_seeds():
         parse_apartments("A:8-12")
     with pytest.raises(ConfigError, match="must look like 'A:1000-1023'"):
         parse_apartments("1000")
+
+
+@pytest.mark.parametrize(
+    ("appearance", "expected"),
+    [
+        ("mixed", ["style", "random", "style", "random"]),
+        ("random", ["random"] * 4),
+        ("style", ["style"] * 4),
+    ],
+)
+def test_mixed_appearance_alternates_own_and_random_colours(tmp_path, appearance, expected):
+    config = DataConfig(appearance=appearance, val_scenes=1)
+    sources = apartment_sources("A:1000-1003", tmp_path, config)
+    assert [s.appearance for s in sources] == expected
+    assert [s.directory.name for s in sources] == [
+        f"apartment_A_{seed}{'_rand' if a == 'random' else ''}"
+        for seed, a in zip(range(1000, 1004), expected, strict=True)
+    ]
+    assert [s.split for s in sources] == ["train", "train", "train", "val"]
 
 
 def test_an_imported_scan_with_house_semantics_gives_labelled_views(tmp_path):

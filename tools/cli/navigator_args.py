@@ -42,10 +42,15 @@ NAVIGATOR = Options(
         "valuemap.max_gain",
         "valuemap.context_weight",
         "valuemap.context_gate",
+        "valuemap.overshoot",
+        "valuemap.count_ordinals",
         "clipnav.follow_hints",
         "random_steps",
     ),
-    flags={"clipnav.follow_hints": "--no-follow-hints"},
+    flags={
+        "clipnav.follow_hints": "--no-follow-hints",
+        "valuemap.count_ordinals": "--no-count-ordinals",
+    },
 )
 """`run`, `eval` and `demo`: the navigator group."""
 

@@ -27,8 +27,9 @@ class DataConfig:
     """seed of the pose sampling"""
     episode_share: float = 0.25
     """fraction of poses near episode starts and goals (scenes with episodes)"""
-    appearance: Literal["random", "style"] = "random"
-    """colours of generated --apartments: random (training) or the style's own"""
+    appearance: Literal["mixed", "random", "style"] = "mixed"
+    """colours of generated --apartments: mixed (every other one random, the rest the
+    style's own; training), random, or the style's own"""
     val_scenes: int = 2
     """the last K scenes of a training source are held out as the "val" split"""
 
@@ -39,8 +40,10 @@ class DataConfig:
             raise ConfigError(f"size must be in [16, render_size], got {self.size}")
         if not 0.0 <= self.episode_share <= 1.0:
             raise ConfigError(f"episode_share must be in [0, 1], got {self.episode_share}")
-        if self.appearance not in ("random", "style"):
-            raise ConfigError(f"appearance must be 'random' or 'style', got {self.appearance!r}")
+        if self.appearance not in ("mixed", "random", "style"):
+            raise ConfigError(
+                f"appearance must be 'mixed', 'random' or 'style', got {self.appearance!r}"
+            )
         if self.val_scenes < 0:
             raise ConfigError(f"val_scenes must be >= 0, got {self.val_scenes}")
 
@@ -74,12 +77,16 @@ class TrainConfig:
     """fraction of the run spent warming up linearly"""
     checkpoint_every: int = 50
     """steps between checkpoints (a killed run resumes from the last one)"""
-    threads: int | None = 1
-    """torch CPU threads (on the shared 2-core machine one ran 3x faster than two)"""
+    threads: int | None = None
+    """torch CPU threads (default: torch's, all cores; two ran 1.5x faster than one on a
+    quiet 2-core machine, 3x slower on a loaded one)"""
     seed: int = 0
     """seed of batches, augmentation and initialisation"""
     augment: bool = True
     """colour-safe augmentation: brightness, contrast, horizontal flips"""
+    unique_captions: bool = True
+    """one caption per meaning in a batch (a repeat is re-drawn, else its view left out):
+    ClipLoss would take the repeat's image as a negative of the same words"""
 
     def __post_init__(self) -> None:
         if (self.minutes is None) == (self.steps is None):

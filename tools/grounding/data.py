@@ -85,21 +85,34 @@ class SceneSource:
     style: str | None = None
     seed: int | None = None
     read_only: bool = False
+    appearance: str = "style"
 
 
 def apartment_sources(spec: str, out: Path, config: DataConfig) -> list[SceneSource]:
     plan = parse_apartments(spec)
     n_val = min(config.val_scenes, max(0, len(plan) - 1))
-    suffix = "_rand" if config.appearance == "random" else ""
-    return [
-        SceneSource(
-            out / "scenes" / f"apartment_{style}_{seed:04d}{suffix}",
-            "val" if i >= len(plan) - n_val else "train",
-            style,
-            seed,
+    sources = []
+    for i, (style, seed) in enumerate(plan):
+        appearance = apartment_appearance(config.appearance, i)
+        suffix = "_rand" if appearance == "random" else ""
+        sources.append(
+            SceneSource(
+                out / "scenes" / f"apartment_{style}_{seed:04d}{suffix}",
+                "val" if i >= len(plan) - n_val else "train",
+                style,
+                seed,
+                appearance=appearance,
+            )
         )
-        for i, (style, seed) in enumerate(plan)
-    ]
+    return sources
+
+
+def apartment_appearance(appearance: str, index: int) -> str:
+    """The appearance of the ``index``-th generated apartment: "mixed" alternates the
+    style's own colours (even indices) and random colours (odd ones)."""
+    if appearance == "mixed":
+        return "style" if index % 2 == 0 else "random"
+    return appearance
 
 
 def scene_sources(
@@ -238,7 +251,7 @@ def _ensure_scene(source: SceneSource, config: DataConfig) -> None:
     from sim.apartment import ApartmentConfig, generate_apartment
 
     generate_apartment(
-        ApartmentConfig(seed=source.seed, style=source.style or "A", appearance=config.appearance),
+        ApartmentConfig(seed=source.seed, style=source.style or "A", appearance=source.appearance),
         source.directory,
     )
 

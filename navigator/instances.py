@@ -1,0 +1,131 @@
+"""Ordinal references ("the second bedroom"): places where a phrase was grounded, merged
+into instances and ranked by how far they are from the start.
+
+Instructions count rooms by their distance from where the robot starts: the second
+bedroom is the bedroom second nearest to the start (REVERIE-style annotations, and how
+``clipnav``'s episodes are written). A grounder scores "the second bedroom" like "the
+bedroom", so a navigator that counts has to do it: every grounding of the phrase gives the
+3-D points that grounded it; points whose centre lies within ``merge_radius`` of a known
+instance belong to it, others start a new one. An instance's distance from the start is
+the least geodesic distance (from the start pose, metres) of the navigable cells within
+``reach`` of its points; the phrase with ordinal ``n`` is grounded only at the instance
+ranked ``n`` among those seen, once at least ``n`` are known.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from sim.errors import ConfigError
+from sim.navmap import NavMap
+
+ORDINAL_WORDS: dict[str, int] = {
+    "first": 1,
+    "second": 2,
+    "third": 3,
+    "fourth": 4,
+    "fifth": 5,
+    "1st": 1,
+    "2nd": 2,
+    "3rd": 3,
+    "4th": 4,
+    "5th": 5,
+}
+
+
+def ordinal_of(phrase: str) -> int | None:
+    """The first ordinal word of ``phrase`` as a number ("the second bedroom" -> 2)."""
+    for word in re.findall(r"[a-z0-9]+", phrase.lower()):
+        if word in ORDINAL_WORDS:
+            return ORDINAL_WORDS[word]
+    return None
+
+
+@dataclass(frozen=True)
+class InstanceConfig:
+    """merge_radius: metres between point centres of one instance. reach: metres from an
+    instance's points to the navigable cells its distance is read from."""
+
+    merge_radius: float = 2.5
+    reach: float = 0.75
+
+    def __post_init__(self) -> None:
+        if self.merge_radius <= 0 or self.reach <= 0:
+            raise ConfigError(
+                f"need merge_radius > 0 and reach > 0 m, got {self.merge_radius}, {self.reach}"
+            )
+
+
+class Instances:
+    """The instances of one phrase seen in an episode (see the module docstring)."""
+
+    def __init__(
+        self, navmap: NavMap, start_distance: np.ndarray, config: InstanceConfig = InstanceConfig()
+    ) -> None:
+        if start_distance.shape != navmap.shape:
+            raise ConfigError(
+                f"start_distance must have the navmap's shape {navmap.shape}, "
+                f"got {start_distance.shape}"
+            )
+        self.navmap = navmap
+        self.config = config
+        size = 2 * max(1, int(round(config.reach / navmap.resolution))) + 1
+        d = np.where(navmap.navigable & np.isfinite(start_distance), start_distance, np.inf)
+        self._near_distance = ndimage.minimum_filter(d, size=size, mode="constant", cval=np.inf)
+        self.centres: list[np.ndarray] = []
+        self.distances: list[float] = []
+        self._counts: list[int] = []
+
+    def add(self, points: np.ndarray) -> int:
+        """Index of the instance that ``points`` (N, 2) metres belong to (new or merged)."""
+        if len(points) == 0:
+            raise ConfigError("an instance needs at least one point")
+        centre = points.mean(axis=0)
+        distance = self._distance(points)
+        for i, c in enumerate(self.centres):
+            if np.linalg.norm(centre - c) <= self.config.merge_radius:
+                n = self._counts[i]
+                self.centres[i] = (c * n + centre) / (n + 1)
+                self.distances[i] = min(self.distances[i], distance)
+                self._counts[i] = n + 1
+                return i
+        self.centres.append(centre)
+        self.distances.append(distance)
+        self._counts.append(1)
+        return len(self.centres) - 1
+
+    def rank(self, index: int) -> int:
+        """1-based rank of instance ``index`` by distance from the start (ties: seen first)."""
+        order = sorted(range(len(self.centres)), key=lambda i: (self.distances[i], i))
+        return order.index(index) + 1
+
+    def nearest(self, xy: np.ndarray) -> int | None:
+        """Index of the instance whose centre is nearest ``xy`` (None when none is known)."""
+        if not self.centres:
+            return None
+        return int(np.argmin([np.linalg.norm(np.asarray(xy) - c) for c in self.centres]))
+
+    def mask_except(self, keep: int | None) -> np.ndarray:
+        """(H, W) False within ``merge_radius`` of every instance but ``keep``, else True."""
+        out = np.ones(self.navmap.shape, dtype=bool)
+        others = [c for i, c in enumerate(self.centres) if i != keep]
+        if not others:
+            return out
+        cells = np.argwhere(out)
+        xy = self.navmap.cell_to_world(cells)
+        for c in others:
+            near = np.linalg.norm(xy - c, axis=1) <= self.config.merge_radius
+            out[cells[near, 0], cells[near, 1]] = False
+        return out
+
+    def _distance(self, points: np.ndarray) -> float:
+        rc = self.navmap.world_to_cell(points)
+        h, w = self.navmap.shape
+        ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+        if not ok.any():
+            return float("inf")
+        return float(self._near_distance[rc[ok, 0], rc[ok, 1]].min())

@@ -1,0 +1,76 @@
+"""The value-map navigator's rules on a hand-made corridor: driving past a frontier, and
+ordinal keyphrases counted at the instance of their rank."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from navigator.base import NavContext
+from navigator.instances import InstanceConfig, Instances
+from navigator.policies import ClipNavConfig
+from navigator.scorers.semantic import SemanticScorer
+from navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from sim.errors import ConfigError
+from sim.geometry import Pose2D
+from sim.navmap import NavMap, NavMapConfig
+
+
+def corridor() -> NavMap:
+    """1 x 10 m, 0.1 m cells (10 rows, 100 columns), all free."""
+    return NavMap(
+        np.zeros((10, 100), dtype=bool),
+        np.zeros(2),
+        NavMapConfig(resolution=0.1, robot_radius=0.0),
+        "corridor",
+    )
+
+
+def navigator(instruction: str, config: ValueMapConfig) -> ValueMapNavigator:
+    nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), config)
+    nav.reset(instruction, NavContext(corridor(), np.random.default_rng(0)))
+    return nav
+
+
+@pytest.mark.parametrize(("overshoot", "x"), [(1.0, 5.95), (0.0, 4.95)])
+def test_the_robot_drives_past_the_frontier_into_unseen_space(overshoot: float, x: float) -> None:
+    nav = navigator("Go to the kitchen.", ValueMapConfig(step=10.0, overshoot=overshoot))
+    nav.explored.seen[:, :50] = True  # seen up to x = 5 m: the frontier is column 49
+    assert nav._planner is not None
+    nav._planner.plan_from(np.array([1.0, 0.55]))
+    data: dict[str, object] = {}
+    wp = nav._explore(Pose2D(1.0, 0.55, 0.0), data)
+    assert data["goal"] == pytest.approx([4.95, 0.45])  # the frontier's cell centre
+    assert wp is not None and wp[0] == pytest.approx(x)
+
+
+def test_an_ordinal_keyphrase_guides_away_from_instances_of_the_wrong_rank() -> None:
+    nav = navigator(
+        "Walk into the second bedroom, then make the bed.",
+        ValueMapConfig(context_weight=0.0),
+    )
+    assert nav.keyphrases[0] == "walk into the second bedroom" and nav.ordinals == {0: 2}
+    nav.values.value[nav.values.index(nav.keyphrases[0])] = 1.0
+    start = nav.navmap.cell_to_world(np.argwhere(np.ones((10, 100), bool)))[:, 0]
+    inst = Instances(nav.navmap, start.reshape(10, 100), InstanceConfig(merge_radius=1.0))
+    nav.instances[0] = inst
+    first = inst.add(np.array([[6.0, 0.5]]))
+    guide = nav.guide()
+    assert guide[5, 60] == 0.0 and guide[5, 20] == 1.0  # one bedroom seen: not the second
+    second = inst.add(np.array([[2.0, 0.5]]))  # nearer the start: this one is the first
+    assert (inst.rank(second), inst.rank(first)) == (1, 2)
+    guide = nav.guide()
+    assert guide[5, 60] == 1.0 and guide[5, 20] == 0.0  # back to the farther one
+
+
+def test_without_ordinal_counting_no_instances_are_kept() -> None:
+    nav = navigator(
+        "Walk into the second bedroom, then make the bed.",
+        ValueMapConfig(count_ordinals=False),
+    )
+    assert nav.ordinals == {}
+
+
+def test_negative_overshoot_is_refused() -> None:
+    with pytest.raises(ConfigError, match="overshoot must be >= 0"):
+        ValueMapConfig(overshoot=-1.0)
