@@ -68,11 +68,13 @@ class ValueMapConfig:
     context_weight: float = 0.5
     """value-map: weight of earlier keyphrases' values while a later one guides"""
     context_gate: float = 0.3
-    """value-map: a target counts only where the last keyphrase's value within 0.5 m
-    reaches this (0: off; tells instances in other rooms apart)"""
+    """value-map: a target counts only where the last keyphrase's value near it or near
+    the robot (context_radius) reaches this (0: off; tells instances in other rooms apart)"""
     overshoot: float = 1.0
     """value-map: metres to drive past the chosen frontier into unseen space (0: stop at
     the frontier)"""
+    context_radius: float = 1.0
+    """value-map: metres around the target's points and the robot that context_gate reads"""
     count_ordinals: bool = True
     """value-map: ignore ordinals (by default "the second bedroom" counts only at the bedroom
     second nearest the start among those seen)"""
@@ -88,7 +90,7 @@ class ValueMapConfig:
             raise ConfigError(
                 f"min_frontier and stride must be >= 1, got {self.min_frontier}, {self.stride}"
             )
-        for name in ("step", "value_radius", "max_gain"):
+        for name in ("step", "value_radius", "max_gain", "context_radius"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in (
@@ -262,7 +264,11 @@ class ValueMapNavigator:
             points = grounded_points(
                 obs, view, self.activity, self.scorer, policy.camera, self.approach.stride
             )
-            if len(points) and not self._was_rejected(points) and self._in_context(points, data):
+            if (
+                len(points)
+                and not self._was_rejected(points)
+                and self._in_context(points, pose.xy, data)
+            ):
                 data["chosen_view"] = CAMERA_NAMES[view]
                 self.target = points
         if self.target is not None:
@@ -282,11 +288,13 @@ class ValueMapNavigator:
             return STOP, decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
         return Waypoint(*wp), decision(step, "waypoint", pose, waypoint=wp, data=data)
 
-    def _in_context(self, points: np.ndarray, data: dict[str, Any]) -> bool:
-        """Whether the last keyphrase was grounded near ``points`` (see context_gate)."""
+    def _in_context(self, points: np.ndarray, here: np.ndarray, data: dict[str, Any]) -> bool:
+        """Whether the last keyphrase was grounded near ``points`` or near the robot
+        (``here``, metres; see context_gate)."""
         if self.config.context_gate <= 0 or self.keyphrases[-1] == self.activity:
             return True
-        r = max(1, int(round(0.5 / self.navmap.resolution)))
+        points = np.vstack([points, here[None, :]])
+        r = max(1, int(round(self.config.context_radius / self.navmap.resolution)))
         last = len(self.keyphrases) - 1
         value = self.values.of(self.keyphrases[last]) * self._instance_mask(last)
         near = ndimage.maximum_filter(value, size=2 * r + 1)
@@ -362,9 +370,9 @@ class ValueMapNavigator:
         return self._best_unvisited(guide, data)
 
     def _beyond(self, cell: tuple[int, int], here: np.ndarray) -> tuple[int, int] | None:
-        """The reachable unseen navigable cell within ``overshoot`` metres of frontier
-        ``cell`` that lies farthest along the line from the robot (``here``, metres)
-        through it (None: overshoot off or no such cell)."""
+        """The unseen navigable cell within ``overshoot`` metres of frontier ``cell``, and
+        reached through it, that lies farthest along the line from the robot (``here``,
+        metres) through the frontier (None: overshoot off or no such cell)."""
         assert self._planner is not None
         if self.config.overshoot <= 0:
             return None
@@ -373,11 +381,14 @@ class ValueMapNavigator:
         r0, r1 = max(0, cell[0] - r), min(h, cell[0] + r + 1)
         c0, c1 = max(0, cell[1] - r), min(w, cell[1] + r + 1)
         rows, cols = np.mgrid[r0:r1, c0:c1]
+        apart = np.hypot(rows - cell[0], cols - cell[1]) * self.navmap.resolution
+        dist = self._planner.distance
         ok = (
             self.navmap.navigable[r0:r1, c0:c1]
             & ~self.explored.seen[r0:r1, c0:c1]
-            & np.isfinite(self._planner.distance[r0:r1, c0:c1])
-            & ((rows - cell[0]) ** 2 + (cols - cell[1]) ** 2 <= r * r)
+            & (apart <= self.config.overshoot)
+            # reached through the frontier, not around a wall
+            & (dist[r0:r1, c0:c1] <= dist[cell] + 1.5 * apart + self.navmap.resolution)
         )
         if not ok.any():
             return None

@@ -35,8 +35,9 @@ def test_bench_runs_every_row_and_writes_json(
         width=32,
         height=32,
         repeats=2,
-        episodes=2,
+        episodes=1,
         episode_steps=2,
+        precision_episodes=2,
         workers=2,
         memory_episodes=(1, 3),
         precision_renders=2,
@@ -57,7 +58,7 @@ def test_bench_runs_every_row_and_writes_json(
     assert set(r["decision"]) >= {"decision_ms", "floor_ms", "overhead", "target"}
     for label in ("serial_1_thread", "serial_2_threads", "2_workers"):
         row = r["episodes"][label]
-        assert row["episodes"] == row["ok"] == 2  # CLIP workers ran (no crash, no failure)
+        assert row["episodes"] == row["ok"] == 1  # CLIP workers ran (no crash, no failure)
         assert row["episodes_per_hour"] > 0 and row["steady_episodes_per_hour"] > 0
     assert set(r["episodes"]["speedup"]) == {"wall", "steady"}
     prec = r["precision"]
@@ -74,7 +75,7 @@ def test_bench_runs_every_row_and_writes_json(
     assert set(by_p) == {"fp32", "bf16", "int8"}
     assert all(row["ok"] == row["episodes"] == 2 for row in by_p.values())
     assert by_p["fp32"]["wall_vs_fp32"] == 1.0
-    assert "bf16 targets: ratio" in printed and "per precision, serial, 2 threads" in printed
+    assert "bf16 targets: ratio" in printed and "per precision, 2 episodes, serial, 2 threads" in printed
     mem = r["memory"]
     assert mem["episodes"] == [1, 3] and len(mem["rss_mb"]) == 2 and mem["statuses"]["ok"] == 3
     for ratio in (r["render"]["ratio"], r["clip"]["ratio"], 1 + r["decision"]["overhead"]):
@@ -89,6 +90,8 @@ def test_bench_config_is_validated() -> None:
         BenchConfig(memory_episodes=(5, 5))
     with pytest.raises(ConfigError, match="workers must be >= 1"):
         BenchConfig(workers=0)
+    with pytest.raises(ConfigError, match="precision_episodes and workers must be >= 1"):
+        BenchConfig(precision_episodes=0)
     with pytest.raises(ConfigError, match="precisions must include 'fp32'"):
         BenchConfig(precisions=("bf16",))
     with pytest.raises(ConfigError, match="precisions must include 'fp32'"):

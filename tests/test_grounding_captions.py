@@ -89,11 +89,3 @@ def test_label_shares_count_pixels_per_thing():
     assert label_shares(seg, {7: "room_1", 3: "obj_1", 4: "obj_1"}) == [
         {"obj_1": 0.15, "room_1": 0.5}
     ]
-
-
-def test_caption_keys_ignore_template_filler() -> None:
-    from tools.grounding.captions import caption_key
-
-    assert caption_key("a photo of the bedroom") == caption_key("The bedroom") == "bedroom"
-    assert caption_key("a bedroom with a blue bed") == "bedroom with blue bed"
-    assert caption_key("water the green plant") == "water green plant"

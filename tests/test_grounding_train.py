@@ -158,23 +158,3 @@ def test_init_from_a_checkpoint_fine_tunes_it(tmp_path):
     assert all(torch.equal(v, saved[k]) for k, v in model.state_dict().items())
     card = train(data, tmp_path / "b", _config(tmp_path, steps=1, init=weights), progress=False)
     assert card["init"] == weights and card["steps"] == 1
-
-
-def test_unique_captions_redraw_or_leave_out_repeated_meanings(tmp_path):
-    from tools.grounding.captions import ViewContent, caption_key
-
-    data = load_data(write_tiny_data(tmp_path / "data", train_views=8, val_views=0))
-    cfg_file = write_tiny_config(tmp_path / "m.json")
-    batcher = Batcher(data, data.split_indices("train"), build_model(cfg_file, "m", None), 32)
-    # six views that can only be called "bedroom" and two that show a bed too
-    bare = ViewContent("bedroom", ())
-    bed = ViewContent("bedroom", (("bed", ("blue",)),))
-    batcher.contents = [bare] * 6 + [bed] * 2
-    rows = np.arange(8)
-    kept, texts = batcher.captions(rows, np.random.default_rng(0), unique=True)
-    keys = [caption_key(t) for t in texts]
-    assert len(keys) == len(set(keys))
-    assert sum(int(r) < 6 for r in kept) == 1  # one bare bedroom view; its repeats left out
-    assert len(kept) == len(texts) and set(kept) <= set(rows)
-    kept_all, texts_all = batcher.captions(rows, np.random.default_rng(0), unique=False)
-    assert list(kept_all) == list(rows) and len(texts_all) == 8

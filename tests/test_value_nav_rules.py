@@ -74,3 +74,16 @@ def test_without_ordinal_counting_no_instances_are_kept() -> None:
 def test_negative_overshoot_is_refused() -> None:
     with pytest.raises(ConfigError, match="overshoot must be >= 0"):
         ValueMapConfig(overshoot=-1.0)
+
+
+def test_the_overshoot_never_aims_behind_a_wall() -> None:
+    occupancy = np.zeros((20, 100), dtype=bool)
+    occupancy[:15, 53] = True  # a wall 0.35 m past the frontier, open at its far end
+    navmap = NavMap(occupancy, np.zeros(2), NavMapConfig(resolution=0.1, robot_radius=0.0), "w")
+    nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), ValueMapConfig(step=10.0))
+    nav.reset("Go to the kitchen.", NavContext(navmap, np.random.default_rng(0)))
+    nav.explored.seen[:, :50] = True
+    assert nav._planner is not None
+    nav._planner.plan_from(np.array([1.0, 0.55]))
+    beyond = nav._beyond((5, 49), np.array([1.0, 0.55]))
+    assert beyond is not None and beyond[1] < 53  # on this side of the wall

@@ -42,6 +42,7 @@ NAVIGATOR = Options(
         "valuemap.max_gain",
         "valuemap.context_weight",
         "valuemap.context_gate",
+        "valuemap.context_radius",
         "valuemap.overshoot",
         "valuemap.count_ordinals",
         "clipnav.follow_hints",

@@ -130,15 +130,6 @@ def _sample(content: ViewContent, rng: np.random.Generator) -> str | None:
     return _pick(ACTIVITIES[category], rng).format(o=f"the {o}")
 
 
-_FILLER = frozenset({"a", "an", "the", "photo", "of", "inside"})
-
-
-def caption_key(text: str) -> str:
-    """What a caption means, without its template's filler words: "a photo of the
-    bedroom" and "the bedroom" share the key "bedroom"."""
-    return " ".join(w for w in text.lower().split() if w not in _FILLER)
-
-
 def _possible(content: ViewContent, kind: str) -> bool:
     if kind == "room":
         return content.room is not None

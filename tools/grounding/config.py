@@ -61,8 +61,8 @@ class TrainConfig:
     """clipnav-grounder-s, an open_clip model name, or a model-config JSON"""
     init: str | None = None
     """pretrained tag of --model or a checkpoint file to fine-tune (default: from scratch)"""
-    minutes: float | None = 9.0
-    """training-time budget (9 unless --steps is given); the LR schedule follows it"""
+    minutes: float | None = 10.0
+    """training-time budget (10 unless --steps is given); the LR schedule follows it"""
     steps: int | None = None
     """train this many steps instead of for --minutes"""
     batch: int = 128
@@ -84,9 +84,6 @@ class TrainConfig:
     """seed of batches, augmentation and initialisation"""
     augment: bool = True
     """colour-safe augmentation: brightness, contrast, horizontal flips"""
-    unique_captions: bool = True
-    """one caption per meaning in a batch (a repeat is re-drawn, else its view left out):
-    ClipLoss would take the repeat's image as a negative of the same words"""
 
     def __post_init__(self) -> None:
         if (self.minutes is None) == (self.steps is None):

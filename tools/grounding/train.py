@@ -35,7 +35,7 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from sim.errors import ClipNavError
-from tools.grounding.captions import ViewContent, caption_key, content_of, sample_caption
+from tools.grounding.captions import ViewContent, content_of, sample_caption
 from tools.grounding.config import TrainConfig
 from tools.grounding.model import build_model, image_size, model_config
 from tools.grounding.shards import GroundingData, load_data
@@ -94,24 +94,12 @@ class Batcher:
             x = x.clamp_(0.0, 1.0)
         return (x - self.mean) / self.std
 
-    def captions(
-        self, rows: np.ndarray, rng: np.random.Generator, unique: bool = False, tries: int = 4
-    ) -> tuple[np.ndarray, list[str]]:
-        """(rows kept, one caption each). ``unique``: a caption whose meaning
-        (:func:`~tools.grounding.captions.caption_key`) is already in the batch is re-drawn
-        up to ``tries`` times, and its row left out if it still repeats."""
-        kept, out, seen = [], [], set()
+    def captions(self, rows: np.ndarray, rng: np.random.Generator) -> list[str]:
+        out = []
         for r in rows:
-            for _ in range(tries if unique else 1):
-                c = sample_caption(self.contents[int(r)], rng) or "a photo of a room"
-                if not unique or caption_key(c) not in seen:
-                    break
-            else:
-                continue
-            seen.add(caption_key(c))
-            kept.append(r)
-            out.append(c)
-        return np.asarray(kept, dtype=rows.dtype), out
+            c = sample_caption(self.contents[int(r)], rng)
+            out.append(c if c is not None else "a photo of a room")
+        return out
 
 
 def _param_groups(model: torch.nn.Module, weight_decay: float) -> list[dict[str, Any]]:
@@ -172,8 +160,8 @@ def train_steps(
             g["lr"] = lr_at(done, config)
         rng = np.random.Generator(np.random.PCG64([config.seed, step]))
         rows = rng.choice(len(batcher), size=min(config.batch, len(batcher)), replace=False)
-        rows, texts = batcher.captions(rows, rng, unique=config.unique_captions)
         images = batcher.images(rows, rng if config.augment else None)
+        texts = batcher.captions(rows, rng)
         missing = [t for t in dict.fromkeys(texts) if t not in tokens]
         if missing:
             for t, tok in zip(missing, tokenizer(missing), strict=True):
@@ -196,7 +184,6 @@ def train_steps(
         with torch.no_grad():  # as CLIP: the temperature is clamped at 100
             model.logit_scale.clamp_(0, math.log(100))
         state["step"] = step + 1
-        state["samples"] = state.get("samples", 0) + len(rows)
         state["elapsed"] += time.perf_counter() - t0
         value = float(loss.detach())
         state["losses"].append((step, value))
@@ -314,7 +301,7 @@ def train(
         "train_views": len(batcher),
         "val_views": int(len(val_idx)),
         "steps": state["step"],
-        "samples_seen": state.get("samples", state["step"] * min(config.batch, len(batcher))),
+        "samples_seen": state["step"] * min(config.batch, len(batcher)),
         "train_seconds": round(state["elapsed"], 1),
         "wall_seconds": round(previous.get("wall_seconds", 0.0) + time.perf_counter() - wall0, 1),
         "final_loss": round(float(np.mean([v for _, v in state["losses"][-20:]])), 4),

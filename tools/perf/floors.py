@@ -46,6 +46,8 @@ class BenchConfig:
     episodes, episode_steps: Seq CLIP-Nav episodes and their decision budget for the
     episodes-per-hour rows, run serially (1 and ``workers`` threads) and on ``workers``
     processes (1 thread each).
+    precision_episodes: Seq CLIP-Nav episodes of the per-precision rows (serial, ``workers``
+    threads): enough that loading the model (~2 s) is not most of the wall time.
     memory_episodes: (N1, N2) episodes after which resident memory is read.
     precisions: CLIP precisions of the per-precision rows (:mod:`tools.perf.precision`).
     precision_renders: four-view renders of the precision rows' cosine and agreement.
@@ -63,6 +65,7 @@ class BenchConfig:
     repeats: int = 16
     episodes: int = 4
     episode_steps: int = 8
+    precision_episodes: int = 16
     workers: int = 2
     memory_episodes: tuple[int, int] = (20, 200)
     seed: int = 0
@@ -80,10 +83,11 @@ class BenchConfig:
             raise ConfigError(f"precision_renders must be >= 1, got {self.precision_renders}")
         if min(self.width, self.height, self.threads, self.repeats) < 1:
             raise ConfigError("width, height, threads and repeats must be >= 1")
-        if min(self.episodes, self.episode_steps, self.workers) < 1:
+        if min(self.episodes, self.episode_steps, self.workers, self.precision_episodes) < 1:
             raise ConfigError(
-                "episodes, episode_steps and workers must be >= 1, got "
-                f"{self.episodes}, {self.episode_steps}, {self.workers}"
+                "episodes, episode_steps, precision_episodes and workers must be >= 1, got "
+                f"{self.episodes}, {self.episode_steps}, {self.precision_episodes}, "
+                f"{self.workers}"
             )
         n1, n2 = self.memory_episodes
         if not 1 <= n1 < n2:

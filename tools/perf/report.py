@@ -50,7 +50,9 @@ def run_bench(
 
             log("building an apartment ...")
             scene_dir = Path(tmp) / "apartment"
-            build_scene(cfg.seed, "A", scene_dir, episodes=cfg.episodes)
+            build_scene(
+                cfg.seed, "A", scene_dir, episodes=max(cfg.episodes, cfg.precision_episodes)
+            )
         out: dict[str, Any] = {"config": asdict(cfg), "machine": _machine()}
         env = open_bench_env(scene_dir, cfg)
         try:
@@ -119,7 +121,8 @@ def format_report(r: dict[str, Any]) -> str:
             f"{row['episode_s_mean']:.2f} s per episode"
         )
     lines.append(
-        f"  per precision, serial, {c['workers']} threads    wall    steady   wall vs fp32"
+        f"  per precision, {c['precision_episodes']} episodes, serial, {c['workers']} threads"
+        "    wall    steady   wall vs fp32"
     )
     for p, row in r["episodes_by_precision"].items():
         lines.append(

@@ -106,8 +106,9 @@ def bench_episodes(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
 
 def bench_episodes_by_precision(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
     """Seq CLIP-Nav episodes per hour per CLIP precision, serial with ``workers`` torch
-    threads (the episodes rows' fastest serial setting), in one run: ratios to fp32."""
-    jobs = jobs_from_scenes([scene_dir], str(cfg.episodes))
+    threads (the episodes rows' fastest serial setting), ``precision_episodes`` each, in one
+    run: ratios to fp32."""
+    jobs = jobs_from_scenes([scene_dir], str(cfg.precision_episodes))
     rows: dict[str, Any] = {}
     for p in cfg.precisions:
         rate = time_evaluation(jobs, _clip_spec(cfg, cfg.workers, p))
