@@ -9,11 +9,11 @@ cells each view shows (:mod:`navigator.value_map`) and mark those cells explored
 CLIP-Nav's thresholds (:mod:`navigator.policies`), the stop preceded by an approach
 toward the grounded points (:mod:`navigator.approach`); a target that is no longer
 grounded on arrival is dropped, and one where the last keyphrase (the room) was not
-grounded is ignored (``context_gate``). A keyphrase with an ordinal ("the second bedroom") counts
-only at the instance of that rank by distance from the start (:mod:`navigator.instances`,
-``count_ordinals``): until it is seen, the other instances' values are masked out of the
-guide, and afterwards out of the context gate. Otherwise the robot heads for the frontier
-(:mod:`navigator.frontiers`) of highest utility
+grounded near it or near the robot is ignored (``context_gate``). A keyphrase with an
+ordinal ("the second bedroom") counts only at the instance of that rank by distance from
+the start (:mod:`navigator.instances`, ``count_ordinals``): until it is seen, the other
+instances' values are masked out of the guide, and afterwards out of the context gate.
+Otherwise the robot heads for the frontier (:mod:`navigator.frontiers`) of highest utility
 
     u(f) = V(f) + context_weight * max_{earlier keyphrases} V'(f)
            + gain_weight * min(A(f), max_gain) - distance_weight * d(f)
@@ -21,7 +21,8 @@ guide, and afterwards out of the context gate. Otherwise the robot heads for the
 with ``V(f)`` the current phrase's best value within ``value_radius`` of the frontier
 cell, ``A(f)`` its opening (unexplored navigable square metres behind it) and ``d(f)``
 its path cost (metres, longer near walls), one straight line-of-sight segment of at most
-``step`` metres per decision (:mod:`navigator.planning`). Earlier keyphrases (usually the
+``step`` metres per decision (:mod:`navigator.planning`), aimed up to ``overshoot``
+metres past the frontier into the unseen space behind it. Earlier keyphrases (usually the
 room) keep pulling toward where they were seen while the object is searched. With no
 frontier left the robot goes to the best-valued cell it has not stood near.
 """
@@ -75,6 +76,9 @@ class ValueMapConfig:
     the frontier)"""
     context_radius: float = 1.0
     """value-map: metres around the target's points and the robot that context_gate reads"""
+    retarget_radius: float = 1.5
+    """value-map: while approaching, a new grounding replaces the target only within this
+    many metres of it"""
     count_ordinals: bool = True
     """value-map: ignore ordinals (by default "the second bedroom" counts only at the bedroom
     second nearest the start among those seen)"""
@@ -90,7 +94,7 @@ class ValueMapConfig:
             raise ConfigError(
                 f"min_frontier and stride must be >= 1, got {self.min_frontier}, {self.stride}"
             )
-        for name in ("step", "value_radius", "max_gain", "context_radius"):
+        for name in ("step", "value_radius", "max_gain", "context_radius", "retarget_radius"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in (
@@ -267,6 +271,7 @@ class ValueMapNavigator:
             if (
                 len(points)
                 and not self._was_rejected(points)
+                and self._same_target(points)
                 and self._in_context(points, pose.xy, data)
             ):
                 data["chosen_view"] = CAMERA_NAMES[view]
@@ -304,6 +309,15 @@ class ValueMapNavigator:
         context = float(near[rc[ok, 0], rc[ok, 1]].max(initial=0.0))
         data["target_context"] = context
         return context >= self.config.context_gate
+
+    def _same_target(self, points: np.ndarray) -> bool:
+        """Whether ``points`` may replace the target being approached: there is none, or
+        they lie within ``retarget_radius`` of it (the same thing seen again, not another
+        view's grounding pulling the robot elsewhere)."""
+        if self.target is None:
+            return True
+        apart = float(np.linalg.norm(points.mean(axis=0) - self.target.mean(axis=0)))
+        return apart <= self.config.retarget_radius
 
     def _was_rejected(self, points: np.ndarray) -> bool:
         centre = points.mean(axis=0)

@@ -87,3 +87,11 @@ def test_the_overshoot_never_aims_behind_a_wall() -> None:
     nav._planner.plan_from(np.array([1.0, 0.55]))
     beyond = nav._beyond((5, 49), np.array([1.0, 0.55]))
     assert beyond is not None and beyond[1] < 53  # on this side of the wall
+
+
+def test_while_approaching_only_the_same_target_may_replace_it() -> None:
+    nav = navigator("Go to the kitchen and open the fridge.", ValueMapConfig(retarget_radius=1.5))
+    assert nav._same_target(np.array([[6.0, 0.5]]))  # nothing approached yet
+    nav.target = np.array([[2.0, 0.4], [2.0, 0.6]])
+    assert nav._same_target(np.array([[3.0, 0.5], [3.4, 0.5]]))  # 1.2 m: seen again
+    assert not nav._same_target(np.array([[6.0, 0.5]]))  # another view's grounding
