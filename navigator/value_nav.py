@@ -79,6 +79,9 @@ class ValueMapConfig:
     retarget_radius: float = 1.5
     """value-map: while approaching, a new grounding replaces the target only within this
     many metres of it"""
+    confirm_ratio: float = 0.9
+    """value-map: on arrival the target is confirmed at this fraction of --ac-threshold
+    (detect strictly, confirm a little looser; 1: as strict)"""
     count_ordinals: bool = True
     """value-map: ignore ordinals (by default "the second bedroom" counts only at the bedroom
     second nearest the start among those seen)"""
@@ -88,6 +91,8 @@ class ValueMapConfig:
     stride: int = 4
 
     def __post_init__(self) -> None:
+        if not 0.0 < self.confirm_ratio <= 1.0:
+            raise ConfigError(f"confirm_ratio must be in (0, 1], got {self.confirm_ratio}")
         if not 0.0 <= self.context_gate <= 1.0:
             raise ConfigError(f"context_gate must be in [0, 1], got {self.context_gate}")
         if self.min_frontier < 1 or self.stride < 1:
@@ -277,7 +282,7 @@ class ValueMapNavigator:
                 data["chosen_view"] = CAMERA_NAMES[view]
                 self.target = points
         if self.target is not None:
-            confirmed = bool(ac.max() >= policy.ac_threshold)
+            confirmed = bool(ac.max() >= self.config.confirm_ratio * policy.ac_threshold)
             action = self._approach(pose, data, confirmed)
             if action is not None:
                 return action

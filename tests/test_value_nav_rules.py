@@ -95,3 +95,9 @@ def test_while_approaching_only_the_same_target_may_replace_it() -> None:
     nav.target = np.array([[2.0, 0.4], [2.0, 0.6]])
     assert nav._same_target(np.array([[3.0, 0.5], [3.4, 0.5]]))  # 1.2 m: seen again
     assert not nav._same_target(np.array([[6.0, 0.5]]))  # another view's grounding
+
+
+def test_confirm_ratio_must_be_a_fraction() -> None:
+    with pytest.raises(ConfigError, match=r"confirm_ratio must be in \(0, 1\]"):
+        ValueMapConfig(confirm_ratio=0.0)
+    assert ValueMapConfig(confirm_ratio=1.0).confirm_ratio == 1.0

@@ -44,6 +44,8 @@ NAVIGATOR = Options(
         "valuemap.context_gate",
         "valuemap.context_radius",
         "valuemap.overshoot",
+        "valuemap.retarget_radius",
+        "valuemap.confirm_ratio",
         "valuemap.count_ordinals",
         "clipnav.follow_hints",
         "random_steps",
