@@ -75,7 +75,8 @@ def test_bench_runs_every_row_and_writes_json(
     assert set(by_p) == {"fp32", "bf16", "int8"}
     assert all(row["ok"] == row["episodes"] == 2 for row in by_p.values())
     assert by_p["fp32"]["wall_vs_fp32"] == 1.0
-    assert "bf16 targets: ratio" in printed and "per precision, 2 episodes, serial, 2 threads" in printed
+    assert "bf16 targets: ratio" in printed
+    assert "per precision, 2 episodes, serial, 2 threads" in printed
     mem = r["memory"]
     assert mem["episodes"] == [1, 3] and len(mem["rss_mb"]) == 2 and mem["statuses"]["ok"] == 3
     for ratio in (r["render"]["ratio"], r["clip"]["ratio"], 1 + r["decision"]["overhead"]):
