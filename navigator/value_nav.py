@@ -71,9 +71,9 @@ class ValueMapConfig:
     context_gate: float = 0.3
     """value-map: a target counts only where the last keyphrase's value near it or near
     the robot (context_radius) reaches this (0: off; tells instances in other rooms apart)"""
-    overshoot: float = 1.0
-    """value-map: metres to drive past the chosen frontier into unseen space (0: stop at
-    the frontier)"""
+    overshoot: float = 0.0
+    """value-map: metres to drive past the chosen frontier into unseen space (default 0:
+    to the frontier)"""
     context_radius: float = 1.0
     """value-map: metres around the target's points and the robot that context_gate reads"""
     retarget_radius: float = 1.5

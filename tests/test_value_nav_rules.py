@@ -80,7 +80,8 @@ def test_the_overshoot_never_aims_behind_a_wall() -> None:
     occupancy = np.zeros((20, 100), dtype=bool)
     occupancy[:15, 53] = True  # a wall 0.35 m past the frontier, open at its far end
     navmap = NavMap(occupancy, np.zeros(2), NavMapConfig(resolution=0.1, robot_radius=0.0), "w")
-    nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), ValueMapConfig(step=10.0))
+    config = ValueMapConfig(step=10.0, overshoot=1.0)
+    nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), config)
     nav.reset("Go to the kitchen.", NavContext(navmap, np.random.default_rng(0)))
     nav.explored.seen[:, :50] = True
     assert nav._planner is not None
