@@ -103,12 +103,6 @@ class Instances:
         order = sorted(range(len(self.centres)), key=lambda i: (self.distances[i], i))
         return order.index(index) + 1
 
-    def nearest(self, xy: np.ndarray) -> int | None:
-        """Index of the instance whose centre is nearest ``xy`` (None when none is known)."""
-        if not self.centres:
-            return None
-        return int(np.argmin([np.linalg.norm(np.asarray(xy) - c) for c in self.centres]))
-
     def mask_except(self, keep: int | None) -> np.ndarray:
         """(H, W) False within ``merge_radius`` of every instance but ``keep``, else True."""
         out = np.ones(self.navmap.shape, dtype=bool)

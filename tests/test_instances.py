@@ -7,17 +7,8 @@ import pytest
 
 from navigator.instances import InstanceConfig, Instances, ordinal_of
 from sim.errors import ConfigError
-from sim.navmap import NavMap, NavMapConfig
-
-
-def corridor() -> NavMap:
-    """A 1 x 10 m corridor at 0.1 m cells (10 rows, 100 columns), origin (0, 0), all free."""
-    return NavMap(
-        np.zeros((10, 100), dtype=bool),
-        np.zeros(2),
-        NavMapConfig(resolution=0.1, robot_radius=0.0),
-        "corridor",
-    )
+from sim.navmap import NavMap
+from tests.grids import corridor
 
 
 def start_distance(navmap: NavMap) -> np.ndarray:
@@ -53,7 +44,6 @@ def test_instances_merge_within_the_radius_and_rank_by_start_distance() -> None:
     again = inst.add(np.array([[8.9, 0.5]]))  # 0.7 m from 8.2: the same instance
     assert again == far and len(inst.centres) == 2
     assert inst.centres[far] == pytest.approx([8.55, 0.5])
-    assert inst.nearest(np.array([4.0, 0.0])) == near
 
 
 def test_mask_except_hides_the_other_instances_only() -> None:

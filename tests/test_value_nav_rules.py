@@ -14,16 +14,7 @@ from navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from sim.errors import ConfigError
 from sim.geometry import Pose2D
 from sim.navmap import NavMap, NavMapConfig
-
-
-def corridor() -> NavMap:
-    """1 x 10 m, 0.1 m cells (10 rows, 100 columns), all free."""
-    return NavMap(
-        np.zeros((10, 100), dtype=bool),
-        np.zeros(2),
-        NavMapConfig(resolution=0.1, robot_radius=0.0),
-        "corridor",
-    )
+from tests.grids import corridor
 
 
 def navigator(instruction: str, config: ValueMapConfig) -> ValueMapNavigator:
