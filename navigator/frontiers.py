@@ -17,6 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from sim.errors import ConfigError
+from sim.navmap import NavMap
 
 
 @dataclass(frozen=True)
@@ -69,3 +70,39 @@ def frontier_clusters(
         out.append(Frontier(cell=(int(rep[0]), int(rep[1])), size=len(cells), opening=opening))
     out.sort(key=lambda f: (-f.size, f.cell))
     return out
+
+
+def beyond_frontier(
+    navmap: NavMap,
+    explored: np.ndarray,
+    distance: np.ndarray,
+    cell: tuple[int, int],
+    here: np.ndarray,
+    overshoot: float,
+) -> tuple[int, int] | None:
+    """The unexplored navigable cell within ``overshoot`` metres of frontier ``cell``, and
+    reached through it (geodesic ``distance`` from the robot at most 1.5x the straight
+    step past the frontier), that lies farthest along the line from the robot (``here``,
+    metres) through the frontier; None when ``overshoot`` is 0 or no cell qualifies."""
+    if overshoot <= 0:
+        return None
+    r = int(round(overshoot / navmap.resolution))
+    h, w = navmap.shape
+    r0, r1 = max(0, cell[0] - r), min(h, cell[0] + r + 1)
+    c0, c1 = max(0, cell[1] - r), min(w, cell[1] + r + 1)
+    rows, cols = np.mgrid[r0:r1, c0:c1]
+    apart = np.hypot(rows - cell[0], cols - cell[1]) * navmap.resolution
+    ok = (
+        navmap.navigable[r0:r1, c0:c1]
+        & ~explored[r0:r1, c0:c1]
+        & (apart <= overshoot)
+        # reached through the frontier, not around a wall
+        & (distance[r0:r1, c0:c1] <= distance[cell] + 1.5 * apart + navmap.resolution)
+    )
+    if not ok.any():
+        return None
+    rc_here = (np.asarray(here, dtype=np.float64) - navmap.origin)[::-1] / navmap.resolution
+    direction = np.asarray(cell, dtype=np.float64) - (rc_here - 0.5)
+    along = (rows - cell[0]) * direction[0] + (cols - cell[1]) * direction[1]
+    k = int(np.argmax(np.where(ok, along, -np.inf)))
+    return (int(rows.flat[k]), int(cols.flat[k]))

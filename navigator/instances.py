@@ -15,7 +15,9 @@ ranked ``n`` among those seen, once at least ``n`` are known.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -123,3 +125,53 @@ class Instances:
         if not ok.any():
             return float("inf")
         return float(self._near_distance[rc[ok, 0], rc[ok, 1]].min())
+
+
+class Ordinals:
+    """The ordinal keyphrases of one episode (index -> n) and the instances seen of each;
+    ``enabled`` False: none (every grounding counts)."""
+
+    def __init__(self, keyphrases: Sequence[str], enabled: bool = True) -> None:
+        self.of: dict[int, int] = {
+            k: n for k, p in enumerate(keyphrases) if enabled and (n := ordinal_of(p)) is not None
+        }
+        self.instances: dict[int, Instances] = {}  # keyphrase index -> its instances
+        self.chosen: dict[int, int] = {}  # keyphrase index -> the instance it counted at
+
+    def mask(self, k: int) -> np.ndarray | float:
+        """Where keyphrase ``k``'s values count: away from the instances of the wrong rank
+        (1.0 everywhere without an ordinal or before any instance is seen)."""
+        instances = self.instances.get(k)
+        if instances is None:
+            return 1.0
+        if k in self.chosen:
+            return instances.mask_except(self.chosen[k])
+        n = self.of[k]
+        ranked = [i for i in range(len(instances.centres)) if instances.rank(i) == n]
+        keep = ranked[0] if ranked and len(instances.centres) >= n else None
+        return instances.mask_except(keep)
+
+    def counts(
+        self,
+        k: int,
+        points: np.ndarray,
+        navmap: NavMap,
+        start_distance: np.ndarray,
+        data: dict[str, Any],
+    ) -> bool:
+        """Whether keyphrase ``k`` grounded at ``points`` (N, 2) counts: always without an
+        ordinal; with ordinal n, only at the instance ranked n once n instances are known.
+        Records the instance, its rank and the count in ``data``."""
+        n = self.of.get(k)
+        if n is None:
+            return True
+        if len(points) == 0:
+            return False
+        instances = self.instances.setdefault(k, Instances(navmap, start_distance))
+        i = instances.add(points)
+        rank = instances.rank(i)
+        data.update(instance=i, instance_rank=rank, instances=len(instances.centres))
+        if len(instances.centres) >= n and rank == n:
+            self.chosen[k] = i
+            return True
+        return False

@@ -38,8 +38,8 @@ from scipy import ndimage
 from navigator.approach import ApproachConfig, approach_goal, grounded_points
 from navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
 from navigator.coverage import ExploredMap, footprints
-from navigator.frontiers import Frontier, frontier_clusters
-from navigator.instances import Instances, ordinal_of
+from navigator.frontiers import Frontier, beyond_frontier, frontier_clusters
+from navigator.instances import Ordinals
 from navigator.instructions import break_down
 from navigator.llm import LLMConfig
 from navigator.planning import Planner
@@ -170,13 +170,7 @@ class ValueMapNavigator:
         self.target: np.ndarray | None = None  # (N, 2) points being approached
         self.rejected: list[np.ndarray] = []  # centres of looked-at, not confirmed targets
         self.frontiers: list[tuple[Frontier, float]] = []  # with utility, for traces
-        self.ordinals: dict[int, int] = {
-            k: n
-            for k, p in enumerate(self.keyphrases)
-            if self.config.count_ordinals and (n := ordinal_of(p)) is not None
-        }
-        self.instances: dict[int, Instances] = {}  # keyphrase index -> its instances
-        self.chosen: dict[int, int] = {}  # keyphrase index -> the instance it was grounded at
+        self.ordinals = Ordinals(self.keyphrases, self.config.count_ordinals)
 
     @property
     def phrase(self) -> str:
@@ -184,11 +178,11 @@ class ValueMapNavigator:
 
     def guide(self) -> np.ndarray:
         """(H, W) the value that guides exploration now (see the module docstring)."""
-        value = self.values.of(self.phrase) * self._instance_mask(self.k)
+        value = self.values.of(self.phrase) * self.ordinals.mask(self.k)
         if self.k and self.config.context_weight > 0:
             context = np.max(
                 [
-                    self.values.of(p) * self._instance_mask(i)
+                    self.values.of(p) * self.ordinals.mask(i)
                     for i, p in enumerate(self.keyphrases[: self.k])
                 ],
                 axis=0,
@@ -196,42 +190,16 @@ class ValueMapNavigator:
             value += self.config.context_weight * context
         return value
 
-    def _instance_mask(self, k: int) -> np.ndarray | float:
-        """Where keyphrase ``k``'s values count: away from the instances of the wrong rank
-        (1.0 everywhere without an ordinal or before any instance is seen)."""
-        instances = self.instances.get(k)
-        if instances is None:
-            return 1.0
-        if k in self.chosen:
-            keep: int | None = self.chosen[k]
-        else:
-            ranked = [
-                i for i in range(len(instances.centres)) if instances.rank(i) == self.ordinals[k]
-            ]
-            keep = ranked[0] if ranked and len(instances.centres) >= self.ordinals[k] else None
-        return instances.mask_except(keep)
-
     def _counts_here(self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]) -> bool:
-        """Whether the current keyphrase's grounding counts: always without an ordinal;
-        with ordinal n, only at the instance ranked n once n instances are known."""
-        n = self.ordinals.get(self.k)
-        if n is None:
+        """Whether the current keyphrase's grounding counts (:class:`Ordinals`)."""
+        if self.k not in self.ordinals.of:
             return True
         assert self._start_distance is not None
-        view = int(np.argmax(kgs))
         points = grounded_points(
-            obs, view, self.phrase, self.scorer, self.policy.camera, self.approach.stride
-        )
-        if len(points) == 0:
-            return False
-        instances = self.instances.setdefault(self.k, Instances(self.navmap, self._start_distance))
-        i = instances.add(points)
-        rank = instances.rank(i)
-        data.update(instance=i, instance_rank=rank, instances=len(instances.centres))
-        if len(instances.centres) >= n and rank == n:
-            self.chosen[self.k] = i
-            return True
-        return False
+            obs, int(np.argmax(kgs)), self.phrase, self.scorer, self.policy.camera,
+            self.approach.stride,
+        )  # fmt: skip
+        return self.ordinals.counts(self.k, points, self.navmap, self._start_distance, data)
 
     def maps(self) -> NavigatorMaps:
         """The guiding value map, the explored cells and the last decision's frontiers."""
@@ -306,7 +274,7 @@ class ValueMapNavigator:
         points = np.vstack([points, here[None, :]])
         r = max(1, int(round(self.config.context_radius / self.navmap.resolution)))
         last = len(self.keyphrases) - 1
-        value = self.values.of(self.keyphrases[last]) * self._instance_mask(last)
+        value = self.values.of(self.keyphrases[last]) * self.ordinals.mask(last)
         near = ndimage.maximum_filter(value, size=2 * r + 1)
         rc = self.navmap.world_to_cell(points)
         h, w = self.navmap.shape
@@ -377,7 +345,9 @@ class ValueMapNavigator:
         data["frontiers"] = len(ranked)
         for utility, f in ranked:
             wp = None
-            beyond = self._beyond(f.cell, pose.xy)
+            beyond = beyond_frontier(
+                self.navmap, self.explored.seen, dist, f.cell, pose.xy, cfg.overshoot
+            )
             if beyond is not None:
                 wp = self._planner.waypoint_to(beyond, cfg.step)
             if wp is None:
@@ -387,35 +357,6 @@ class ValueMapNavigator:
                 data["goal_utility"] = utility
                 return wp
         return self._best_unvisited(guide, data)
-
-    def _beyond(self, cell: tuple[int, int], here: np.ndarray) -> tuple[int, int] | None:
-        """The unseen navigable cell within ``overshoot`` metres of frontier ``cell``, and
-        reached through it, that lies farthest along the line from the robot (``here``,
-        metres) through the frontier (None: overshoot off or no such cell)."""
-        assert self._planner is not None
-        if self.config.overshoot <= 0:
-            return None
-        r = int(round(self.config.overshoot / self.navmap.resolution))
-        h, w = self.navmap.shape
-        r0, r1 = max(0, cell[0] - r), min(h, cell[0] + r + 1)
-        c0, c1 = max(0, cell[1] - r), min(w, cell[1] + r + 1)
-        rows, cols = np.mgrid[r0:r1, c0:c1]
-        apart = np.hypot(rows - cell[0], cols - cell[1]) * self.navmap.resolution
-        dist = self._planner.distance
-        ok = (
-            self.navmap.navigable[r0:r1, c0:c1]
-            & ~self.explored.seen[r0:r1, c0:c1]
-            & (apart <= self.config.overshoot)
-            # reached through the frontier, not around a wall
-            & (dist[r0:r1, c0:c1] <= dist[cell] + 1.5 * apart + self.navmap.resolution)
-        )
-        if not ok.any():
-            return None
-        rc_here = (here - self.navmap.origin)[::-1] / self.navmap.resolution - 0.5
-        direction = np.asarray(cell, dtype=np.float64) - rc_here
-        along = (rows - cell[0]) * direction[0] + (cols - cell[1]) * direction[1]
-        k = int(np.argmax(np.where(ok, along, -np.inf)))
-        return (int(rows.flat[k]), int(cols.flat[k]))
 
     def _best_unvisited(
         self, guide: np.ndarray, data: dict[str, Any]

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from navigator.base import NavContext
+from navigator.frontiers import beyond_frontier
 from navigator.instances import InstanceConfig, Instances
 from navigator.policies import ClipNavConfig
 from navigator.scorers.semantic import SemanticScorer
@@ -40,11 +41,11 @@ def test_an_ordinal_keyphrase_guides_away_from_instances_of_the_wrong_rank() -> 
         "Walk into the second bedroom, then make the bed.",
         ValueMapConfig(context_weight=0.0),
     )
-    assert nav.keyphrases[0] == "walk into the second bedroom" and nav.ordinals == {0: 2}
+    assert nav.keyphrases[0] == "walk into the second bedroom" and nav.ordinals.of == {0: 2}
     nav.values.value[nav.values.index(nav.keyphrases[0])] = 1.0
     start = nav.navmap.cell_to_world(np.argwhere(np.ones((10, 100), bool)))[:, 0]
     inst = Instances(nav.navmap, start.reshape(10, 100), InstanceConfig(merge_radius=1.0))
-    nav.instances[0] = inst
+    nav.ordinals.instances[0] = inst
     first = inst.add(np.array([[6.0, 0.5]]))
     guide = nav.guide()
     assert guide[5, 60] == 0.0 and guide[5, 20] == 1.0  # one bedroom seen: not the second
@@ -59,7 +60,7 @@ def test_without_ordinal_counting_no_instances_are_kept() -> None:
         "Walk into the second bedroom, then make the bed.",
         ValueMapConfig(count_ordinals=False),
     )
-    assert nav.ordinals == {}
+    assert nav.ordinals.of == {}
 
 
 def test_negative_overshoot_is_refused() -> None:
@@ -77,7 +78,9 @@ def test_the_overshoot_never_aims_behind_a_wall() -> None:
     nav.explored.seen[:, :50] = True
     assert nav._planner is not None
     nav._planner.plan_from(np.array([1.0, 0.55]))
-    beyond = nav._beyond((5, 49), np.array([1.0, 0.55]))
+    beyond = beyond_frontier(
+        navmap, nav.explored.seen, nav._planner.distance, (5, 49), np.array([1.0, 0.55]), 1.0
+    )
     assert beyond is not None and beyond[1] < 53  # on this side of the wall
 
 
