@@ -78,6 +78,8 @@ class Instances:
         size = 2 * max(1, int(round(config.reach / navmap.resolution))) + 1
         d = np.where(navmap.navigable & np.isfinite(start_distance), start_distance, np.inf)
         self._near_distance = ndimage.minimum_filter(d, size=size, mode="constant", cval=np.inf)
+        h, w = navmap.shape
+        self._cell_xy = navmap.cell_to_world(np.argwhere(np.ones((h, w), dtype=bool)))
         self.centres: list[np.ndarray] = []
         self.distances: list[float] = []
         self._counts: list[int] = []
@@ -100,23 +102,21 @@ class Instances:
         self._counts.append(1)
         return len(self.centres) - 1
 
+    def by_rank(self) -> list[int]:
+        """Instance indices nearest the start first (ties: seen first)."""
+        return sorted(range(len(self.centres)), key=lambda i: (self.distances[i], i))
+
     def rank(self, index: int) -> int:
-        """1-based rank of instance ``index`` by distance from the start (ties: seen first)."""
-        order = sorted(range(len(self.centres)), key=lambda i: (self.distances[i], i))
-        return order.index(index) + 1
+        """1-based rank of instance ``index`` by distance from the start."""
+        return self.by_rank().index(index) + 1
 
     def mask_except(self, keep: int | None) -> np.ndarray:
         """(H, W) False within ``merge_radius`` of every instance but ``keep``, else True."""
-        out = np.ones(self.navmap.shape, dtype=bool)
-        others = [c for i, c in enumerate(self.centres) if i != keep]
-        if not others:
-            return out
-        cells = np.argwhere(out)
-        xy = self.navmap.cell_to_world(cells)
-        for c in others:
-            near = np.linalg.norm(xy - c, axis=1) <= self.config.merge_radius
-            out[cells[near, 0], cells[near, 1]] = False
-        return out
+        out = np.ones(len(self._cell_xy), dtype=bool)
+        for i, c in enumerate(self.centres):
+            if i != keep:
+                out &= np.linalg.norm(self._cell_xy - c, axis=1) > self.config.merge_radius
+        return out.reshape(self.navmap.shape)
 
     def _distance(self, points: np.ndarray) -> float:
         rc = self.navmap.world_to_cell(points)
@@ -147,9 +147,8 @@ class Ordinals:
         if k in self.chosen:
             return instances.mask_except(self.chosen[k])
         n = self.of[k]
-        ranked = [i for i in range(len(instances.centres)) if instances.rank(i) == n]
-        keep = ranked[0] if ranked and len(instances.centres) >= n else None
-        return instances.mask_except(keep)
+        order = instances.by_rank()
+        return instances.mask_except(order[n - 1] if len(order) >= n else None)
 
     def counts(
         self,
@@ -167,7 +166,9 @@ class Ordinals:
             return True
         if len(points) == 0:
             return False
-        instances = self.instances.setdefault(k, Instances(navmap, start_distance))
+        if k not in self.instances:  # built once: it filters the whole distance map
+            self.instances[k] = Instances(navmap, start_distance)
+        instances = self.instances[k]
         i = instances.add(points)
         rank = instances.rank(i)
         data.update(instance=i, instance_rank=rank, instances=len(instances.centres))
