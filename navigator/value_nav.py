@@ -195,10 +195,9 @@ class ValueMapNavigator:
         if self.k not in self.ordinals.of:
             return True
         assert self._start_distance is not None
-        points = grounded_points(
-            obs, int(np.argmax(kgs)), self.phrase, self.scorer, self.policy.camera,
-            self.approach.stride,
-        )  # fmt: skip
+        view = int(np.argmax(kgs))
+        cam, stride = self.policy.camera, self.approach.stride
+        points = grounded_points(obs, view, self.phrase, self.scorer, cam, stride)
         return self.ordinals.counts(self.k, points, self.navmap, self._start_distance, data)
 
     def maps(self) -> NavigatorMaps:
