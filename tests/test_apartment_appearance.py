@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from sim.apartment import ApartmentConfig, generate_apartment
-from sim.apartment.appearance import appearance_rng, randomized_style
+from sim.apartment.appearance import VARIANT_FLAGS, appearance_rng, randomized_style
 from sim.apartment.styles import COLOURS, STYLES
 from sim.errors import ConfigError
 
@@ -47,14 +47,38 @@ def test_random_appearance_is_deterministic_and_redraws_colours(tmp_path):
     assert rand.to_json() == again.to_json()
 
 
-def test_randomized_style_draws_named_colours_and_keeps_geometry():
+def test_randomized_style_draws_named_colours_and_keeps_the_name():
     a = STYLES["A"]
     s = randomized_style(a, appearance_rng(5))
-    assert (s.name, s.slim_legs, s.rolled_arms, s.panelled) == ("A", True, False, False)
+    assert s.name == "A"
     assert all(c in COLOURS for c in (*s.paints, *s.woods, *s.fabrics, *s.accents, *s.carpets))
     assert s.kitchen_pattern in ("grid", "checker", "offset")
     assert s != randomized_style(a, appearance_rng(6))
     assert s == randomized_style(a, appearance_rng(5))
+
+
+def test_randomized_style_draws_every_variant_flag_both_ways():
+    styles = [randomized_style(STYLES["A"], appearance_rng(seed)) for seed in range(40)]
+    for flag in VARIANT_FLAGS:
+        values = [getattr(s, flag) for s in styles]
+        assert 8 <= sum(values) <= 32, flag  # even odds: 20 of 40 expected
+
+
+def test_tile_pairs_are_mostly_a_colour_and_its_near_shade():
+    pairs = [
+        pair
+        for seed in range(40)
+        for s in [randomized_style(STYLES["A"], appearance_rng(seed))]
+        for pair in (s.kitchen_tiles, s.bath_floor, s.bath_wall)
+    ]
+    near = [max(abs(x - y) for x, y in zip(*p)) <= 0.06 for p in pairs]
+    assert 0.6 <= sum(near) / len(near) <= 0.9  # 1 - CONTRAST_TILES = 0.75 expected
+
+
+def test_the_two_style_families_differ_in_every_variant_flag():
+    a, b = STYLES["A"], STYLES["B"]
+    assert all(getattr(a, f) != getattr(b, f) for f in VARIANT_FLAGS)
+    assert (a.slim_legs, a.brass, a.wood_trim, a.classic) == (True, False, False, False)
 
 
 def test_unknown_appearance_names_the_choices():

@@ -1,11 +1,15 @@
-"""Randomised appearance: a style family's furniture shapes with colours drawn at random.
+"""Randomised appearance: a style family's layout with colours, finishes and furniture
+variants drawn at random.
 
 Training data for a learned grounder needs appearance variety, or the grounder learns one
-style's wall, floor and tile colours as the room signal. ``randomized_style`` keeps the base
-style's geometry (legs, arms, panels, and every ``style.name`` branch of the furniture code)
-and redraws every colour and surface from the full colour table (:data:`COLOURS`) and every
-tile pattern :func:`sim.apartment.textures.tiles` knows. Object colour words still follow
-the colour actually drawn, so captions stay true.
+style's wall, floor and tile colours (or one style's leg and door shapes) as the room
+signal. ``randomized_style`` keeps the base style's name and redraws every colour and
+surface from the full colour table (:data:`COLOURS`), every tile pattern
+:func:`sim.apartment.textures.tiles` knows, and each furniture-variant flag of
+:class:`~sim.apartment.styles.Style` (legs, sofa arms, panelled fronts, fittings, wooden
+trim, classic details) independently with even odds. Tile pairs are mostly one colour and a
+near shade of it, as real tiling is, sometimes two contrasting colours. Object colour words
+still follow the colour actually drawn, so captions stay true.
 
 Opt-in only (``ApartmentConfig(appearance="random")``): default apartments never call this.
 It draws from its own generator, seeded from the apartment seed, so a seed gives the same
@@ -21,6 +25,16 @@ import numpy as np
 from sim.apartment.styles import COLOURS, RGB, Style
 
 TILE_PATTERNS: tuple[str, ...] = ("grid", "checker", "offset")
+CONTRAST_TILES = 0.25
+"""Chance that a tile pair is two independent colours rather than a colour and its shade."""
+VARIANT_FLAGS: tuple[str, ...] = (
+    "slim_legs",
+    "rolled_arms",
+    "panelled",
+    "brass",
+    "wood_trim",
+    "classic",
+)
 APPEARANCE_STREAM = 0xA44E
 """Second word of the appearance generator's seed, ``PCG64([seed, APPEARANCE_STREAM])``."""
 
@@ -43,14 +57,24 @@ def _rgb(rng: np.random.Generator) -> RGB:
     return (round(r, 4), round(g, 4), round(b, 4))
 
 
+def _tile_pair(rng: np.random.Generator) -> tuple[RGB, RGB]:
+    """Two tile colours: a colour and a near shade of it, or (CONTRAST_TILES) two colours."""
+    first = _rgb(rng)
+    if rng.random() < CONTRAST_TILES:
+        return first, _rgb(rng)
+    f = float(rng.uniform(0.94, 1.04))
+    r, g, b = (round(min(1.0, c * f), 4) for c in first)
+    return first, (r, g, b)
+
+
 def _pattern(rng: np.random.Generator) -> str:
     return TILE_PATTERNS[int(rng.integers(0, len(TILE_PATTERNS)))]
 
 
 def randomized_style(base: Style, rng: np.random.Generator) -> Style:
     """``base`` with paints, woods, fabrics, accents, carpets, floor, tiles, appliance,
-    counter top and sky redrawn from ``rng``; name and furniture geometry flags kept."""
-    return replace(
+    counter top, sky and the furniture-variant flags redrawn from ``rng``; name kept."""
+    style = replace(
         base,
         paints=_names(rng, 6),
         woods=_names(rng, 2),
@@ -58,14 +82,16 @@ def randomized_style(base: Style, rng: np.random.Generator) -> Style:
         accents=_names(rng, 5),
         floor_wood=_rgb(rng),
         parquet=bool(rng.random() < 0.5),
-        kitchen_tiles=(_rgb(rng), _rgb(rng)),
+        kitchen_tiles=_tile_pair(rng),
         kitchen_pattern=_pattern(rng),
-        bath_floor=(_rgb(rng), _rgb(rng)),
+        bath_floor=_tile_pair(rng),
         bath_floor_pattern=_pattern(rng),
-        bath_wall=(_rgb(rng), _rgb(rng)),
+        bath_wall=_tile_pair(rng),
         bath_wall_pattern=_pattern(rng),
         carpets=_names(rng, 3),
         appliance=("steel", "white", "cream", "black", "charcoal")[int(rng.integers(0, 5))],
         counter_top=_names(rng, 1)[0],
         sky=_rgb(rng),
     )
+    flags = {name: bool(rng.random() < 0.5) for name in VARIANT_FLAGS}
+    return replace(style, **flags)

@@ -12,7 +12,7 @@ from sim.apartment.parts import Kit, Model
 
 def bed(k: Kit, w: float, length: float) -> Model:
     wood = k.p.wood(k.pick(k.style.woods))
-    sheet = k.p.fabric("white" if k.style.name == "A" else "cream")
+    sheet = k.p.fabric("cream" if k.style.classic else "white")
     m = Model("bed", colors=k.p.words[wood], footprint=(w, length))
     y0, y1 = -length / 2, length / 2
     frame_top = 0.32 if k.style.slim_legs else 0.36
@@ -30,7 +30,7 @@ def bed(k: Kit, w: float, length: float) -> Model:
         (w / 2 - 0.03, y1 - 0.03, frame_top + 0.2),
         sheet,
     )
-    head_h = 0.95 if k.style.name == "A" else 1.25
+    head_h = 1.25 if k.style.classic else 0.95
     k.span(m, "headboard", (-w / 2, y0, 0.0), (w / 2, y0 + 0.06, head_h), wood)
     if k.style.slim_legs:
         k.legs(m, w, length - 0.05, 0.12, wood, inset=0.06)
@@ -116,7 +116,7 @@ def nightstand(k: Kit, wood: str, w: float = 0.45, d: float = 0.4, h: float = 0.
         "knob",
         (-0.04, d / 2 + 0.012, h - 0.13),
         (0.04, d / 2 + 0.03, h - 0.11),
-        k.p.metal("brass" if k.style.name == "B" else "steel"),
+        k.p.metal("brass" if k.style.brass else "steel"),
     )
     return m
 
@@ -126,13 +126,13 @@ def wardrobe(k: Kit, w: float, d: float = 0.6, h: float = 2.05) -> Model:
         k.p.wood(k.pick(k.style.woods))
         if k.rng.random() < 0.6
         else k.p.plain(
-            k.pick(("white", "lightgrey") if k.style.name == "A" else ("cream", "beige"))
+            k.pick(("cream", "beige") if k.style.classic else ("white", "lightgrey"))
         )
     )
     m = Model("wardrobe", colors=k.p.words[mat], footprint=(w, d))
     k.span(m, "body", (-w / 2, -d / 2, 0.0), (w / 2, d / 2 - 0.02, h), mat)
     n = 3 if w > 1.35 else 2
-    handle = k.p.metal("brass" if k.style.name == "B" else "steel")
+    handle = k.p.metal("brass" if k.style.brass else "steel")
     for i in range(n):
         x0 = -w / 2 + i * w / n
         k.span(
@@ -161,7 +161,7 @@ def dresser(k: Kit, wood: str, w: float = 1.0, d: float = 0.48, h: float = 0.8) 
     mat = k.p.wood(wood)
     m = Model("dresser", colors=k.p.words[mat], footprint=(w, d))
     k.span(m, "body", (-w / 2, -d / 2, 0.06), (w / 2, d / 2 - 0.015, h), mat)
-    handle = k.p.metal("brass" if k.style.name == "B" else "steel")
+    handle = k.p.metal("brass" if k.style.brass else "steel")
     for i in range(3):
         z0 = 0.1 + i * (h - 0.14) / 3
         k.span(
@@ -181,7 +181,7 @@ def dresser(k: Kit, wood: str, w: float = 1.0, d: float = 0.48, h: float = 0.8) 
 def table_lamp(k: Kit, base_z: float, tall: float = 0.45) -> Model:
     shade_colour = (
         k.pick(("white", "cream", "beige"))
-        if k.style.name == "B"
+        if k.style.classic
         else k.pick(("white", "lightgrey"))
     )
     shade = k.p.glow(shade_colour, 0.55)
@@ -195,7 +195,7 @@ def table_lamp(k: Kit, base_z: float, tall: float = 0.45) -> Model:
 
 def floor_lamp(k: Kit) -> Model:
     shade = k.p.glow(k.pick(("white", "cream")), 0.6)
-    metal = k.p.metal("brass" if k.style.name == "B" else "black")
+    metal = k.p.metal("brass" if k.style.brass else "black")
     m = Model("lamp", colors=k.p.words[shade], footprint=(0.36, 0.36))
     k.box(m, "base", (0.0, 0.0, 0.015), (0.15, 0.15, 0.015), metal)
     k.cyl(m, "pole", (0.0, 0.0, 0.8), 0.015, 0.78, metal)
@@ -207,7 +207,7 @@ def pendant_lamp(k: Kit, ceiling: float) -> Model:
     shade = k.p.glow(k.pick(k.style.accents), 0.5)
     m = Model("lamp", colors=k.p.words[shade])
     k.cyl(m, "cord", (0.0, 0.0, ceiling - 0.4), 0.006, 0.4, k.p.plain("black"), collide=False)
-    if k.style.name == "A":
+    if not k.style.classic:
         k.cyl(m, "shade", (0.0, 0.0, ceiling - 0.9), 0.22, 0.11, shade, collide=False)
     else:
         k.ellipsoid(m, "shade", (0.0, 0.0, ceiling - 0.9), (0.26, 0.26, 0.14), shade, collide=False)

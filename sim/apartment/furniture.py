@@ -94,7 +94,7 @@ def tv_stand(k: Kit, w: float, d: float = 0.42, h: float = 0.5) -> Model:
     legs = 0.1 if k.style.slim_legs else 0.04
     k.span(m, "body", (-w / 2, -d / 2, legs), (w / 2, d / 2, h), wood)
     n = 3 if w > 1.3 else 2
-    front = k.p.plain("charcoal") if k.style.name == "A" else k.p.wood(k.style.woods[1])
+    front = k.p.wood(k.style.woods[1]) if k.style.classic else k.p.plain("charcoal")
     for i in range(n):
         x0 = -w / 2 + 0.03 + i * (w - 0.06) / n
         k.span(
@@ -148,7 +148,7 @@ def plant(k: Kit, h: float = 1.1) -> Model:
     pot = k.p.plain(
         k.pick(
             ("terracotta", "white", "charcoal")
-            if k.style.name == "A"
+            if not k.style.classic
             else ("terracotta", "brass", "cream")
         ),
         0.3,
@@ -320,7 +320,7 @@ def console(k: Kit, w: float, d: float = 0.35) -> Model:
     k.span(
         m, "plinth", (-w / 2 + 0.03, -d / 2 + 0.02, 0.0), (w / 2 - 0.03, d / 2 - 0.03, 0.08), mat
     )
-    handle = k.p.metal("brass" if k.style.name == "B" else "steel")
+    handle = k.p.metal("brass" if k.style.brass else "steel")
     for i, x in enumerate((-w / 4, w / 4)):
         k.span(
             m,

@@ -46,7 +46,7 @@ def panel(
 
 def window_geoms(name: str, w: WindowPlan, inward: float, palette: Palette) -> list[Geom]:
     """Frame, mullion, glass pane and inside sill of window ``w`` (``inward`` = +-1)."""
-    frame = palette.plain("white" if palette.style.name == "A" else "walnut", 0.2)
+    frame = palette.plain("walnut" if palette.style.wood_trim else "white", 0.2)
     a, b = w.centre - w.width / 2, w.centre + w.width / 2
     d = HALF * 0.8
     ax, ln = w.axis, w.line
@@ -105,7 +105,7 @@ def door_geoms(name: str, d: DoorPlan, plan: FloorPlan, palette: Palette) -> lis
     """Jambs and head around the opening; with a leaf room, the leaf stands open 90 degrees
     into it at the hinge jamb, outside the clear width."""
     style = palette.style
-    trim = palette.wood(style.woods[0]) if style.name == "B" else palette.plain("white", 0.2)
+    trim = palette.wood(style.woods[0]) if style.wood_trim else palette.plain("white", 0.2)
     a, b = d.centre - d.width / 2, d.centre + d.width / 2
     depth = HALF + 0.012
     top = DOOR_HEIGHT + JAMB
@@ -124,7 +124,7 @@ def door_geoms(name: str, d: DoorPlan, plan: FloorPlan, palette: Palette) -> lis
     # The open leaf is a panel along the other axis at along-coordinate [t0, t1].
     other = "y" if ax == "x" else "x"
     n0, n1 = ln + side * (HALF + 0.005), ln + side * (HALF + 0.005 + d.width)
-    leaf = palette.wood(style.woods[0]) if style.name == "B" else palette.plain("offwhite", 0.2)
+    leaf = palette.wood(style.woods[0]) if style.wood_trim else palette.plain("offwhite", 0.2)
     centre = (t0 + t1) / 2
     out.append(
         panel(
@@ -139,7 +139,7 @@ def door_geoms(name: str, d: DoorPlan, plan: FloorPlan, palette: Palette) -> lis
         )
     )  # type: ignore[arg-type]
     far = n1 - side * 0.07
-    handle = palette.metal("brass" if style.name == "B" else "steel")
+    handle = palette.metal("brass" if style.brass else "steel")
     out.append(
         panel(
             f"{name}/handle",
@@ -163,7 +163,7 @@ def front_door_geoms(wall: str, d: DoorPlan, inward: float, palette: Palette) ->
     frame = palette.plain("white", 0.2)
     ax, ln = d.axis, d.line
     top = DOOR_HEIGHT + 0.06
-    handle = palette.metal("brass" if palette.style.name == "B" else "steel")
+    handle = palette.metal("brass" if palette.style.brass else "steel")
     return [
         panel(f"{wall}/front_frame_0", ax, ln, face, (a - 0.06, a), (0.0, top), 0.012, frame),
         panel(f"{wall}/front_frame_1", ax, ln, face, (b, b + 0.06), (0.0, top), 0.012, frame),

@@ -81,7 +81,7 @@ def picture(pl: Placer, k: Kit, side: str, t: float, z0: float = 1.45) -> None:
         return
     frame = (
         k.p.wood(k.pick(k.style.woods))
-        if k.style.name == "B"
+        if k.style.classic
         else k.p.plain(k.pick(("black", "white", "oak")))
     )
     m = Model("picture")
@@ -254,7 +254,7 @@ def furnish_dining(pl: Placer, k: Kit) -> None:
     td = min(k.u(0.85, 0.95), width - 1.7)
     need(tw >= 0.9 and td >= 0.75, "dining table (room too small)")
     wood = k.pick(k.style.woods)
-    seat = k.pick(k.style.fabrics) if k.style.name == "B" else None
+    seat = k.pick(k.style.fabrics) if k.style.classic else None
     table_m = fu.dining_table(k, tw, td, wood)
     chair_m = fu.chair(k, wood, seat)
     per_side = 2 if tw >= 1.4 else 1

@@ -87,6 +87,13 @@ class Style:
     rolled_arms: bool
     panelled: bool
     """Wardrobe and cabinet fronts with raised panels (B) rather than flat slabs (A)."""
+    brass: bool
+    """Brass fittings (handles, taps, mirror frames, lamp metal) rather than steel (A)."""
+    wood_trim: bool
+    """Wooden doors, door trims and window frames (B) rather than painted white (A)."""
+    classic: bool
+    """Classic details (B): tall headboards, cream bedding, wooden kitchen fronts, round
+    pendant shades, upholstered dining chairs, warm towel and pot colours."""
     sky: RGB
 
 
@@ -111,6 +118,9 @@ STYLES: dict[str, Style] = {
         slim_legs=True,
         rolled_arms=False,
         panelled=False,
+        brass=False,
+        wood_trim=False,
+        classic=False,
         sky=(0.55, 0.74, 0.95),
     ),
     "B": Style(
@@ -133,6 +143,9 @@ STYLES: dict[str, Style] = {
         slim_legs=False,
         rolled_arms=True,
         panelled=True,
+        brass=True,
+        wood_trim=True,
+        classic=True,
         sky=(0.62, 0.76, 0.92),
     ),
 }

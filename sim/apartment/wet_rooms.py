@@ -85,7 +85,7 @@ def furnish_kitchen(pl: Placer, k: Kit) -> None:
     s = k.style
     front = (
         k.p.plain(k.pick(("white", "lightgrey", "sage", "navy")))
-        if s.name == "A"
+        if not s.classic
         else k.p.wood(k.pick(s.woods))
     )
     top = k.p.finish("stone", s.counter_top, 0.3)
@@ -160,7 +160,7 @@ def furnish_bathroom(pl: Placer, k: Kit) -> None:
     busy.append(pl.placed[-1].reach)
     towel = k.pick(
         ("white", "paleblue", "sage", "beige")
-        if k.style.name == "A"
+        if not k.style.classic
         else ("burgundy", "cream", "green", "mustard")
     )
     for s in _shuffled(k, pl.slots(0.6, 0.12, 0.0, False)):
