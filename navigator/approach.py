@@ -12,6 +12,10 @@ approach goal is the navigable cell geodesically nearest the robot among those w
 ``distance`` metres of a target point; when no cell is that close, the cell closest to the
 target points. The robot drives there (re-reading the points whenever the activity is
 still grounded) and stops on arrival, or at once when no closer navigable point exists.
+
+Nearness relations ("water the plant beside the blanket", :func:`relation_of`): a pixel
+grounder given the landmark keeps, of the head's points, those about as near the landmark's
+points as the nearest one (the plant beside the blanket, not the one across the room).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from navigator.instructions import segments
 from navigator.projection import CameraModel, back_project
@@ -48,6 +53,27 @@ class ApproachConfig:
             raise ConfigError(f"stride must be >= 1 pixel, got {self.stride}")
 
 
+NEAR_PREPOSITIONS: frozenset[str] = frozenset(
+    {"beside", "besides", "next to", "near", "near to", "by", "close to", "alongside"}
+)
+"""Prepositions of a nearness relation between an activity's object and a landmark."""
+LANDMARK_SLACK = 0.5
+"""Metres: head points this much farther from the landmark than the nearest one still count."""
+
+
+def relation_of(phrase: str) -> tuple[str, str] | None:
+    """(head, landmark) of a nearness relation: "water the plant beside the blanket" ->
+    ("water the plant", "the blanket"); None when the phrase has none."""
+    parts = segments(phrase)
+    if len(parts) < 2 or parts[0][0] is not None:
+        return None
+    prep, words = parts[1]
+    head = " ".join(parts[0][1])
+    if prep not in NEAR_PREPOSITIONS or not words or not head.strip():
+        return None
+    return head, " ".join(words)
+
+
 def grounded_points(
     obs: Observation,
     view: int,
@@ -55,8 +81,10 @@ def grounded_points(
     scorer: GroundingScorer,
     camera: CameraModel,
     stride: int,
+    landmark: str | None = None,
 ) -> np.ndarray:
-    """(N, 2) world XY (metres) of the points that ground ``phrase`` in ``view``."""
+    """(N, 2) world XY (metres) of the points that ground ``phrase`` in ``view``; with a
+    pixel grounder and a ``landmark`` it shows, only the head points near the landmark."""
     depth = obs.views.depth
     if depth is None:
         raise ConfigError("approach-before-stop needs views.depth; render with depth=True")
@@ -73,7 +101,19 @@ def grounded_points(
     keep = mask & (pts[..., 2] > camera.obstacle_height)
     if not keep.any():
         keep = mask
-    return pts[keep][:, :2]
+    xy = pts[keep][:, :2]
+    if landmark is not None and isinstance(scorer, PixelGrounder) and len(xy):
+        near = scorer.pixel_mask(obs.views, landmark)[view][::stride, ::stride]
+        if near.any():
+            xy = near_landmark(xy, pts[near][:, :2])
+    return xy
+
+
+def near_landmark(points: np.ndarray, landmark: np.ndarray) -> np.ndarray:
+    """The ``points`` within ``LANDMARK_SLACK`` metres of the nearest one's distance to
+    ``landmark`` (both (N, 2) XY)."""
+    d, _ = cKDTree(landmark).query(points)
+    return points[d <= d.min() + LANDMARK_SLACK]
 
 
 def head_of(phrase: str) -> str:

@@ -34,6 +34,11 @@ Continuous-space options (all off by default, which is the paper's method):
   best, and among each view's candidate waypoints, the one with the most unexplored
   navigable space within ``gain_radius`` wins (not only "not near a visited node";
   :mod:`navigator.memory`).
+- ``confirm_landmark``: an activity with a nearness relation ("water the plant beside the
+  blanket", :func:`~navigator.approach.relation_of`) counts as grounded only in a view where
+  its head ("water the plant") and its landmark ("the blanket") each reach
+  ``ac_threshold``; approach then drives to the head's points nearest the landmark. A
+  category-level grounder otherwise stops at whichever plant it sees first.
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from navigator.anchor import AnchorTrail
-from navigator.approach import ApproachConfig, approach_goal, grounded_points
+from navigator.approach import ApproachConfig, approach_goal, grounded_points, relation_of
 from navigator.base import Action, Decision, NavContext, decision
 from navigator.coverage import ExploredMap, footprints
 from navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod, NavHint, break_down
@@ -102,6 +107,8 @@ class ClipNavConfig:
     """approach: stop within this many metres of the target's seen points"""
     memory: bool = False
     """exploration memory: prefer waypoints that open unexplored space (needs depth)"""
+    confirm_landmark: bool = False
+    """an activity "X beside Y" is grounded only where X and Y both are"""
     tie_margin: float = 0.05
     gain_radius: float = 1.5
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
@@ -182,6 +189,7 @@ class ClipNav:
         self.breakdown = bd
         self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
         self.activity: str = bd.stop_phrase
+        self.relation = relation_of(self.activity) if self.config.confirm_landmark else None
         self.hinted = -1  # the last keyphrase whose hint view was tried
         self.k = 0  # == len(keyphrases): every keyphrase grounded, the activity phase
         self.step = 0
@@ -217,26 +225,34 @@ class ClipNav:
         phrases = [self.phrase, self.activity]
         if self.trail is not None:
             phrases.append(self.trail.phrase)
-        scores = self.scorer.score(obs.views, phrases)  # [4 views, 2 or 3]
+        if self.relation is not None:
+            phrases.extend(self.relation)
+        scores = self.scorer.score(obs.views, phrases)  # [4 views, 2 to 5]
         kgs, ac = scores[:, 0], scores[:, 1]
         data.update(
             kgs=[float(v) for v in kgs],
             ac_scores=[float(v) for v in ac],
             ac_score=float(ac.max()),
         )
+        grounded = ac >= cfg.ac_threshold
+        if self.relation is not None:
+            both = (scores[:, -2:] >= cfg.ac_threshold).all(axis=1)
+            data["landmark_views"] = [CAMERA_NAMES[v] for v in np.flatnonzero(both)]
+            grounded &= both
         if self.explored is not None:
             self.explored.update(
                 footprints(obs.views.depth, pose, cfg.camera, self.navmap, stride=4)
             )
-        if (in_activity or not cfg.stop_after_last_keyphrase) and ac.max() >= cfg.ac_threshold:
-            view = int(np.argmax(ac))
+        if (in_activity or not cfg.stop_after_last_keyphrase) and grounded.any():
+            view = int(np.argmax(np.where(grounded, ac, -np.inf)))
             data["chosen_view"] = CAMERA_NAMES[view]
             if not cfg.approach:
                 return STOP, decision(
                     step, "stop", pose, stop_reason="activity_grounded", data=data
                 )
+            landmark = None if self.relation is None else self.relation[1]
             self.target = grounded_points(
-                obs, view, self.activity, self.scorer, cfg.camera, stride=2
+                obs, view, self.activity, self.scorer, cfg.camera, stride=2, landmark=landmark
             )
         if self.target is not None:
             return self._approach(step, pose, data)

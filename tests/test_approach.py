@@ -4,6 +4,7 @@ from 7 m away and must stop within the approach distance of it."""
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -145,3 +146,78 @@ def test_head_of_a_phrase_is_the_part_before_its_first_preposition() -> None:
     assert head_of("water the plant beside the dining table") == "water the plant"
     assert head_of("hang a fresh towel on the silver towel rack") == "hang a fresh towel"
     assert head_of("open the cabinet") == "open the cabinet"
+
+
+def test_relation_of_splits_a_nearness_relation_only() -> None:
+    from navigator.approach import relation_of
+
+    assert relation_of("water the plant beside the blanket") == ("water the plant", "the blanket")
+    assert relation_of("wipe the counter next to the stove") == ("wipe the counter", "the stove")
+    assert relation_of("hang a fresh towel on the silver towel rack") is None  # "on": support
+    assert relation_of("turn off the white lamp") is None
+
+
+def test_near_landmark_keeps_the_points_of_the_instance_beside_it() -> None:
+    from navigator.approach import LANDMARK_SLACK, near_landmark
+
+    near = np.array([[5.0, 0.0], [5.2, 0.1]])  # 0.5 and 0.3 m from the landmark at x = 5.5
+    far = np.array([[1.0, 0.0], [1.2, 0.0]])
+    kept = near_landmark(np.concatenate([far, near]), np.array([[5.5, 0.1]]))
+    np.testing.assert_allclose(kept, near)
+    assert LANDMARK_SLACK < 5.5 - 1.2 - 0.3  # the far instance is well outside the slack
+
+
+TWO_CABINETS = (
+    ("obj_1", "cabinet", (3.5, 0.2, 0.5), (0.5, 0.4, 1.0)),  # halfway, against the south wall
+    ("obj_2", "cabinet", (8.6, 0.5, 0.6), (0.5, 0.8, 1.2)),  # at the end, beside the lamp
+    ("obj_3", "lamp", (8.6, 1.2, 0.8), (0.3, 0.3, 1.6)),
+)
+
+
+@pytest.fixture(scope="module")
+def two_cabinets(tmp_path_factory: pytest.TempPathFactory) -> Iterator[NavEnv]:
+    """The corridor with a cabinet halfway and another at the end, beside a lamp."""
+    xml = corridor_xml().split('<geom name="obj_1/body"')[0]
+    for oid, _, (x, y, z), (sx, sy, sz) in TWO_CABINETS:
+        xml += (
+            f'<geom name="{oid}/body" type="box" size="{sx / 2} {sy / 2} {sz / 2}" '
+            f'pos="{x} {y} {z}" rgba="0.7 0.2 0.2 1"/>'
+        )
+    xml += "</worldbody></mujoco>"
+    meta = corridor_meta()
+    objects = tuple(
+        SceneObject(oid, cat, "room_1", c, size, 0.0, ("red",))
+        for oid, cat, c, size in TWO_CABINETS
+    )
+    d: Path = tmp_path_factory.mktemp("two_cabinets") / "two_cabinets"
+    write_scene_dir(d, xml, replace(meta, objects=objects))
+    with NavEnv(load_scene(d, ROBOT), EnvConfig(robot=ROBOT)) as e:
+        yield e
+
+
+@pytest.mark.parametrize("confirm", [False, True])
+def test_confirm_landmark_approaches_the_cabinet_beside_the_lamp(
+    two_cabinets: NavEnv, confirm: bool
+) -> None:
+    env = two_cabinets
+    scorer = SemanticScorer.from_scene(env.scene)
+    config = ClipNavConfig(ac_threshold=0.1, approach=True, confirm_landmark=confirm)
+    nav = ClipNav(scorer, config)
+    obs, _ = env.reset(options={"pose": Pose2D(0.6, 0.9, 0.0)})
+    nav.reset(
+        "Walk down the hallway and open the cabinet beside the lamp.",
+        NavContext(env.navmap, np.random.default_rng(0)),
+    )
+    for _ in range(20):
+        action, decision = nav.act(obs)
+        if action is STOP:
+            break
+        obs, *_ = env.step(action)
+    assert decision.stop_reason == "activity_grounded"
+    (c1, s1), (c2, s2) = ((np.asarray(c), np.asarray(s)) for _, _, c, s in TWO_CABINETS[:2])
+    first = distance_to_box(env.pose.xy, c1, s1, 0.0)
+    beside = distance_to_box(env.pose.xy, c2, s2, 0.0)
+    if confirm:
+        assert beside <= 1.2 and first > 2.0
+    else:  # a category-level grounder approaches the first cabinet it sees
+        assert first <= 1.2 and beside > 2.0

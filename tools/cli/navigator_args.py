@@ -36,6 +36,7 @@ NAVIGATOR = Options(
         "clipnav.approach",
         "clipnav.approach_distance",
         "clipnav.memory",
+        "clipnav.confirm_landmark",
         "valuemap.step",
         "valuemap.distance_weight",
         "valuemap.gain_weight",
