@@ -22,21 +22,9 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
+from navigator.instructions.vocabulary import ORDINAL_WORDS
 from sim.errors import ConfigError
 from sim.navmap import NavMap
-
-ORDINAL_WORDS: dict[str, int] = {
-    "first": 1,
-    "second": 2,
-    "third": 3,
-    "fourth": 4,
-    "fifth": 5,
-    "1st": 1,
-    "2nd": 2,
-    "3rd": 3,
-    "4th": 4,
-    "5th": 5,
-}
 
 
 def ordinal_of(phrase: str) -> int | None:

@@ -71,7 +71,7 @@ def test_tile_pairs_are_mostly_a_colour_and_its_near_shade():
         for s in [randomized_style(STYLES["A"], appearance_rng(seed))]
         for pair in (s.kitchen_tiles, s.bath_floor, s.bath_wall)
     ]
-    near = [max(abs(x - y) for x, y in zip(*p)) <= 0.06 for p in pairs]
+    near = [max(abs(x - y) for x, y in zip(*p, strict=True)) <= 0.06 for p in pairs]
     assert 0.6 <= sum(near) / len(near) <= 0.9  # 1 - CONTRAST_TILES = 0.75 expected
 
 

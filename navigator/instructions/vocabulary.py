@@ -82,3 +82,9 @@ PREPOSITIONS: tuple[tuple[str, ...], ...] = tuple(
 )
 # One-word prepositions: the words a noun phrase cannot end with or follow a determiner.
 PREPOSITION_WORDS = frozenset(p for p in RELATION if " " not in p) | {"out", "of"}
+ORDINAL_WORDS: dict[str, int] = {
+    **{w: n for n, w in enumerate(("first", "second", "third", "fourth", "fifth"), start=1)},
+    **{w: n for n, w in enumerate(("1st", "2nd", "3rd", "4th", "5th"), start=1)},
+}
+"""Ordinal words and their numbers ("the second bedroom": the instructions' and episodes' one
+list)."""

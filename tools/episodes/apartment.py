@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from navigator.instructions.vocabulary import ORDINAL_WORDS
 from sim.errors import ConfigError
 from sim.geometry import Pose2D, distance_to_box, polyline_length, wrap_angle
 from sim.navmap import NavMap
@@ -33,7 +34,8 @@ from tools.episodes.activities import ACTIVITIES, GENERIC_ACTIVITIES
 from tools.episodes.episode import DEFAULT_SUCCESS_RADIUS, Episode, Goal
 
 NAV_VERBS: tuple[str, ...] = ("Go to", "Walk into", "Head to", "Go into", "Enter")
-ORDINALS: tuple[str, ...] = ("first", "second", "third", "fourth", "fifth")
+ORDINALS: tuple[str, ...] = tuple(w for w in ORDINAL_WORDS if w.isalpha())
+"""first .. fifth: the ordinal words the navigator reads (navigator.instructions.vocabulary)."""
 JOINERS: tuple[str, ...] = (" and ", " and ", ", then ", " and then ")
 LANDMARK_RADIUS = 2.0
 """Metres: the farthest another object may be to serve as a landmark."""
