@@ -96,3 +96,20 @@ def test_confirm_ratio_must_be_a_fraction() -> None:
     with pytest.raises(ConfigError, match=r"confirm_ratio must be in \(0, 1\]"):
         ValueMapConfig(confirm_ratio=0.0)
     assert ValueMapConfig(confirm_ratio=1.0).confirm_ratio == 1.0
+
+
+@pytest.mark.parametrize("confirmed", [True, False])
+def test_on_arrival_an_unconfirmed_target_is_rejected_not_stopped_at(confirmed: bool) -> None:
+    nav = navigator("Go to the kitchen and open the fridge.", ValueMapConfig())
+    assert nav._planner is not None
+    here = Pose2D(5.0, 0.5, 0.0)
+    nav._planner.plan_from(here.xy)
+    nav.target = np.array([[5.6, 0.5], [5.6, 0.6]])  # 0.6 m away: within the approach distance
+    nav.step = 3
+    data: dict[str, object] = {}
+    out = nav._approach(here, data, confirmed)
+    if confirmed:
+        assert out is not None and out[1].stop_reason == "activity_grounded"
+    else:  # the activity fell below confirm_ratio x its threshold up close: explore on
+        assert out is None and nav.target is None and data["rejected_target"] is True
+        assert nav._was_rejected(np.array([[5.6, 0.55]]))
