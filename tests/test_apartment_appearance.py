@@ -47,10 +47,11 @@ def test_random_appearance_is_deterministic_and_redraws_colours(tmp_path):
     assert rand.to_json() == again.to_json()
 
 
-def test_randomized_style_draws_named_colours_and_keeps_the_name():
+def test_randomized_style_draws_named_colours_and_keeps_the_geometry():
     a = STYLES["A"]
     s = randomized_style(a, appearance_rng(5))
     assert s.name == "A"
+    assert all(getattr(s, f) == getattr(a, f) for f in VARIANT_FLAGS)
     assert all(c in COLOURS for c in (*s.paints, *s.woods, *s.fabrics, *s.accents, *s.carpets))
     assert s.kitchen_pattern in ("grid", "checker", "offset")
     assert s != randomized_style(a, appearance_rng(6))
@@ -58,7 +59,7 @@ def test_randomized_style_draws_named_colours_and_keeps_the_name():
 
 
 def test_randomized_style_draws_every_variant_flag_both_ways():
-    styles = [randomized_style(STYLES["A"], appearance_rng(seed)) for seed in range(40)]
+    styles = [randomized_style(STYLES["A"], appearance_rng(s), variants=True) for s in range(40)]
     for flag in VARIANT_FLAGS:
         values = [getattr(s, flag) for s in styles]
         assert 8 <= sum(values) <= 32, flag  # even odds: 20 of 40 expected
@@ -68,7 +69,7 @@ def test_tile_pairs_are_mostly_a_colour_and_its_near_shade():
     pairs = [
         pair
         for seed in range(40)
-        for s in [randomized_style(STYLES["A"], appearance_rng(seed))]
+        for s in [randomized_style(STYLES["A"], appearance_rng(seed), variants=True)]
         for pair in (s.kitchen_tiles, s.bath_floor, s.bath_wall)
     ]
     near = [max(abs(x - y) for x, y in zip(*p, strict=True)) <= 0.06 for p in pairs]
@@ -79,6 +80,11 @@ def test_the_two_style_families_differ_in_every_variant_flag():
     a, b = STYLES["A"], STYLES["B"]
     assert all(getattr(a, f) != getattr(b, f) for f in VARIANT_FLAGS)
     assert (a.slim_legs, a.brass, a.wood_trim, a.classic) == (True, False, False, False)
+
+
+def test_a_varied_apartment_is_named_and_marked_as_such(tmp_path):
+    meta = generate_apartment(ApartmentConfig(seed=3, appearance="varied"), tmp_path / "var")
+    assert meta.name == "apartment_A_0003_var" and meta.extra["appearance"] == "varied"
 
 
 def test_unknown_appearance_names_the_choices():

@@ -65,19 +65,23 @@ def test_training_apartments_exclude_style_b_and_benchmark_seeds():
 
 
 @pytest.mark.parametrize(
-    ("appearance", "expected"),
+    ("appearance", "variants", "expected"),
     [
-        ("mixed", ["style", "random", "style", "random"]),
-        ("random", ["random"] * 4),
-        ("style", ["style"] * 4),
+        ("mixed", False, ["style", "random", "style", "random"]),
+        ("mixed", True, ["style", "varied", "style", "varied"]),
+        ("random", False, ["random"] * 4),
+        ("style", True, ["style"] * 4),
     ],
 )
-def test_mixed_appearance_alternates_own_and_random_colours(tmp_path, appearance, expected):
-    config = DataConfig(appearance=appearance, val_scenes=1)
+def test_mixed_appearance_alternates_own_and_random_colours(
+    tmp_path, appearance, variants, expected
+):
+    config = DataConfig(appearance=appearance, variants=variants, val_scenes=1)
     sources = apartment_sources("A:1000-1003", tmp_path, config)
     assert [s.appearance for s in sources] == expected
+    suffix = {"style": "", "random": "_rand", "varied": "_var"}
     assert [s.directory.name for s in sources] == [
-        f"apartment_A_{seed}{'_rand' if a == 'random' else ''}"
+        f"apartment_A_{seed}{suffix[a]}"
         for seed, a in zip(range(1000, 1004), expected, strict=True)
     ]
     assert [s.split for s in sources] == ["train", "train", "train", "val"]

@@ -13,6 +13,7 @@ import torch
 
 from navigator.scorers.clip import ClipConfig
 from navigator.scorers.learned import LearnedRunError, load_run_scorer, run_thresholds
+from sim.errors import ConfigError
 from tests.grounding_fixtures import write_tiny_config, write_tiny_data
 from tools.grounding.model import build_model
 from tools.grounding.shards import load_data
@@ -158,3 +159,27 @@ def test_init_from_a_checkpoint_fine_tunes_it(tmp_path):
     assert all(torch.equal(v, saved[k]) for k, v in model.state_dict().items())
     card = train(data, tmp_path / "b", _config(tmp_path, steps=1, init=weights), progress=False)
     assert card["init"] == weights and card["steps"] == 1
+
+
+def test_permute_channels_reorders_the_chosen_images_only():
+    from tools.grounding.train import permute_channels
+
+    x = torch.rand(6, 3, 4, 4)
+    rows = np.array([True, False, True, True, False, True])
+    out = permute_channels(x, rows, np.random.default_rng(0))
+    for b in range(6):
+        if not rows[b]:
+            assert torch.equal(out[b], x[b])
+            continue
+        matches = [c2 for c in range(3) for c2 in range(3) if torch.equal(out[b, c], x[b, c2])]
+        assert sorted(matches) == [0, 1, 2]  # every channel is one of the originals
+        assert not torch.equal(out[b], x[b])  # never the identity order
+
+
+def test_only_captions_without_a_colour_word_may_be_recoloured():
+    from tools.grounding.train import names_colour
+
+    assert names_colour("the green plant") and names_colour("a bedroom with a blue bed")
+    assert not names_colour("the bathroom") and not names_colour("water the plant")
+    with pytest.raises(ConfigError, match=r"recolour must be a probability in \[0, 1\], got 2"):
+        TrainConfig(recolour=2)

@@ -1,19 +1,19 @@
-"""Randomised appearance: a style family's layout with colours, finishes and furniture
-variants drawn at random.
+"""Randomised appearance: a style family's layout with colours drawn at random, and
+optionally its furniture variants too.
 
 Training data for a learned grounder needs appearance variety, or the grounder learns one
-style's wall, floor and tile colours (or one style's leg and door shapes) as the room
-signal. ``randomized_style`` keeps the base style's name and redraws every colour and
-surface from the full colour table (:data:`COLOURS`), every tile pattern
-:func:`sim.apartment.textures.tiles` knows, and each furniture-variant flag of
-:class:`~sim.apartment.styles.Style` (legs, sofa arms, panelled fronts, fittings, wooden
-trim, classic details) independently with even odds. Tile pairs are mostly one colour and a
-near shade of it, as real tiling is, sometimes two contrasting colours. Object colour words
-still follow the colour actually drawn, so captions stay true.
+style's wall, floor and tile colours as the room signal. ``randomized_style`` keeps the base
+style's name and redraws every colour and surface from the full colour table
+(:data:`COLOURS`) and every tile pattern :func:`sim.apartment.textures.tiles` knows
+(``appearance="random"``: the furniture geometry stays the family's, each tile of a pair
+any colour). With ``variants`` (``appearance="varied"``) it also draws each
+furniture-variant flag of :class:`~sim.apartment.styles.Style` (legs, sofa arms, panelled
+fronts, fittings, wooden trim, classic details) with even odds, and tile pairs are mostly
+one colour and a near shade of it, as real tiling is. Object colour words still follow the
+colour actually drawn, so captions stay true.
 
-Opt-in only (``ApartmentConfig(appearance="random")``): default apartments never call this.
-It draws from its own generator, seeded from the apartment seed, so a seed gives the same
-randomised apartment every time.
+Opt-in only: default apartments never call this. It draws from its own generator, seeded
+from the apartment seed, so a seed gives the same randomised apartment every time.
 """
 
 from __future__ import annotations
@@ -71,9 +71,14 @@ def _pattern(rng: np.random.Generator) -> str:
     return TILE_PATTERNS[int(rng.integers(0, len(TILE_PATTERNS)))]
 
 
-def randomized_style(base: Style, rng: np.random.Generator) -> Style:
+def randomized_style(base: Style, rng: np.random.Generator, variants: bool = False) -> Style:
     """``base`` with paints, woods, fabrics, accents, carpets, floor, tiles, appliance,
-    counter top, sky and the furniture-variant flags redrawn from ``rng``; name kept."""
+    counter top and sky redrawn from ``rng`` (and, with ``variants``, the furniture-variant
+    flags; tile pairs of near shades); name kept."""
+
+    def tiles() -> tuple[RGB, RGB]:
+        return _tile_pair(rng) if variants else (_rgb(rng), _rgb(rng))
+
     style = replace(
         base,
         paints=_names(rng, 6),
@@ -82,16 +87,18 @@ def randomized_style(base: Style, rng: np.random.Generator) -> Style:
         accents=_names(rng, 5),
         floor_wood=_rgb(rng),
         parquet=bool(rng.random() < 0.5),
-        kitchen_tiles=_tile_pair(rng),
+        kitchen_tiles=tiles(),
         kitchen_pattern=_pattern(rng),
-        bath_floor=_tile_pair(rng),
+        bath_floor=tiles(),
         bath_floor_pattern=_pattern(rng),
-        bath_wall=_tile_pair(rng),
+        bath_wall=tiles(),
         bath_wall_pattern=_pattern(rng),
         carpets=_names(rng, 3),
         appliance=("steel", "white", "cream", "black", "charcoal")[int(rng.integers(0, 5))],
         counter_top=_names(rng, 1)[0],
         sky=_rgb(rng),
     )
+    if not variants:
+        return style
     flags = {name: bool(rng.random() < 0.5) for name in VARIANT_FLAGS}
     return replace(style, **flags)

@@ -125,9 +125,7 @@ def wardrobe(k: Kit, w: float, d: float = 0.6, h: float = 2.05) -> Model:
     mat = (
         k.p.wood(k.pick(k.style.woods))
         if k.rng.random() < 0.6
-        else k.p.plain(
-            k.pick(("cream", "beige") if k.style.classic else ("white", "lightgrey"))
-        )
+        else k.p.plain(k.pick(("cream", "beige") if k.style.classic else ("white", "lightgrey")))
     )
     m = Model("wardrobe", colors=k.p.words[mat], footprint=(w, d))
     k.span(m, "body", (-w / 2, -d / 2, 0.0), (w / 2, d / 2 - 0.02, h), mat)
@@ -180,9 +178,7 @@ def dresser(k: Kit, wood: str, w: float = 1.0, d: float = 0.48, h: float = 0.8) 
 
 def table_lamp(k: Kit, base_z: float, tall: float = 0.45) -> Model:
     shade_colour = (
-        k.pick(("white", "cream", "beige"))
-        if k.style.classic
-        else k.pick(("white", "lightgrey"))
+        k.pick(("white", "cream", "beige")) if k.style.classic else k.pick(("white", "lightgrey"))
     )
     shade = k.p.glow(shade_colour, 0.55)
     body = k.p.plain(k.pick(k.style.accents), 0.4)

@@ -55,18 +55,20 @@ GL_MAX_LIGHTS is 8 on Mesa llvmpipe (the headlight takes one), although mjMAXLIG
 Three directional lights without shadows reach every room alike; lamps and ceiling panels
 are emissive materials, not lights."""
 MAX_PLAN_TRIES = 25
-APPEARANCES = ("style", "random")
+APPEARANCES = ("style", "random", "varied")
+SUFFIXES = {"style": "", "random": "_rand", "varied": "_var"}
 
 
 @dataclass(frozen=True)
 class ApartmentConfig:
     """seed: any int >= 0 (the only source of randomness). style: "A" or "B".
 
-    appearance: "style" (the style family's palette; the default, and what benchmarks use)
-    or "random" (the family's furniture shapes with colours, floors and tiles redrawn at
-    random, see :mod:`sim.apartment.appearance`; for training data). A random-appearance
-    apartment is named ``apartment_<style>_<seed>_rand``; its layout differs from the
-    same seed's default apartment (the drawn colours change how the generator's stream is
+    appearance: "style" (the style family's palette; the default, and what benchmarks use),
+    "random" (the family's furniture shapes with colours, floors and tiles redrawn at
+    random, see :mod:`sim.apartment.appearance`; for training data) or "varied" (random,
+    and the furniture variants drawn too). A random-appearance apartment is named
+    ``apartment_<style>_<seed>_rand`` (varied: ``_var``); its layout differs from the same
+    seed's default apartment (the drawn colours change how the generator's stream is
     consumed).
     """
 
@@ -86,8 +88,7 @@ class ApartmentConfig:
 
     @property
     def name(self) -> str:
-        suffix = "_rand" if self.appearance == "random" else ""
-        return f"apartment_{self.style}_{self.seed:04d}{suffix}"
+        return f"apartment_{self.style}_{self.seed:04d}{SUFFIXES[self.appearance]}"
 
 
 @dataclass
@@ -192,8 +193,9 @@ def generate_apartment(config: ApartmentConfig, out: Path) -> SceneMeta:
     out = Path(out)
     rng = np.random.Generator(np.random.PCG64(config.seed))
     style = STYLES[config.style]
-    if config.appearance == "random":
-        style = randomized_style(style, appearance_rng(config.seed))
+    if config.appearance != "style":
+        variants = config.appearance == "varied"
+        style = randomized_style(style, appearance_rng(config.seed), variants=variants)
     palette = Palette(style, rng)
     furnished = None
     for _ in range(MAX_PLAN_TRIES):

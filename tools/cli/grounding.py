@@ -15,9 +15,11 @@ from tools.grounding.config import DataConfig, TrainConfig
 
 DATA = Options(
     DataConfig,
-    ("views_per_scene", "size", "seed", "appearance", "val_scenes"),
+    ("views_per_scene", "size", "seed", "appearance", "variants", "val_scenes"),
 )
-TRAIN = Options(TrainConfig, ("model", "init", "minutes", "steps", "batch", "precision", "threads"))
+TRAIN = Options(
+    TrainConfig, ("model", "init", "minutes", "steps", "batch", "precision", "threads", "recolour")
+)
 TRAIN_MINUTES = TrainConfig().minutes
 
 

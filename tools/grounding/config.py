@@ -30,6 +30,9 @@ class DataConfig:
     appearance: Literal["mixed", "random", "style"] = "mixed"
     """colours of generated --apartments: mixed (every other one random, the rest the
     style's own; training), random, or the style's own"""
+    variants: bool = False
+    """randomised --apartments also draw furniture variants and tile pairs of near shades
+    (appearance "varied"; measured: better unseen-style grounding, worse navigation)"""
     val_scenes: int = 2
     """the last K scenes of a training source are held out as the "val" split"""
 
@@ -84,6 +87,9 @@ class TrainConfig:
     """seed of batches, augmentation and initialisation"""
     augment: bool = True
     """colour-safe augmentation: brightness, contrast, horizontal flips"""
+    recolour: float = 0.0
+    """augment: chance that a view whose caption names no colour has its colour channels
+    permuted (measured at 0.5: better unseen-style grounding, worse navigation; off)"""
 
     def __post_init__(self) -> None:
         if (self.minutes is None) == (self.steps is None):
@@ -101,5 +107,7 @@ class TrainConfig:
             raise ConfigError(f"precision must be 'bf16' or 'fp32', got {self.precision!r}")
         if not 0.0 <= self.warmup < 1.0:
             raise ConfigError(f"warmup must be a fraction in [0, 1), got {self.warmup}")
+        if not 0.0 <= self.recolour <= 1.0:
+            raise ConfigError(f"recolour must be a probability in [0, 1], got {self.recolour}")
         if self.lr <= 0 or self.checkpoint_every < 1:
             raise ConfigError("need lr > 0 and checkpoint_every >= 1")

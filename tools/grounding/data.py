@@ -89,15 +89,17 @@ class SceneSource:
 
 
 def apartment_sources(spec: str, out: Path, config: DataConfig) -> list[SceneSource]:
+    from sim.apartment import ApartmentConfig
+
     plan = parse_apartments(spec)
     n_val = min(config.val_scenes, max(0, len(plan) - 1))
     sources = []
     for i, (style, seed) in enumerate(plan):
-        appearance = apartment_appearance(config.appearance, i)
-        suffix = "_rand" if appearance == "random" else ""
+        appearance = apartment_appearance(config.appearance, i, config.variants)
+        name = ApartmentConfig(seed=seed, style=style, appearance=appearance).name
         sources.append(
             SceneSource(
-                out / "scenes" / f"apartment_{style}_{seed:04d}{suffix}",
+                out / "scenes" / name,
                 "val" if i >= len(plan) - n_val else "train",
                 style,
                 seed,
@@ -107,12 +109,13 @@ def apartment_sources(spec: str, out: Path, config: DataConfig) -> list[SceneSou
     return sources
 
 
-def apartment_appearance(appearance: str, index: int) -> str:
+def apartment_appearance(appearance: str, index: int, variants: bool = False) -> str:
     """The appearance of the ``index``-th generated apartment: "mixed" alternates the
-    style's own colours (even indices) and random colours (odd ones)."""
+    style's own colours (even indices) and random colours (odd ones); with ``variants``
+    random apartments are "varied"."""
     if appearance == "mixed":
-        return "style" if index % 2 == 0 else "random"
-    return appearance
+        appearance = "style" if index % 2 == 0 else "random"
+    return "varied" if variants and appearance == "random" else appearance
 
 
 def scene_sources(

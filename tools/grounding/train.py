@@ -4,9 +4,13 @@ AdamW (no weight decay on gains, biases and the logit scale), linear warm-up the
 decay, driven by elapsed training time when training for ``minutes`` (step-time estimates
 from the first steps are wrong on a loaded machine) or by the step when for ``steps``.
 Captions are re-drawn from the templates every step; images get colour-safe augmentation
-(brightness and contrast, horizontal flips; never a hue change, which would falsify colour
-words). Step ``k`` draws its batch from ``PCG64([seed, k])``, so a run killed and resumed
-from its checkpoint continues exactly as an uninterrupted one.
+(brightness and contrast, horizontal flips); with ``recolour`` > 0 (off by default) a
+view whose caption names no colour ("the bathroom", "water the plant") has its colour
+channels permuted with that chance, so that rooms and objects are told by shape and
+layout rather than one style's palette, while every caption with a colour word still sees
+the true colours. Step ``k``
+draws its batch from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint
+continues exactly as an uninterrupted one.
 
 The run directory:
 
@@ -34,6 +38,7 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
+from sim.apartment.styles import COLOURS
 from sim.errors import ClipNavError
 from tools.grounding.captions import ViewContent, content_of, sample_caption
 from tools.grounding.config import TrainConfig
@@ -41,6 +46,36 @@ from tools.grounding.model import build_model, image_size, model_config
 from tools.grounding.shards import GroundingData, load_data
 
 RUN_FORMAT = "clipnav-grounder"
+COLOUR_WORDS: frozenset[str] = frozenset(w for c in COLOURS.values() for w in c.words)
+RECOLOUR_STREAM = 0xC010
+"""Third word of the recolouring generator's seed (the batch stream stays as it was)."""
+PERMUTATIONS = torch.tensor([[0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]])
+"""The colour-channel orders other than RGB."""
+
+
+def permute_channels(x: torch.Tensor, rows: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
+    """``x`` ([B, 3, H, W]) with each ``rows`` (bool (B,)) image's channels in a random
+    order other than RGB; the other images unchanged."""
+    which = torch.from_numpy(np.flatnonzero(rows))
+    order = PERMUTATIONS[rng.integers(0, len(PERMUTATIONS), len(which))]
+    out = x.clone()
+    out[which] = torch.gather(x[which], 1, order[:, :, None, None].expand(-1, -1, *x.shape[2:]))
+    return out
+
+
+def recolour(
+    pixels: torch.Tensor, texts: list[str], chance: float, seed: int, step: int
+) -> torch.Tensor:
+    """``pixels`` with the channels of images whose caption names no colour permuted with
+    ``chance``, drawn from its own stream ``PCG64([seed, step, RECOLOUR_STREAM])``."""
+    rng = np.random.Generator(np.random.PCG64([seed, step, RECOLOUR_STREAM]))
+    rows = np.array([not names_colour(t) for t in texts]) & (rng.random(len(texts)) < chance)
+    return permute_channels(pixels, rows, rng) if rows.any() else pixels
+
+
+def names_colour(caption: str) -> bool:
+    """True when the caption has a colour word ("the green plant")."""
+    return not COLOUR_WORDS.isdisjoint(caption.split())
 
 
 class TrainError(ClipNavError):
@@ -76,8 +111,8 @@ class Batcher:
     def __len__(self) -> int:
         return len(self.indices)
 
-    def images(self, rows: np.ndarray, rng: np.random.Generator | None) -> torch.Tensor:
-        """[B, 3, s, s] float32 model input for data rows; augmented when ``rng`` is given."""
+    def pixels(self, rows: np.ndarray, rng: np.random.Generator | None) -> torch.Tensor:
+        """[B, 3, s, s] float32 in [0, 1] for data rows; augmented when ``rng`` is given."""
         x = torch.from_numpy(self.data.images[self.indices[rows]]).permute(0, 3, 1, 2).float()
         x = x.div_(255.0)  # [B, 3, S, S] in [0, 1]
         if rng is not None:
@@ -92,7 +127,15 @@ class Batcher:
         if x.shape[-1] != self.size:
             x = F.interpolate(x, size=(self.size, self.size), mode="bicubic", antialias=True)
             x = x.clamp_(0.0, 1.0)
+        return x
+
+    def normalise(self, x: torch.Tensor) -> torch.Tensor:
+        """Model input from :meth:`pixels`."""
         return (x - self.mean) / self.std
+
+    def images(self, rows: np.ndarray, rng: np.random.Generator | None) -> torch.Tensor:
+        """[B, 3, s, s] float32 model input for data rows; augmented when ``rng`` is given."""
+        return self.normalise(self.pixels(rows, rng))
 
     def captions(self, rows: np.ndarray, rng: np.random.Generator) -> list[str]:
         out = []
@@ -160,8 +203,11 @@ def train_steps(
             g["lr"] = lr_at(done, config)
         rng = np.random.Generator(np.random.PCG64([config.seed, step]))
         rows = rng.choice(len(batcher), size=min(config.batch, len(batcher)), replace=False)
-        images = batcher.images(rows, rng if config.augment else None)
+        pixels = batcher.pixels(rows, rng if config.augment else None)
         texts = batcher.captions(rows, rng)
+        if config.augment and config.recolour > 0:
+            pixels = recolour(pixels, texts, config.recolour, config.seed, step)
+        images = batcher.normalise(pixels)
         missing = [t for t in dict.fromkeys(texts) if t not in tokens]
         if missing:
             for t, tok in zip(missing, tokenizer(missing), strict=True):
