@@ -22,8 +22,7 @@ from sim.errors import ConfigError, SceneError
 from sim.robot import RobotConfig
 from sim.scene import load_scene
 from tools.episodes.episode import Episode, EpisodeError, SceneJob
-from tools.evaluation.tasks import ParallelConfig, Record, episode_seed
-from tools.results.store import failed_record
+from tools.evaluation.tasks import ParallelConfig, Record, episode_failed, episode_seed
 
 Unnavigable = Literal["refuse", "fail"]
 UNNAVIGABLE: tuple[str, ...] = get_args(Unnavigable)
@@ -80,14 +79,8 @@ class Offmap:
     def record(self, navigator: str, seed: int) -> Record:
         """Its failed results record (for ``unnavigable="fail"``)."""
         e = self.episode
-        return failed_record(
-            scene=e.scene,
-            episode_id=e.id,
-            split=e.split,
-            navigator=navigator,
-            seed=episode_seed(seed, e.scene, e.id),
-            error=UnnavigableEpisodeError(self.reason),
-        )
+        error = UnnavigableEpisodeError(self.reason)
+        return episode_failed(e, navigator, episode_seed(seed, e.scene, e.id), error)
 
 
 def offmap_episodes(jobs: Sequence[SceneJob], spec: NavigatorSpec) -> list[Offmap]:

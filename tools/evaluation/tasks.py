@@ -36,15 +36,19 @@ class EpisodeTask:
 
     def failed(self, navigator: str, error: BaseException) -> Record:
         """The ``status: "failed"`` record of this task, carrying ``error``."""
-        e = self.episode
-        return failed_record(
-            scene=e.scene,
-            episode_id=e.id,
-            split=e.split,
-            navigator=navigator,
-            seed=self.seed,
-            error=error,
-        )
+        return episode_failed(self.episode, navigator, self.seed, error)
+
+
+def episode_failed(episode: Episode, navigator: str, seed: int, error: BaseException) -> Record:
+    """The ``status: "failed"`` record of ``episode`` run with ``seed``, carrying ``error``."""
+    return failed_record(
+        scene=episode.scene,
+        episode_id=episode.id,
+        split=episode.split,
+        navigator=navigator,
+        seed=seed,
+        error=error,
+    )
 
 
 @dataclass(frozen=True)
