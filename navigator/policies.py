@@ -39,6 +39,11 @@ Continuous-space options (all off by default, which is the paper's method):
   its head ("water the plant") and its landmark ("the blanket") each reach
   ``ac_threshold``; approach then drives to the head's points nearest the landmark. A
   category-level grounder otherwise stops at whichever plant it sees first.
+- ``rank_ordinals``: a keyphrase with an ordinal ("walk into the second bedroom") counts
+  only at the instance of that rank among those seen, ranked by geodesic distance from the
+  start as the episodes count (:class:`~navigator.instances.Ordinals`, as the value map);
+  a view that grounds an instance of the wrong rank scores 0 for the view choice, so the
+  robot looks elsewhere instead of entering the first bedroom again.
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ from navigator.anchor import AnchorTrail
 from navigator.approach import ApproachConfig, approach_goal, grounded_points, relation_of
 from navigator.base import Action, Decision, NavContext, decision
 from navigator.coverage import ExploredMap, footprints
+from navigator.instances import Ordinals
 from navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod, NavHint, break_down
 from navigator.llm import LLMConfig
 from navigator.memory import most_unexplored
@@ -109,6 +115,9 @@ class ClipNavConfig:
     """exploration memory: prefer waypoints that open unexplored space (needs depth)"""
     confirm_landmark: bool = False
     """an activity "X beside Y" is grounded only where X and Y both are"""
+    rank_ordinals: bool = False
+    """CLIP-Nav: "the second bedroom" counts only at the second-nearest bedroom seen (the
+    value map always does; --no-count-ordinals there)"""
     tie_margin: float = 0.05
     gain_radius: float = 1.5
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
@@ -161,7 +170,7 @@ class ClipNav:
 
     @property
     def needs_depth(self) -> bool:
-        return self.config.approach or self.config.memory
+        return self.config.approach or self.config.memory or self.config.rank_ordinals
 
     def config_dict(self) -> dict[str, Any]:
         return {"navigator": self.name, "scorer": self.scorer.name, **asdict(self.config)}
@@ -169,7 +178,7 @@ class ClipNav:
     def reset(self, instruction: str, context: NavContext) -> None:
         if self._chooser is None or self._navmap_id != id(context.navmap):
             self._chooser = WaypointChooser(context.navmap, self.config.waypoints)
-            needs_planner = self.config.approach or self._anchored
+            needs_planner = self.config.approach or self._anchored or self.config.rank_ordinals
             self._planner = Planner(context.navmap) if needs_planner else None
             self._navmap_id = id(context.navmap)
         self.navmap = context.navmap
@@ -189,6 +198,8 @@ class ClipNav:
         self.breakdown = bd
         self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
         self.activity: str = bd.stop_phrase
+        self.ordinals = Ordinals(self.keyphrases, self.config.rank_ordinals)
+        self._start_distance: np.ndarray | None = None
         self.relation = relation_of(self.activity) if self.config.confirm_landmark else None
         self.hinted = -1  # the last keyphrase whose hint view was tried
         self.k = 0  # == len(keyphrases): every keyphrase grounded, the activity phase
@@ -243,6 +254,10 @@ class ClipNav:
             self.explored.update(
                 footprints(obs.views.depth, pose, cfg.camera, self.navmap, stride=4)
             )
+        if self.ordinals.of and self._start_distance is None:
+            assert self._planner is not None
+            self._planner.plan_from(pose.xy)
+            self._start_distance = self._planner.distance.copy()
         if (in_activity or not cfg.stop_after_last_keyphrase) and grounded.any():
             view = int(np.argmax(np.where(grounded, ac, -np.inf)))
             data["chosen_view"] = CAMERA_NAMES[view]
@@ -267,7 +282,10 @@ class ClipNav:
             self.hinted = self.k
             if prefer is not None:
                 data["hint_view"] = CAMERA_NAMES[prefer]
-        chosen, wp = self._choose(pose, kgs, prefer)
+        counted = None
+        if not in_activity and self.k in self.ordinals.of:
+            kgs, counted = self._rank_views(obs, kgs, data)
+        chosen, wp = self._choose(pose, kgs, prefer if counted is None else counted)
         if wp is None:
             return STOP, decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
         chosen_kgs = float(kgs[chosen])
@@ -287,7 +305,7 @@ class ClipNav:
             if back is not None:
                 self.excluded.append(wp)
                 return Waypoint(*back), decision(step, "backtrack", pose, waypoint=back, data=data)
-        if not in_activity and chosen_kgs >= cfg.kgs_threshold:
+        if not in_activity and chosen_kgs >= cfg.kgs_threshold and counted in (None, chosen):
             if self._anchored:
                 self.trail = AnchorTrail(position=here, phrase=self.phrase)
             self.k += 1
@@ -295,6 +313,24 @@ class ClipNav:
             self.best_sgs = 0.0
             data["advanced_to"] = self.k
         return Waypoint(*wp), decision(step, "waypoint", pose, waypoint=wp, data=data)
+
+    def _rank_views(
+        self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]
+    ) -> tuple[np.ndarray, int | None]:
+        """rank_ordinals: (KGS with the views that ground an instance of the wrong rank
+        set to 0, the view whose grounding counts or None)."""
+        assert self._start_distance is not None
+        cfg = self.config
+        out = kgs.copy()
+        for view in np.argsort(-kgs, kind="stable"):
+            if kgs[view] < cfg.kgs_threshold:
+                break
+            points = grounded_points(obs, int(view), self.phrase, self.scorer, cfg.camera, 2)
+            if self.ordinals.counts(self.k, points, self.navmap, self._start_distance, data):
+                return out, int(view)
+            out[view] = 0.0
+        data["wrong_rank_views"] = [CAMERA_NAMES[v] for v in np.flatnonzero(out < kgs)]
+        return out, None
 
     def _start_return(self, data: dict[str, Any]) -> tuple[float, float] | None:
         """backtrack_to_anchor: exclude the trail, head back to its anchor."""

@@ -37,6 +37,7 @@ NAVIGATOR = Options(
         "clipnav.approach_distance",
         "clipnav.memory",
         "clipnav.confirm_landmark",
+        "clipnav.rank_ordinals",
         "valuemap.step",
         "valuemap.distance_weight",
         "valuemap.gain_weight",
