@@ -100,5 +100,17 @@ def randomized_style(base: Style, rng: np.random.Generator, variants: bool = Fal
     )
     if not variants:
         return style
-    flags = {name: bool(rng.random() < 0.5) for name in VARIANT_FLAGS}
-    return replace(style, **flags)
+
+    def flag() -> bool:
+        return bool(rng.random() < 0.5)
+
+    # drawn in VARIANT_FLAGS order (keyword arguments evaluate left to right)
+    return replace(
+        style,
+        slim_legs=flag(),
+        rolled_arms=flag(),
+        panelled=flag(),
+        brass=flag(),
+        wood_trim=flag(),
+        classic=flag(),
+    )
