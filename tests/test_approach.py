@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from navigator.approach import ApproachConfig, approach_goal, target_distance
-from navigator.base import NavContext
+from navigator.base import Decision, NavContext
 from navigator.planning import Planner
 from navigator.policies import ClipNav, ClipNavConfig
 from navigator.scorers.semantic import SemanticScorer
@@ -73,6 +73,20 @@ def cabinet_distance(xy: np.ndarray) -> float:
     return distance_to_box(xy, np.asarray(c), np.asarray(size), 0.0)
 
 
+def drive(env: NavEnv, nav: ClipNav, start: Pose2D, instruction: str, steps: int) -> list[Decision]:
+    """Run ``nav`` from ``start`` for at most ``steps`` decisions; its decisions."""
+    obs, _ = env.reset(options={"pose": start})
+    nav.reset(instruction, NavContext(env.navmap, np.random.default_rng(0)))
+    decisions = []
+    for _ in range(steps):
+        action, decision = nav.act(obs)
+        decisions.append(decision)
+        if action is STOP:
+            break
+        obs, *_ = env.step(action)
+    return decisions
+
+
 @pytest.mark.parametrize("distance", [1.0, 2.0])
 def test_clip_nav_approaches_the_grounded_cabinet_before_stopping(
     env: NavEnv, distance: float
@@ -80,19 +94,10 @@ def test_clip_nav_approaches_the_grounded_cabinet_before_stopping(
     scorer = SemanticScorer.from_scene(env.scene)
     config = ClipNavConfig(ac_threshold=0.1, approach=True, approach_distance=distance)
     nav = ClipNav(scorer, config)
-    obs, _ = env.reset(options={"pose": Pose2D(0.6, 0.75, 0.0)})
-    assert cabinet_distance(obs.pose.xy) > 7.0
-    nav.reset(
-        "Walk down the hallway and open the red cabinet.",
-        NavContext(env.navmap, np.random.default_rng(0)),
-    )
-    actions = []
-    for _ in range(20):
-        action, decision = nav.act(obs)
-        actions.append(decision.action)
-        if action is STOP:
-            break
-        obs, *_ = env.step(action)
+    start = Pose2D(0.6, 0.75, 0.0)
+    assert cabinet_distance(start.xy) > 7.0
+    decisions = drive(env, nav, start, "Walk down the hallway and open the red cabinet.", 20)
+    actions = [d.action for d in decisions]
     assert actions[-1] == "stop" and "approach" in actions
     final = cabinet_distance(env.pose.xy)
     # the target points are on the cabinet's face; the stop is within the distance of
@@ -104,17 +109,9 @@ def test_clip_nav_approaches_the_grounded_cabinet_before_stopping(
 def test_without_approach_clip_nav_stops_where_it_sees_the_target(env: NavEnv) -> None:
     scorer = SemanticScorer.from_scene(env.scene)
     nav = ClipNav(scorer, ClipNavConfig(ac_threshold=0.1))
-    obs, _ = env.reset(options={"pose": Pose2D(0.6, 0.75, 0.0)})
-    nav.reset(
-        "Walk down the hallway and open the red cabinet.",
-        NavContext(env.navmap, np.random.default_rng(0)),
-    )
-    for _ in range(5):
-        action, decision = nav.act(obs)
-        if action is STOP:
-            break
-        obs, *_ = env.step(action)
-    assert decision.stop_reason == "activity_grounded"
+    instruction = "Walk down the hallway and open the red cabinet."
+    decisions = drive(env, nav, Pose2D(0.6, 0.75, 0.0), instruction, 5)
+    assert decisions[-1].stop_reason == "activity_grounded"
     assert cabinet_distance(env.pose.xy) > 4.0
 
 
@@ -203,17 +200,9 @@ def test_confirm_landmark_approaches_the_cabinet_beside_the_lamp(
     scorer = SemanticScorer.from_scene(env.scene)
     config = ClipNavConfig(ac_threshold=0.1, approach=True, confirm_landmark=confirm)
     nav = ClipNav(scorer, config)
-    obs, _ = env.reset(options={"pose": Pose2D(0.6, 0.9, 0.0)})
-    nav.reset(
-        "Walk down the hallway and open the cabinet beside the lamp.",
-        NavContext(env.navmap, np.random.default_rng(0)),
-    )
-    for _ in range(20):
-        action, decision = nav.act(obs)
-        if action is STOP:
-            break
-        obs, *_ = env.step(action)
-    assert decision.stop_reason == "activity_grounded"
+    instruction = "Walk down the hallway and open the cabinet beside the lamp."
+    decisions = drive(env, nav, Pose2D(0.6, 0.9, 0.0), instruction, 20)
+    assert decisions[-1].stop_reason == "activity_grounded"
     (c1, s1), (c2, s2) = ((np.asarray(c), np.asarray(s)) for _, _, c, s in TWO_CABINETS[:2])
     first = distance_to_box(env.pose.xy, c1, s1, 0.0)
     beside = distance_to_box(env.pose.xy, c2, s2, 0.0)

@@ -116,7 +116,7 @@ def nightstand(k: Kit, wood: str, w: float = 0.45, d: float = 0.4, h: float = 0.
         "knob",
         (-0.04, d / 2 + 0.012, h - 0.13),
         (0.04, d / 2 + 0.03, h - 0.11),
-        k.p.metal("brass" if k.style.brass else "steel"),
+        k.p.metal(k.style.fittings),
     )
     return m
 
@@ -130,7 +130,7 @@ def wardrobe(k: Kit, w: float, d: float = 0.6, h: float = 2.05) -> Model:
     m = Model("wardrobe", colors=k.p.words[mat], footprint=(w, d))
     k.span(m, "body", (-w / 2, -d / 2, 0.0), (w / 2, d / 2 - 0.02, h), mat)
     n = 3 if w > 1.35 else 2
-    handle = k.p.metal("brass" if k.style.brass else "steel")
+    handle = k.p.metal(k.style.fittings)
     for i in range(n):
         x0 = -w / 2 + i * w / n
         k.span(
@@ -159,7 +159,7 @@ def dresser(k: Kit, wood: str, w: float = 1.0, d: float = 0.48, h: float = 0.8) 
     mat = k.p.wood(wood)
     m = Model("dresser", colors=k.p.words[mat], footprint=(w, d))
     k.span(m, "body", (-w / 2, -d / 2, 0.06), (w / 2, d / 2 - 0.015, h), mat)
-    handle = k.p.metal("brass" if k.style.brass else "steel")
+    handle = k.p.metal(k.style.fittings)
     for i in range(3):
         z0 = 0.1 + i * (h - 0.14) / 3
         k.span(

@@ -23,7 +23,7 @@ def counter(k: Kit, w: float, front: str, top: str, d: float = 0.6) -> Model:
     k.span(m, "carcass", (-w / 2, -d / 2, 0.1), (w / 2, d / 2 - 0.02, COUNTER_H - 0.04), front)
     k.span(m, "worktop", (-w / 2, -d / 2, COUNTER_H - 0.04), (w / 2, d / 2 + 0.02, COUNTER_H), top)
     n = max(1, round(w / 0.6))
-    handle = k.p.metal("brass" if k.style.brass else "steel")
+    handle = k.p.metal(k.style.fittings)
     for i in range(n):
         x0 = -w / 2 + i * w / n
         k.span(
@@ -170,7 +170,7 @@ def wall_cabinet(
     m = Model("cabinet", colors=k.p.words[front])
     k.span(m, "body", (-w / 2, -d / 2, z0), (w / 2, d / 2 - 0.02, z0 + h), front)
     n = max(1, round(w / 0.5))
-    handle = k.p.metal("brass" if k.style.brass else "steel")
+    handle = k.p.metal(k.style.fittings)
     for i in range(n):
         x0 = -w / 2 + i * w / n
         k.span(
@@ -206,7 +206,7 @@ def vanity(k: Kit, w: float = 0.65, d: float = 0.46) -> Model:
     """A bathroom sink (category "sink") on a small cabinet."""
     cab = k.p.wood(k.pick(k.style.woods)) if k.rng.random() < 0.5 else k.p.plain("white")
     white = k.p.plain("white", 0.6, 0.7)
-    steel = k.p.metal("brass" if k.style.brass else "steel")
+    steel = k.p.metal(k.style.fittings)
     m = Model("sink", colors=tuple(dict.fromkeys(("white",) + k.p.words[cab])), footprint=(w, d))
     k.span(m, "cabinet", (-w / 2, -d / 2, 0.15), (w / 2, d / 2, 0.8), cab)
     k.span(m, "basin", (-w / 2 + 0.02, -d / 2 + 0.02, 0.8), (w / 2 - 0.02, d / 2, 0.88), white)
@@ -241,7 +241,7 @@ def bathtub(k: Kit, length: float, d: float = 0.75) -> Model:
         k.p.special("water"),
         collide=False,
     )
-    steel = k.p.metal("brass" if k.style.brass else "steel")
+    steel = k.p.metal(k.style.fittings)
     k.capsule(m, "tap", (length / 2 - 0.2, -d / 2 + 0.1, h + 0.1), 0.015, 0.06, steel, axis="y")
     return m
 
@@ -281,7 +281,7 @@ def mirror(k: Kit, w: float, h: float, z0: float) -> Model:
 
 
 def towel_rack(k: Kit, towel_colour: str, w: float = 0.6) -> Model:
-    steel = k.p.metal("brass" if k.style.brass else "steel")
+    steel = k.p.metal(k.style.fittings)
     towel = k.p.fabric(towel_colour)
     m = Model("towel rack", colors=tuple(dict.fromkeys(k.p.words[steel] + k.p.words[towel])))
     d, z = 0.1, 1.25

@@ -320,7 +320,7 @@ def console(k: Kit, w: float, d: float = 0.35) -> Model:
     k.span(
         m, "plinth", (-w / 2 + 0.03, -d / 2 + 0.02, 0.0), (w / 2 - 0.03, d / 2 - 0.03, 0.08), mat
     )
-    handle = k.p.metal("brass" if k.style.brass else "steel")
+    handle = k.p.metal(k.style.fittings)
     for i, x in enumerate((-w / 4, w / 4)):
         k.span(
             m,

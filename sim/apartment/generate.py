@@ -55,8 +55,9 @@ GL_MAX_LIGHTS is 8 on Mesa llvmpipe (the headlight takes one), although mjMAXLIG
 Three directional lights without shadows reach every room alike; lamps and ceiling panels
 are emissive materials, not lights."""
 MAX_PLAN_TRIES = 25
-APPEARANCES = ("style", "random", "varied")
 SUFFIXES = {"style": "", "random": "_rand", "varied": "_var"}
+"""Scene-name suffix of each appearance."""
+APPEARANCES = tuple(SUFFIXES)
 
 
 @dataclass(frozen=True)

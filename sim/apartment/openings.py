@@ -139,7 +139,7 @@ def door_geoms(name: str, d: DoorPlan, plan: FloorPlan, palette: Palette) -> lis
         )
     )  # type: ignore[arg-type]
     far = n1 - side * 0.07
-    handle = palette.metal("brass" if style.brass else "steel")
+    handle = palette.metal(style.fittings)
     out.append(
         panel(
             f"{name}/handle",
@@ -163,7 +163,7 @@ def front_door_geoms(wall: str, d: DoorPlan, inward: float, palette: Palette) ->
     frame = palette.plain("white", 0.2)
     ax, ln = d.axis, d.line
     top = DOOR_HEIGHT + 0.06
-    handle = palette.metal("brass" if palette.style.brass else "steel")
+    handle = palette.metal(palette.style.fittings)
     return [
         panel(f"{wall}/front_frame_0", ax, ln, face, (a - 0.06, a), (0.0, top), 0.012, frame),
         panel(f"{wall}/front_frame_1", ax, ln, face, (b, b + 0.06), (0.0, top), 0.012, frame),

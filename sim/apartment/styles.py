@@ -96,6 +96,11 @@ class Style:
     pendant shades, upholstered dining chairs, warm towel and pot colours."""
     sky: RGB
 
+    @property
+    def fittings(self) -> str:
+        """The metal of handles, knobs and taps: "brass" or "steel"."""
+        return "brass" if self.brass else "steel"
+
 
 STYLES: dict[str, Style] = {
     "A": Style(

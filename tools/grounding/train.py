@@ -8,9 +8,8 @@ Captions are re-drawn from the templates every step; images get colour-safe augm
 view whose caption names no colour ("the bathroom", "water the plant") has its colour
 channels permuted with that chance, so that rooms and objects are told by shape and
 layout rather than one style's palette, while every caption with a colour word still sees
-the true colours. Step ``k``
-draws its batch from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint
-continues exactly as an uninterrupted one.
+the true colours. Step ``k`` draws its batch from ``PCG64([seed, k])``, so a run killed and
+resumed from its checkpoint continues exactly as an uninterrupted one.
 
 The run directory:
 
