@@ -3,6 +3,7 @@ through the CLIP scorer, bad inputs fail clearly. Every run here lasts well unde
 
 from __future__ import annotations
 
+import contextlib
 import json
 import shutil
 
@@ -21,7 +22,9 @@ from tools.grounding.train import (
     Batcher,
     TrainConfig,
     TrainError,
+    _math_attention,
     lr_at,
+    make_optimizer,
     tokenizer_for,
     train,
     train_steps,
@@ -65,6 +68,33 @@ def test_twenty_steps_on_a_fixed_batch_lower_the_loss(tmp_path):
     )
     model.eval()
     assert loss() < before - 0.3
+
+
+def test_the_math_attention_kernel_gives_the_default_kernels_gradients(tmp_path):
+    cfg_file = write_tiny_config(tmp_path / "m.json")
+    torch.manual_seed(0)
+    model = build_model(cfg_file, "m", None)
+    model.train()
+    images = torch.randn(4, 3, 32, 32)
+    texts = tokenizer_for(cfg_file, "m", None)(["the sofa", "the bed", "the sink", "the lamp"])
+
+    def grads(context):
+        model.zero_grad()
+        with context:
+            i, t, s = model(images, texts)[:3]
+            open_clip.ClipLoss()(i, t, s).backward()
+        return torch.cat([p.grad.flatten() for p in model.parameters() if p.grad is not None])
+
+    assert torch.allclose(grads(_math_attention()), grads(contextlib.nullcontext()), rtol=1e-4, atol=1e-4)
+
+
+def test_the_optimiser_is_fused_adamw_where_torch_has_it(tmp_path):
+    model = build_model(write_tiny_config(tmp_path / "m.json"), "m", None)
+    optimizer = make_optimizer(model, TrainConfig(lr=2e-3, weight_decay=0.05))
+    assert isinstance(optimizer, torch.optim.AdamW)
+    assert optimizer.defaults["lr"] == 2e-3
+    assert [g["weight_decay"] for g in optimizer.param_groups] == [0.0, 0.05]
+    assert optimizer.defaults.get("fused") is True  # CPU fused AdamW: torch >= 2.4
 
 
 def test_kill_and_resume_equals_an_uninterrupted_run(tmp_path):

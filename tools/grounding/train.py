@@ -22,6 +22,7 @@ The run directory:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -37,6 +38,7 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
+from navigator.scorers.precision import training_autocast
 from sim.apartment.styles import COLOURS
 from sim.errors import ClipNavError
 from tools.grounding.captions import ViewContent, content_of, sample_caption
@@ -164,8 +166,25 @@ def _atomic_save(obj: Any, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def _autocast(precision: str) -> Any:
-    return torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision == "bf16")
+def _math_attention() -> Any:
+    """Attention through PyTorch's plain matmul-softmax kernel: at the grounder's 16-17
+    tokens, the CPU flash kernel's backward took 55 % of a step (measured here: a
+    128-pair step 0.40 s -> 0.21 s). A no-op where ``torch.nn.attention`` is missing."""
+    try:
+        from torch.nn.attention import SDPBackend, sdpa_kernel
+    except ImportError:  # torch < 2.3
+        return contextlib.nullcontext()
+    return sdpa_kernel(SDPBackend.MATH)
+
+
+def make_optimizer(model: torch.nn.Module, config: TrainConfig) -> torch.optim.Optimizer:
+    """AdamW over :func:`_param_groups`; the fused kernel where torch has it for the
+    model's device (CPU since torch 2.4; the optimiser step 48 -> 7 ms here)."""
+    groups = _param_groups(model, config.weight_decay)
+    try:
+        return torch.optim.AdamW(groups, lr=config.lr, fused=True)
+    except (RuntimeError, TypeError):
+        return torch.optim.AdamW(groups, lr=config.lr)
 
 
 def train_steps(
@@ -212,7 +231,7 @@ def train_steps(
             for t, tok in zip(missing, tokenizer(missing), strict=True):
                 tokens[t] = tok
         text = torch.stack([tokens[t] for t in texts])  # [B, context_length] int64
-        with _autocast(config.precision):
+        with training_autocast(config.precision), _math_attention():
             out = model(images, text)
             if isinstance(out, dict):
                 img_f, txt_f, scale = (
@@ -297,7 +316,7 @@ def train(
             )
     cfg_file.write_text(json.dumps(model_cfg, indent=1) + "\n")
     model: Any = build_model(cfg_file, name, config.init)
-    optimizer = torch.optim.AdamW(_param_groups(model, config.weight_decay), lr=config.lr)
+    optimizer = make_optimizer(model, config)
     state: dict[str, Any] = {"step": 0, "elapsed": 0.0, "losses": []}
     if state_file.is_file():
         model.load_state_dict(saved["model"])
