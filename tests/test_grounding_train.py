@@ -85,7 +85,8 @@ def test_the_math_attention_kernel_gives_the_default_kernels_gradients(tmp_path)
             open_clip.ClipLoss()(i, t, s).backward()
         return torch.cat([p.grad.flatten() for p in model.parameters() if p.grad is not None])
 
-    assert torch.allclose(grads(_math_attention()), grads(contextlib.nullcontext()), rtol=1e-4, atol=1e-4)
+    math, default = grads(_math_attention()), grads(contextlib.nullcontext())
+    assert torch.allclose(math, default, rtol=1e-4, atol=1e-4)
 
 
 def test_the_optimiser_is_fused_adamw_where_torch_has_it(tmp_path):
