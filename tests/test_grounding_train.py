@@ -214,3 +214,23 @@ def test_only_captions_without_a_colour_word_may_be_recoloured():
     assert not names_colour("the bathroom") and not names_colour("water the plant")
     with pytest.raises(ConfigError, match=r"recolour must be a probability in \[0, 1\], got 2"):
         TrainConfig(recolour=2)
+
+
+def test_calibration_on_a_layout_the_run_trained_on_is_refused(tmp_path):
+    from tools.grounding.calibrate import calibrate_run
+    from tools.grounding.shards import DataError
+
+    data = write_tiny_data(tmp_path / "data")
+    train(data, tmp_path / "run", _config(tmp_path, steps=1), progress=False)
+    with pytest.raises(DataError, match=r"calibration scenes \['t'\] have layouts run was trained"):
+        calibrate_run(tmp_path / "run", data)
+    assert not (tmp_path / "run" / "thresholds.json").exists()
+
+
+def test_layout_name_drops_the_appearance_suffix():
+    from tools.grounding.calibrate import layout_name
+
+    assert layout_name("apartment_A_1001_rand") == "apartment_A_1001"
+    assert layout_name("apartment_A_1001_var") == "apartment_A_1001"
+    assert layout_name("apartment_A_1000") == "apartment_A_1000"
+    assert layout_name("17DRP5sb8fy") == "17DRP5sb8fy"

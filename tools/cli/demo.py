@@ -31,7 +31,7 @@ DEFAULT_SCENE = Path("scenes/apartment_A_0000")
 DEFAULT_GROUNDER = Path("out/grounder")
 """Where `clipnav demo` looks for a trained grounder (the README's training commands)."""
 TRAIN_HINT = (
-    "Train a grounder with `clipnav grounding-data --apartments A:1000-1031 --out "
+    "Train a grounder with `clipnav grounding-data --apartments A:1000-1055 --out "
     "out/grounding-data && clipnav grounding-train --data out/grounding-data "
     f"--out {DEFAULT_GROUNDER}`."
 )

@@ -85,7 +85,7 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     src = s.add_mutually_exclusive_group(required=True)
     src.add_argument("--scene", action="append", help="scene directory (repeatable)")
     src.add_argument("--benchmark", help="benchmark directory: seen/unseen evaluation data")
-    src.add_argument("--apartments", help="training apartments to generate, e.g. A:1000-1031")
+    src.add_argument("--apartments", help="training apartments to generate, e.g. A:1000-1055")
     s.add_argument("--out", required=True, help="data directory (resumes when it exists)")
     s.add_argument("--split", default=None, help="split of all --scene scenes (default: train/val)")
     DATA.add(s)
@@ -107,8 +107,9 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     s.set_defaults(func=cmd_grounding_eval)
 
     s = sub.add_parser(
-        "grounding-calibrate", help="choose a run's navigation thresholds on training scenes"
+        "grounding-calibrate",
+        help="choose a run's navigation thresholds on seen-style scenes it was not trained on",
     )
     s.add_argument("--model", required=True, help="run directory (thresholds.json goes there)")
-    s.add_argument("--data", required=True, help="grounding data of seen-style training scenes")
+    s.add_argument("--data", required=True, help="seen-style data outside the training data")
     s.set_defaults(func=cmd_grounding_calibrate)

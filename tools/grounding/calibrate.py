@@ -1,10 +1,11 @@
-"""Choose CLIP-Nav's thresholds for a grounder on seen-style training scenes (never on the
-benchmark), and store them with the run (``RUN/thresholds.json``).
+"""Choose CLIP-Nav's thresholds for a grounder on seen-style scenes it was not trained on
+(never on the benchmark), and store them with the run (``RUN/thresholds.json``).
 
-The rule, on grounding data of style-A scenes with the training apartments' seeds and the
-seen style's own appearance (``--scene`` data of ``clipnav apartment --seed 1000..
---episodes K`` scenes), per pose the best of the four views' scores, as the navigator
-compares them:
+The rule, on grounding data of style-A scenes in the seen style's own appearance whose
+layouts the grounder never saw (``--scene`` data of ``clipnav apartment --seed 1100..
+--episodes K`` scenes; a layout of the run's training data, in any appearance, is refused:
+a grounder's scores on views like its training views are higher than on new layouts), per
+pose the best of the four views' scores, as the navigator compares them:
 
 - ``kgs_threshold`` (a keyphrase is grounded: move on): keyphrases "<nav verb> the <room>"
   with the episodes' navigation verbs; a pose is positive when the robot stands in a room
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from navigator.policies import ClipNavConfig
+from sim.apartment.generate import SUFFIXES
 from tools.episodes.apartment import ACTIVITIES, NAV_VERBS
 from tools.grounding.evaluate import clip_score_fn, phrases_for
 from tools.grounding.labels import Query, shows
@@ -107,12 +109,33 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
     }
 
 
+def layout_name(scene: str) -> str:
+    """A generated apartment's name without its appearance suffix
+    ("apartment_A_1001_rand" -> "apartment_A_1001"): scenes of one seed share a layout."""
+    for suffix in sorted(SUFFIXES.values(), key=len, reverse=True):
+        if suffix and scene.endswith(suffix):
+            return scene[: -len(suffix)]
+    return scene
+
+
+def _trained_layouts(run: Path) -> set[str]:
+    card = Path(run) / "card.json"
+    scenes = json.loads(card.read_text()).get("data_scenes", []) if card.is_file() else []
+    return {layout_name(s) for s in scenes}
+
+
 def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     """Calibrate a run directory's grounder on ``data_dir`` and write RUN/thresholds.json."""
     from navigator.scorers.clip import ClipConfig
     from navigator.scorers.learned import load_run_scorer
 
     data = load_data(Path(data_dir))
+    seen = sorted(n for n in data.scenes if layout_name(n) in _trained_layouts(run))
+    if seen:
+        raise DataError(
+            f"calibration scenes {seen} have layouts {Path(run).name} was trained on; "
+            "calibrate on seeds outside its training data (e.g. clipnav apartment --seed 1100)"
+        )
     styles = sorted({e.style for e in data.scenes.values()})
     if styles != ["A"]:
         raise DataError(

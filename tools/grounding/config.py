@@ -64,8 +64,8 @@ class TrainConfig:
     """clipnav-grounder-s, an open_clip model name, or a model-config JSON"""
     init: str | None = None
     """pretrained tag of --model or a checkpoint file to fine-tune (default: from scratch)"""
-    minutes: float | None = 10.0
-    """training-time budget (10 unless --steps is given); the LR schedule follows it"""
+    minutes: float | None = 8.0
+    """training-time budget (8 unless --steps is given); the LR schedule follows it"""
     steps: int | None = None
     """train this many steps instead of for --minutes"""
     batch: int = 128

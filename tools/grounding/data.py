@@ -1,6 +1,6 @@
 """Render grounding data: the four cameras at poses over navigable space, with labels.
 
-Sources: generated training apartments (``A:1000-1023``; random appearance by default,
+Sources: generated training apartments (``A:1000-1055``; mixed appearance by default,
 never the benchmark's seeds, never style B), scene directories (apartments or imported
 scans with ``.house`` semantics), or a benchmark directory (its seen / unseen scenes, for
 evaluation only). Poses are drawn uniformly over the navigable cells, plus a share near

@@ -142,7 +142,7 @@ def read_manifest(directory: Path) -> dict[str, Any]:
     if not path.is_file():
         raise DataError(
             f"{directory} holds no grounding data (no {MANIFEST}); make it with "
-            "`clipnav grounding-data --apartments A:1000-1031 --out DIR`"
+            "`clipnav grounding-data --apartments A:1000-1055 --out DIR`"
         )
     try:
         data = json.loads(path.read_text())
