@@ -24,6 +24,7 @@ from tools.episodes.episode import load_episodes, select_episodes
 from tools.evaluation.runner import run_episode
 from tools.evaluation.tasks import episode_seed
 from tools.evaluation.worker import open_env
+from tools.grounding.config import DEFAULT_APARTMENTS
 from tools.viz.figures import compose, topdown_map, views_strip
 from tools.viz.recording import RerunObserver
 
@@ -31,7 +32,7 @@ DEFAULT_SCENE = Path("scenes/apartment_A_0000")
 DEFAULT_GROUNDER = Path("out/grounder")
 """Where `clipnav demo` looks for a trained grounder (the README's training commands)."""
 TRAIN_HINT = (
-    "Train a grounder with `clipnav grounding-data --apartments A:1000-1055 --out "
+    f"Train a grounder with `clipnav grounding-data --apartments {DEFAULT_APARTMENTS} --out "
     "out/grounding-data && clipnav grounding-train --data out/grounding-data "
     f"--out {DEFAULT_GROUNDER}`."
 )

@@ -11,7 +11,7 @@ import json
 from pathlib import Path
 
 from tools.cli.options import Options
-from tools.grounding.config import DataConfig, TrainConfig
+from tools.grounding.config import DEFAULT_APARTMENTS, DataConfig, TrainConfig
 
 DATA = Options(
     DataConfig,
@@ -85,7 +85,9 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     src = s.add_mutually_exclusive_group(required=True)
     src.add_argument("--scene", action="append", help="scene directory (repeatable)")
     src.add_argument("--benchmark", help="benchmark directory: seen/unseen evaluation data")
-    src.add_argument("--apartments", help="training apartments to generate, e.g. A:1000-1055")
+    src.add_argument(
+        "--apartments", help=f"training apartments to generate, e.g. {DEFAULT_APARTMENTS}"
+    )
     s.add_argument("--out", required=True, help="data directory (resumes when it exists)")
     s.add_argument("--split", default=None, help="split of all --scene scenes (default: train/val)")
     DATA.add(s)

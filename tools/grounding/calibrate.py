@@ -130,7 +130,8 @@ def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     from navigator.scorers.learned import load_run_scorer
 
     data = load_data(Path(data_dir))
-    seen = sorted(n for n in data.scenes if layout_name(n) in _trained_layouts(run))
+    trained = _trained_layouts(run)
+    seen = sorted(n for n in data.scenes if layout_name(n) in trained)
     if seen:
         raise DataError(
             f"calibration scenes {seen} have layouts {Path(run).name} was trained on; "

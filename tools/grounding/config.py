@@ -10,6 +10,8 @@ from typing import Literal
 from sim.errors import ConfigError
 
 DEFAULT_MODEL = "clipnav-grounder-s"
+DEFAULT_APARTMENTS = "A:1000-1055"
+"""The README's training apartments (56 layouts; data + 8 minutes of training fit 15)."""
 """The default architecture (:data:`tools.grounding.model.DEFAULT_CONFIG`)."""
 
 

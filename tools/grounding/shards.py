@@ -24,6 +24,7 @@ import numpy as np
 
 from sim.errors import ClipNavError
 from tools.grounding.captions import content_of
+from tools.grounding.config import DEFAULT_APARTMENTS
 from tools.grounding.labels import Thing, ViewRecord
 
 DATA_FORMAT = "clipnav-grounding-data"
@@ -142,7 +143,7 @@ def read_manifest(directory: Path) -> dict[str, Any]:
     if not path.is_file():
         raise DataError(
             f"{directory} holds no grounding data (no {MANIFEST}); make it with "
-            "`clipnav grounding-data --apartments A:1000-1055 --out DIR`"
+            f"`clipnav grounding-data --apartments {DEFAULT_APARTMENTS} --out DIR`"
         )
     try:
         data = json.loads(path.read_text())
