@@ -66,6 +66,7 @@ from navigator.projection import CameraModel
 from navigator.random_walk import RandomWalk as RandomWalk  # re-exported: navigator.spec
 from navigator.random_walk import RandomWalkConfig as RandomWalkConfig
 from navigator.scorers.base import GroundingScorer
+from navigator.thresholds import activity_threshold
 from navigator.waypoints import WaypointChooser, WaypointConfig
 from sim.env import STOP, Observation, Waypoint
 from sim.errors import ConfigError
@@ -90,6 +91,10 @@ class ClipNavConfig:
 
     kgs_threshold: float = 0.6
     ac_threshold: float = 0.6
+    ac_thresholds: tuple[tuple[str, float], ...] = ()
+    """per-object activity thresholds, (object name, threshold): an activity naming one of
+    them stops at its threshold, any other at ac_threshold (navigator/thresholds.py; a
+    grounder run stores them, an explicit --ac-threshold replaces them)"""
     max_steps: int = 20
     """decision budget"""
     breakdown: BreakdownMethod = "steps"
@@ -125,11 +130,21 @@ class ClipNavConfig:
     """ignore the turn and straight hints (by default CLIP-Nav tries the view they name first)"""
     camera: CameraModel = field(default_factory=CameraModel)
 
+    def activity_threshold(self, phrase: str) -> float:
+        """The stop threshold of activity ``phrase`` (its object's, else ac_threshold)."""
+        return activity_threshold(phrase, self.ac_threshold, self.ac_thresholds)
+
     def __post_init__(self) -> None:
         for name in ("kgs_threshold", "ac_threshold", "sgs_threshold"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1] (scores are normalised), got {v}")
+        for obj, v in self.ac_thresholds:
+            if not obj.strip() or not 0.0 <= v <= 1.0:
+                raise ConfigError(
+                    f"ac_thresholds needs an object name and a threshold in [0, 1], "
+                    f"got ({obj!r}, {v})"
+                )
         if self.breakdown not in BREAKDOWNS:
             raise ConfigError(f"breakdown must be one of {BREAKDOWNS}, got {self.breakdown!r}")
         if self.max_steps < 1 or self.max_words < 1:
@@ -201,6 +216,11 @@ class ClipNav:
         self.ordinals = Ordinals(self.keyphrases, self.config.rank_ordinals)
         self._start_distance: np.ndarray | None = None
         self.relation = relation_of(self.activity) if self.config.confirm_landmark else None
+        self.ac_threshold = self.config.activity_threshold(self.activity)
+        # confirm_landmark: the head and the landmark, each at its own object's threshold
+        self.relation_thresholds = np.array(
+            [self.config.activity_threshold(p) for p in self.relation or ()]
+        )
         self.hinted = -1  # the last keyphrase whose hint view was tried
         self.k = 0  # == len(keyphrases): every keyphrase grounded, the activity phase
         self.step = 0
@@ -230,6 +250,7 @@ class ClipNav:
             "keyphrase": self.phrase,
             "activity": self.activity,
             "backtracks": self.backtracks,
+            "ac_threshold": self.ac_threshold,
         }
         if step >= cfg.max_steps:
             return STOP, decision(step, "stop", pose, stop_reason="budget", data=data)
@@ -245,9 +266,9 @@ class ClipNav:
             ac_scores=[float(v) for v in ac],
             ac_score=float(ac.max()),
         )
-        grounded = ac >= cfg.ac_threshold
+        grounded = ac >= self.ac_threshold
         if self.relation is not None:
-            both = (scores[:, -2:] >= cfg.ac_threshold).all(axis=1)
+            both = (scores[:, -2:] >= self.relation_thresholds).all(axis=1)
             data["landmark_views"] = [CAMERA_NAMES[v] for v in np.flatnonzero(both)]
             grounded &= both
         if self.explored is not None:

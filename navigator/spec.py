@@ -102,11 +102,13 @@ class NavigatorSpec:
     def with_learned_run(self, run: str | Path, explicit: Collection[str] = ()) -> NavigatorSpec:
         """This spec scoring with the grounder trained in run directory ``run``: its model
         config and checkpoint, and the thresholds stored with it (``RUN/thresholds.json``)
-        for every ClipNavConfig field not in ``explicit`` (those the user set)."""
-        from navigator.scorers.learned import load_run
+        for every ClipNavConfig field not in ``explicit`` (those the user set; an explicit
+        ``ac_threshold`` also replaces the run's per-object activity thresholds)."""
+        from navigator.scorers.learned import PER_OBJECT, load_run
 
         learned = load_run(run)
-        stored: dict[str, Any] = {k: v for k, v in learned.thresholds.items() if k not in explicit}
+        skip = {*explicit, PER_OBJECT} if "ac_threshold" in explicit else set(explicit)
+        stored: dict[str, Any] = {k: v for k, v in learned.thresholds.items() if k not in skip}
         return replace(
             self,
             scorer="clip",

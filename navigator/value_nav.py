@@ -159,6 +159,7 @@ class ValueMapNavigator:
         )
         self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
         self.activity: str = bd.stop_phrase
+        self.ac_threshold = self.policy.activity_threshold(self.activity)
         self.phrases = list(dict.fromkeys([*self.keyphrases, self.activity]))
         self.navmap: NavMap = navmap
         self.explored = ExploredMap(navmap)
@@ -235,7 +236,7 @@ class ValueMapNavigator:
             kgs=[float(v) for v in kgs], ac_scores=[float(v) for v in ac], ac_score=float(ac.max())
         )
         may_stop = in_activity or not policy.stop_after_last_keyphrase
-        if may_stop and ac.max() >= policy.ac_threshold:
+        if may_stop and ac.max() >= self.ac_threshold:
             view = int(np.argmax(ac))
             points = grounded_points(
                 obs, view, self.activity, self.scorer, policy.camera, self.approach.stride
@@ -249,7 +250,7 @@ class ValueMapNavigator:
                 data["chosen_view"] = CAMERA_NAMES[view]
                 self.target = points
         if self.target is not None:
-            confirmed = bool(ac.max() >= self.config.confirm_ratio * policy.ac_threshold)
+            confirmed = bool(ac.max() >= self.config.confirm_ratio * self.ac_threshold)
             action = self._approach(pose, data, confirmed)
             if action is not None:
                 return action

@@ -18,7 +18,14 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
     assert "2 steps, 16 samples" in capsys.readouterr().out
     assert json.loads((run / "card.json").read_text())["steps"] == 2
     (run / "thresholds.json").write_text(
-        json.dumps({"kgs_threshold": 0.71, "ac_threshold": 0.83, "sgs_threshold": 0.3})
+        json.dumps(
+            {
+                "kgs_threshold": 0.71,
+                "ac_threshold": 0.83,
+                "sgs_threshold": 0.3,
+                "ac_thresholds": {"plant": 0.9, "bed": 0.8},
+            }
+        )
     )
     parser = build_parser()
     spec = navigator_spec(
@@ -27,6 +34,7 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
     assert spec.clip_model == str(run / "model.json") and spec.clip_pretrained == str(run)
     assert (spec.clipnav.kgs_threshold, spec.clipnav.ac_threshold) == (0.71, 0.83)
     assert spec.clipnav.sgs_threshold == 0.3
+    assert spec.clipnav.ac_thresholds == (("bed", 0.8), ("plant", 0.9))
     spec = navigator_spec(
         parser.parse_args(
             [
@@ -43,6 +51,7 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
         )
     )
     assert (spec.clipnav.kgs_threshold, spec.clipnav.ac_threshold) == (0.71, 0.5)  # flag wins
+    assert spec.clipnav.ac_thresholds == ()  # for every object
     plain = navigator_spec(parser.parse_args(["eval", "--benchmark", "b", "--out", "o"]))
     assert (plain.clipnav.kgs_threshold, plain.clipnav.ac_threshold) == (0.6, 0.6)
 

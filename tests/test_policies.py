@@ -131,6 +131,21 @@ def test_activity_is_not_a_stop_before_the_last_keyphrase(env: NavEnv) -> None:
     assert isinstance(action, Waypoint) and d.stop_reason is None
 
 
+def test_an_objects_own_activity_threshold_decides_the_stop(env: NavEnv) -> None:
+    # one keyphrase, then AC "make the bed" at 0.95: a stop at 0.6, none at the bed's 0.97
+    rows = [[[0.9, 0.95], [0.1, 0.1], [0.1, 0.1], [0.1, 0.1]]]
+    for table, stops in (((), True), ((("bed", 0.97), ("sofa", 0.5)), False)):
+        nav = ClipNav(ScriptedScorer(rows), ClipNavConfig(ac_threshold=0.6, ac_thresholds=table))
+        nav.reset(
+            "Go to the bedroom and make the bed.", NavContext(env.navmap, np.random.default_rng(0))
+        )
+        assert nav.keyphrases == ["go to the bedroom"]
+        nav.act(obs_at(env, Pose2D(1.5, 1.0, 0.0)))  # grounds the keyphrase
+        action, d = nav.act(obs_at(env, Pose2D(1.5, 1.0, 0.0)))
+        assert (action is STOP) == stops
+        assert d.data["ac_threshold"] == (0.6 if stops else 0.97)
+
+
 def test_best_view_without_waypoint_falls_back_to_next_best(env: NavEnv) -> None:
     rows = [[[0.2, 0.1], [0.3, 0.1], [0.9, 0.1], [0.1, 0.1]]]  # back is best but faces a wall
     nav = ClipNav(ScriptedScorer(rows), ClipNavConfig())

@@ -113,3 +113,14 @@ def test_on_arrival_an_unconfirmed_target_is_rejected_not_stopped_at(confirmed: 
     else:  # the activity fell below confirm_ratio x its threshold up close: explore on
         assert out is None and nav.target is None and data["rejected_target"] is True
         assert nav._was_rejected(np.array([[5.6, 0.55]]))
+
+
+def test_the_activity_stops_at_its_objects_threshold() -> None:
+    policy = ClipNavConfig(ac_threshold=0.6, ac_thresholds=(("sink", 0.9),))
+    nav = ValueMapNavigator(SemanticScorer({}, 1), policy, ValueMapConfig())
+    for instruction, threshold in (
+        ("Go to the kitchen and clean the sink.", 0.9),
+        ("Go to the kitchen and open the fridge.", 0.6),
+    ):
+        nav.reset(instruction, NavContext(corridor(), np.random.default_rng(0)))
+        assert nav.ac_threshold == threshold

@@ -28,7 +28,10 @@ CHECKPOINT = "model.pt"
 CARD = "card.json"
 THRESHOLDS = "thresholds.json"
 THRESHOLD_FIELDS: tuple[str, ...] = ("kgs_threshold", "ac_threshold", "sgs_threshold")
-"""The ClipNavConfig fields a run may store."""
+"""The ClipNavConfig fields a run may store, one number each."""
+PER_OBJECT = "ac_thresholds"
+"""ClipNavConfig's per-object activity thresholds, stored as {object: threshold}; they
+belong to ``ac_threshold``: an explicit --ac-threshold replaces both."""
 
 
 class LearnedRunError(ScorerError):
@@ -38,10 +41,11 @@ class LearnedRunError(ScorerError):
 @dataclass(frozen=True)
 class LearnedRun:
     """A run directory's files and what they say. thresholds: ClipNavConfig field ->
-    value (empty when the run was never calibrated); card: card.json's contents."""
+    value (empty when the run was never calibrated; ``ac_thresholds`` as sorted
+    (object, threshold) pairs); card: card.json's contents."""
 
     directory: Path
-    thresholds: dict[str, float]
+    thresholds: dict[str, Any]
     card: dict[str, Any]
 
     @property
@@ -77,10 +81,16 @@ def load_run(directory: str | Path) -> LearnedRun:
             f"{d} is not a grounder run: it lacks {', '.join(missing)}. Train one with "
             "`clipnav grounding-train --data DATA --out RUN`"
         )
-    thresholds: dict[str, float] = {}
+    thresholds: dict[str, Any] = {}
     if (d / THRESHOLDS).is_file():
         raw = _read_json(d / THRESHOLDS)
-        thresholds = {k: float(raw[k]) for k in THRESHOLD_FIELDS if k in raw}
+        try:
+            thresholds = {k: float(raw[k]) for k in THRESHOLD_FIELDS if k in raw}
+            if PER_OBJECT in raw:
+                table = dict(raw[PER_OBJECT])
+                thresholds[PER_OBJECT] = tuple(sorted((str(k), float(v)) for k, v in table.items()))
+        except (TypeError, ValueError) as exc:
+            raise LearnedRunError(f"{d / THRESHOLDS} has a malformed threshold: {exc}") from None
     card = _read_json(d / CARD) if (d / CARD).is_file() else {}
     return LearnedRun(d, thresholds, card)
 
@@ -111,7 +121,7 @@ def load_run_scorer(config: ClipConfig) -> ClipScorer:
     return scorer
 
 
-def run_thresholds(pretrained: str | None) -> dict[str, float]:
+def run_thresholds(pretrained: str | None) -> dict[str, Any]:
     """The stored thresholds when ``pretrained`` is a run directory, else {}."""
     if pretrained is None or not is_run_dir(pretrained):
         return {}

@@ -75,8 +75,13 @@ def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
     print(
         f"wrote {Path(a.model) / 'thresholds.json'}: kgs_threshold {result['kgs_threshold']} "
         f"(F1 {result['kgs_f1']}), ac_threshold {result['ac_threshold']} "
-        f"(F0.5 {result['ac_f05']}), sgs_threshold {result['sgs_threshold']}"
+        f"(F0.5 {result['ac_f05']}), sgs_threshold {result['sgs_threshold']}; "
+        f"{len(result['ac_thresholds'])} objects with their own ac threshold"
     )
+    for name, v in result["ac_objects"].items():
+        print(
+            f"  {name}: {v['threshold']} (F0.5 {v['f05']}, {v['cases'][0]}/{v['cases'][1]} poses)"
+        )
     return 0
 
 

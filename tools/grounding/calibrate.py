@@ -14,6 +14,10 @@ pose the best of the four views' scores, as the navigator compares them:
   positive when a view shows that object (``labels.shows``), negative when no view shows
   any of it. The threshold maximising F0.5: a false stop ends the episode, a miss only
   costs steps, so precision weighs double.
+- ``ac_thresholds``: the same rule per object category, for categories with
+  ``MIN_OBJECT_CASES`` positive and negative poses (the navigator uses an object's own
+  threshold for an activity that names it, the single one otherwise; a grounder's scores
+  run higher for some objects than for others).
 - ``sgs_threshold`` keeps the defaults' ratio to ``kgs_threshold`` (0.25 / 0.6).
 """
 
@@ -33,6 +37,9 @@ from tools.grounding.labels import Query, shows
 from tools.grounding.shards import DataError, GroundingData, load_data
 
 DEFAULTS = ClipNavConfig()
+MIN_OBJECT_CASES = 20
+"""An object gets its own activity threshold when it has this many positive poses and
+as many negative ones in the calibration data."""
 SGS_RATIO = DEFAULTS.sgs_threshold / DEFAULTS.kgs_threshold
 
 
@@ -82,7 +89,7 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
             here = things.get(rec.camera_room or "")
             k_s.append(scores[row, col])
             k_y.append(here is not None and here.name == room)
-    a_s, a_y = [], []
+    a_s, a_y, a_obj = [], [], []
     for j, p in enumerate(acts):
         col = len(room_phrases) + j
         anything = Query("object", p.query.name)
@@ -91,11 +98,14 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
             if any(t is True for t in truth):
                 a_s.append(scores[row, col])
                 a_y.append(True)
+                a_obj.append(p.query.name)
             elif all(shows(data.records[i], data.things(i), anything) is False for i in g):
                 a_s.append(scores[row, col])
                 a_y.append(False)
+                a_obj.append(p.query.name)
     kgs, f1 = best_threshold(np.array(k_s), np.array(k_y), beta=1.0)
     ac, f05 = best_threshold(np.array(a_s), np.array(a_y), beta=0.5)
+    per_object = object_thresholds(np.array(a_s), np.array(a_y), np.array(a_obj))
     return {
         "kgs_threshold": round(kgs, 4),
         "ac_threshold": round(ac, 4),
@@ -104,9 +114,34 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
         "ac_f05": round(f05, 4),
         "kgs_cases": [int(np.sum(k_y)), len(k_y)],
         "ac_cases": [int(np.sum(a_y)), len(a_y)],
+        "ac_thresholds": {k: v["threshold"] for k, v in per_object.items()},
+        "ac_objects": per_object,
         "rule": "tools.grounding.calibrate: kgs max F1 (robot in the room), ac max F0.5 "
-        "(a view shows the object), sgs = kgs * 0.25 / 0.6; best of four views per pose",
+        "(a view shows the object), per object where it has "
+        f"{MIN_OBJECT_CASES} positive and negative poses, sgs = kgs * 0.25 / 0.6; best of "
+        "four views per pose",
     }
+
+
+def object_thresholds(
+    scores: np.ndarray, positive: np.ndarray, objects: np.ndarray
+) -> dict[str, dict[str, Any]]:
+    """Object -> {threshold, f05, cases: [positives, all]}: the F0.5-best activity
+    threshold over that object's poses, for objects with at least MIN_OBJECT_CASES
+    positive and negative poses (the others keep the single threshold)."""
+    out: dict[str, dict[str, Any]] = {}
+    for name in sorted(set(objects.tolist())):
+        m = objects == name
+        pos = int(positive[m].sum())
+        if min(pos, int(m.sum()) - pos) < MIN_OBJECT_CASES:
+            continue
+        t, f = best_threshold(scores[m], positive[m], beta=0.5)
+        out[str(name)] = {
+            "threshold": round(t, 4),
+            "f05": round(f, 4),
+            "cases": [pos, int(m.sum())],
+        }
+    return out
 
 
 def layout_name(scene: str) -> str:

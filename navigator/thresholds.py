@@ -1,0 +1,55 @@
+"""Per-object activity thresholds.
+
+A grounder's activity scores are not equally high for every object: a learned grounder
+scores "water the plant" near 0.999 where a plant is in view, and "wipe the desk" lower.
+One stop threshold for all of them stops too early on some objects and never on others,
+so a grounder run may store a threshold per object category (``clipnav
+grounding-calibrate`` writes them to ``RUN/thresholds.json``). An activity uses the
+threshold of the object it names, any other activity the single ``ac_threshold``.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+
+_WORD = re.compile(r"[a-z]+")
+
+
+def _words(text: str) -> list[str]:
+    return _WORD.findall(text.lower())
+
+
+def _matches(words: list[str], name: list[str]) -> bool:
+    """``words`` equal ``name``, the last word also as a plural ("cushions")."""
+    *head, last = name
+    return words[:-1] == head and words[-1] in (last, last + "s", last + "es")
+
+
+def named_object(phrase: str, names: Iterable[str]) -> str | None:
+    """The name in ``names`` that ``phrase`` mentions as whole words: the longest, then
+    the earliest ("hang a towel on the towel rack" -> "towel rack", "turn off the lamp
+    beside the sofa" -> "lamp"); None when it mentions none."""
+    words = _words(phrase)
+    best: tuple[tuple[int, int], str] | None = None
+    for name in names:
+        parts = _words(name)
+        if not parts:
+            continue
+        for i in range(len(words) - len(parts) + 1):
+            if _matches(words[i : i + len(parts)], parts):
+                key = (-len(parts), i)
+                if best is None or key < best[0]:
+                    best = (key, name)
+                break
+    return None if best is None else best[1]
+
+
+def activity_threshold(
+    phrase: str, default: float, per_object: Iterable[tuple[str, float]] = ()
+) -> float:
+    """The stop threshold of activity ``phrase``: its object's in ``per_object``
+    ((name, threshold) pairs), else ``default``."""
+    table = dict(per_object)
+    name = named_object(phrase, table)
+    return default if name is None else table[name]
