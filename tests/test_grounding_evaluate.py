@@ -39,7 +39,14 @@ def test_oracle_is_perfect_and_a_constant_is_chance(data):
     oracle = grounding_metrics(oracle_score_fn(data), data, idx, phrases)
     assert oracle["object"]["auc"] == 1.0 and oracle["object"]["top1"] == 1.0
     assert oracle["object"]["phrases"] == 8  # 5 positives and 35 negatives each
-    assert oracle["room"] == {"auc": None, "phrases": 0, "top1": None, "cases": 0}  # no bedroom
+    assert oracle["room"] == {  # no view in the bedroom
+        "auc": None,
+        "phrases": 0,
+        "top1": None,
+        "cases": 0,
+        "per_phrase": {},
+    }
+    assert oracle["object"]["per_phrase"]["the sofa"] == 1.0
 
     def constant(i, p):
         return np.full((len(i), len(p)), 0.5)

@@ -89,31 +89,34 @@ def _pose_groups(data: GroundingData, indices: np.ndarray) -> np.ndarray:
 def grounding_metrics(
     score_fn: ScoreFn, data: GroundingData, indices: np.ndarray, phrases: Sequence[Phrase]
 ) -> dict[str, dict[str, Any]]:
-    """Per phrase type: auc (mean over phrases), phrases (how many entered it), top1, cases;
-    auc / top1 None where no phrase / pose qualified."""
+    """Per phrase type: auc (mean over phrases), phrases (how many entered it), top1, cases,
+    per_phrase (text -> AUC of each phrase that entered the mean); auc / top1 None where no
+    phrase / pose qualified."""
     truth = truth_matrix(data, indices, phrases)
     scores = score_fn(indices, [p.text for p in phrases])
     groups = _pose_groups(data, indices)
     out: dict[str, dict[str, Any]] = {}
     for kind in PHRASE_TYPES:
         cols = [k for k, p in enumerate(phrases) if p.type == kind]
-        aucs = []
+        per_phrase: dict[str, float] = {}
         hits, cases = 0.0, 0
         for k in cols:
             t = truth[:, k]
             use = t >= 0
             if (t == 1).sum() >= MIN_CASES and (t == 0).sum() >= MIN_CASES:
-                aucs.append(roc_auc(scores[use, k], t[use] == 1))
+                per_phrase[phrases[k].text] = roc_auc(scores[use, k], t[use] == 1)
             if len(groups):
                 acc, n = four_view_top1(scores[groups, k], truth[groups, k])
                 if n:
                     hits += acc * n
                     cases += n
+        aucs = list(per_phrase.values())
         out[kind] = {
             "auc": round(float(np.mean(aucs)), 4) if aucs else None,
             "phrases": len(aucs),
             "top1": round(hits / cases, 4) if cases else None,
             "cases": cases,
+            "per_phrase": {t: round(float(v), 4) for t, v in per_phrase.items()},
         }
     return out
 
@@ -230,6 +233,13 @@ def format_table(result: dict[str, Any]) -> str:
         m = r["metrics"]
         cells = " | ".join(f"{_fmt(m[k]['auc'])} | {_fmt(m[k]['top1'])}" for k in PHRASE_TYPES)
         lines.append(f"| {r['scorer']} | {r['split']} | {r['views']} | {cells} |")
+    lines += ["", "Room AUC per room type (the learned grounder):", ""]
+    for r in result["rows"]:
+        if r["scorer"] in ("untrained", "semantic-oracle"):
+            continue
+        rooms = r["metrics"]["room"].get("per_phrase", {})
+        cells = ", ".join(f"{t.removeprefix('the ')} {v:.2f}" for t, v in rooms.items())
+        lines.append(f"- {r['split']}: {cells or 'n/a'}")
     return "\n".join(lines)
 
 
