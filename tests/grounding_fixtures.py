@@ -42,13 +42,26 @@ def tiny_views(scene: str, n: int, seed: int) -> tuple[np.ndarray, list[ViewReco
     return images, records
 
 
-def write_tiny_data(directory: Path, train_views: int = 16, val_views: int = 8) -> Path:
+def tiny_surfaces(n: int) -> np.ndarray:
+    """(n, 32, 32) uint8: the top quarter ceiling (3), the bottom quarter floor (2), a
+    wall (1) between them on the left half, the right half "other" (0)."""
+    s = np.zeros((n, 32, 32), np.uint8)
+    s[:, 8:24, :16] = 1
+    s[:, 24:] = 2
+    s[:, :8] = 3
+    return s
+
+
+def write_tiny_data(
+    directory: Path, train_views: int = 16, val_views: int = 8, surfaces: bool = True
+) -> Path:
     entries = []
     for name, split, n, seed in (("t", "train", train_views, 0), ("v", "val", val_views, 1)):
         if n == 0:
             continue
         images, records = tiny_views(name, n, seed)
-        write_shard(directory / f"shards/{name}.npz", images, records)
+        masks = tiny_surfaces(n) if surfaces else None
+        write_shard(directory / f"shards/{name}.npz", images, records, masks)
         entries.append((SceneEntry(name, split, f"shards/{name}.npz", n, "A", THINGS), records))
     write_manifest(directory, 32, {"tiny": True}, [e for e, _ in entries], label_counts(entries))
     return directory

@@ -16,6 +16,7 @@ from tools.grounding.data import (
     parse_apartments,
     scene_sources,
 )
+from tools.grounding.labels import SURFACES, surface_of
 from tools.grounding.shards import DataError, load_data, read_manifest
 
 CONFIG = DataConfig(views_per_scene=8, size=32, render_size=64, val_scenes=0)
@@ -39,6 +40,28 @@ def test_views_carry_true_labels_and_rebuild_identically(house, tmp_path):
         assert set(r.shares) <= {"room_1", "room_2", "obj_1", "obj_2", "obj_3"}
     assert any(r.shares for r in a.records)
     assert read_manifest(tmp_path / "a")["views"] == 8
+    assert a.surfaces is not None and a.surfaces.shape == (8, 32, 32)
+    np.testing.assert_array_equal(a.surfaces, b.surfaces)
+    assert set(np.unique(a.surfaces)) == {0, 1, 2}  # objects, walls, floors (no ceiling)
+
+
+def test_surface_ids_by_geom_name():
+    names = {
+        "wall_3/s0": "wall",
+        "wall_0/a": "wall",
+        "wall_3/decor_0/art": "other",
+        "room_1/floor": "floor",
+        "room_1/ceiling": "ceiling",
+        "room_1/ceiling_lamp_0": "other",
+        "door_0/jamb_1": "trim",
+        "window_2/stile_0": "trim",
+        "window_2/pane_0": "other",
+        "door_0/handle_0": "other",
+        "obj_4/body": "other",
+        "robot/base": "other",
+        "": "other",
+    }
+    assert {n: SURFACES[surface_of(n)] for n in names} == names
 
 
 def test_a_finished_scene_is_not_rendered_again(house, tmp_path):

@@ -12,10 +12,13 @@ from tools.grounding.shards import DataError, load_data, read_manifest, read_sha
 def test_shard_round_trip(tmp_path):
     write_tiny_data(tmp_path)
     data = load_data(tmp_path)
-    images, records = read_shard(tmp_path / "shards/t.npz")
+    shard = read_shard(tmp_path / "shards/t.npz")
     assert data.images.shape == (24, 32, 32, 3) and data.size == 32
-    np.testing.assert_array_equal(data.images[:16], images)
-    assert data.records[:16] == records
+    np.testing.assert_array_equal(data.images[:16], shard.images)
+    assert data.records[:16] == shard.records
+    assert data.surfaces is not None and data.surfaces.shape == (24, 32, 32)
+    np.testing.assert_array_equal(data.surfaces[:16], shard.surfaces)
+    np.testing.assert_array_equal(data.surfaces[0, :, 0], [3] * 8 + [1] * 16 + [2] * 8)
     assert data.records[5].shares == {"obj_5": 0.2} and data.records[5].camera == "left"
     assert list(data.split_indices("val")) == list(range(16, 24))
     manifest = read_manifest(tmp_path)
@@ -44,3 +47,17 @@ def test_mismatched_records_are_refused(tmp_path):
         DataError, match=r"no scenes of splits \('seen',\); it has \['train', 'val'\]"
     ):
         load_data(tmp_path, splits=("seen",))
+
+
+def test_data_made_before_surfaces_loads_without_them(tmp_path):
+    write_tiny_data(tmp_path, surfaces=False)
+    data = load_data(tmp_path)
+    assert data.surfaces is None and len(data.records) == 24
+
+
+def test_surfaces_of_another_shape_are_refused(tmp_path):
+    from tests.grounding_fixtures import tiny_views
+
+    images, records = tiny_views("t", 4, 0)
+    with pytest.raises(DataError, match=r"surfaces must be \(4, 32, 32\) uint8, got \(4, 32, 9\)"):
+        write_shard(tmp_path / "x.npz", images, records, np.zeros((4, 32, 9), np.uint8))

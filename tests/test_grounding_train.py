@@ -216,6 +216,37 @@ def test_only_captions_without_a_colour_word_may_be_recoloured():
         TrainConfig(recolour=2)
 
 
+def test_repaint_rescales_walls_and_ceilings_and_keeps_their_pattern():
+    from tests.grounding_fixtures import tiny_surfaces
+    from tools.grounding.train import repaint
+
+    x = torch.rand(4, 3, 32, 32) * 0.8 + 0.1
+    surfaces = torch.from_numpy(tiny_surfaces(4))
+    out = repaint(x, surfaces, 1.0, seed=0, step=3)
+    assert torch.equal(out[:, :, 8:24, 16:], x[:, :, 8:24, 16:])  # "other" pixels stay
+    assert torch.equal(out[:, :, 24:], x[:, :, 24:])  # and floors (REPAINTED)
+    wall = (slice(None), slice(None), slice(8, 24), slice(0, 16))
+    ratio = out[wall] / x[wall]  # one gain per image and channel: the pattern stays
+    unclamped = (out[wall] > 0) & (out[wall] < 1)
+    for b in range(4):
+        for c in range(3):
+            r = ratio[b, c][unclamped[b, c]]
+            assert len(r) > 100 and float(r.max() - r.min()) < 1e-4
+    assert not torch.equal(out[:, :, :8], x[:, :, :8])  # the ceiling was repainted too
+    assert torch.equal(out, repaint(x, surfaces, 1.0, seed=0, step=3))  # deterministic
+    assert torch.equal(repaint(x, surfaces, 0.0, seed=0, step=3), x)
+
+
+def test_repaint_needs_data_with_surfaces(tmp_path):
+    data = write_tiny_data(tmp_path / "data", surfaces=False)
+    with pytest.raises(TrainError, match="--repaint needs data with surface masks"):
+        train(data, tmp_path / "run", _config(tmp_path, steps=1, repaint=0.5), progress=False)
+    assert not (tmp_path / "run").exists()  # refused before anything is written
+    train(data, tmp_path / "run", _config(tmp_path, steps=1, repaint=0.0), progress=False)
+    with pytest.raises(ConfigError, match=r"repaint must be a probability in \[0, 1\], got -1"):
+        TrainConfig(repaint=-1)
+
+
 def test_calibration_on_a_layout_the_run_trained_on_is_refused(tmp_path):
     from tools.grounding.calibrate import calibrate_run
     from tools.grounding.shards import DataError

@@ -16,9 +16,11 @@ from tools.grounding.config import DEFAULT_APARTMENTS, DataConfig, TrainConfig
 DATA = Options(
     DataConfig,
     ("views_per_scene", "size", "seed", "appearance", "variants", "val_scenes"),
+    flags={"variants": "--no-variants"},
 )
 TRAIN = Options(
-    TrainConfig, ("model", "init", "minutes", "steps", "batch", "precision", "threads", "recolour")
+    TrainConfig,
+    ("model", "init", "minutes", "steps", "batch", "precision", "threads", "recolour", "repaint"),
 )
 TRAIN_MINUTES = TrainConfig().minutes
 

@@ -10,9 +10,9 @@ from typing import Literal
 from sim.errors import ConfigError
 
 DEFAULT_MODEL = "clipnav-grounder-s"
+"""The default architecture (:data:`tools.grounding.model.DEFAULT_CONFIG`)."""
 DEFAULT_APARTMENTS = "A:1000-1055"
 """The README's training apartments (56 layouts; data + 8 minutes of training fit 15)."""
-"""The default architecture (:data:`tools.grounding.model.DEFAULT_CONFIG`)."""
 
 
 @dataclass(frozen=True)
@@ -32,9 +32,10 @@ class DataConfig:
     appearance: Literal["mixed", "random", "style"] = "mixed"
     """colours of generated --apartments: mixed (every other one random, the rest the
     style's own; training), random, or the style's own"""
-    variants: bool = False
-    """randomised --apartments also draw furniture variants and tile pairs of near shades
-    (appearance "varied"; measured: better unseen-style grounding, worse navigation)"""
+    variants: bool = True
+    """--no-variants: randomised --apartments keep the style's furniture and draw tile pairs
+    of two independent colours (appearance "random"); by default they also draw every
+    furniture-variant flag and mostly near-shade tile pairs (appearance "varied")"""
     val_scenes: int = 2
     """the last K scenes of a training source are held out as the "val" split"""
 
@@ -92,6 +93,10 @@ class TrainConfig:
     recolour: float = 0.0
     """augment: chance that a view whose caption names no colour has its colour channels
     permuted (measured at 0.5: better unseen-style grounding, worse navigation; off)"""
+    repaint: float = 0.5
+    """augment: chance that a view's walls, ceiling and door and window frames are
+    repainted in random colours of the table, keeping their shading and tile pattern
+    (needs data with surface masks; 0 turns it off)"""
 
     def __post_init__(self) -> None:
         if (self.minutes is None) == (self.steps is None):
@@ -109,6 +114,8 @@ class TrainConfig:
             raise ConfigError(f"precision must be 'bf16' or 'fp32', got {self.precision!r}")
         if not 0.0 <= self.warmup < 1.0:
             raise ConfigError(f"warmup must be a fraction in [0, 1), got {self.warmup}")
+        if not 0.0 <= self.repaint <= 1.0:
+            raise ConfigError(f"repaint must be a probability in [0, 1], got {self.repaint}")
         if not 0.0 <= self.recolour <= 1.0:
             raise ConfigError(f"recolour must be a probability in [0, 1], got {self.recolour}")
         if self.lr <= 0 or self.checkpoint_every < 1:

@@ -28,7 +28,14 @@ from tqdm import tqdm
 
 from sim.errors import ConfigError
 from tools.grounding.config import DataConfig
-from tools.grounding.labels import ViewRecord, label_shares, room_at, things_of
+from tools.grounding.labels import (
+    ViewRecord,
+    label_shares,
+    room_at,
+    surface_masks,
+    surface_of,
+    things_of,
+)
 from tools.grounding.shards import (
     DataError,
     SceneEntry,
@@ -193,8 +200,9 @@ def shard_name(source: SceneSource) -> str:
 
 def render_scene(
     source: SceneSource, index: int, config: DataConfig
-) -> tuple[SceneEntry, np.ndarray, list[ViewRecord]]:
-    """Render one scene's views: (entry, images (N, S, S, 3) uint8, records)."""
+) -> tuple[SceneEntry, np.ndarray, list[ViewRecord], np.ndarray]:
+    """Render one scene's views: (entry, images (N, S, S, 3) uint8, records, surfaces
+    (N, S, S) uint8)."""
     from sim.env import EnvConfig, NavEnv
     from sim.geometry import Pose2D
     from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
@@ -220,6 +228,9 @@ def render_scene(
             prefix = scene.label_of_geom(g)
             if prefix in things:
                 geom_label[g] = prefix
+        geom_surface = np.array(
+            [surface_of(scene.model.geom(g).name) for g in range(scene.model.ngeom)], np.uint8
+        )
         rng = np.random.Generator(np.random.PCG64([config.seed, index]))
         poses = sample_poses(
             env.navmap.free_points(),
@@ -229,13 +240,14 @@ def render_scene(
             rng,
         )
         env.reset(seed=config.seed)
-        images, records = [], []
+        images, records, surfaces = [], [], []
         for x, y, yaw in poses:
             obs = env.teleport(Pose2D(float(x), float(y), float(yaw)))
             seg = obs.views.segmentation
             if seg is None:
                 raise DataError("the renderer returned no segmentation")
             images.append(_downscale(obs.views.rgb, config.size))
+            surfaces.append(surface_masks(seg, geom_surface, config.size))
             room = room_at(meta, np.array([x, y]))
             pose = (round(float(x), 4), round(float(y), 4), round(float(yaw), 5))
             for cam, shares in zip(CAMERA_NAMES, label_shares(seg, geom_label), strict=True):
@@ -245,7 +257,7 @@ def render_scene(
     entry = SceneEntry(
         meta.name, source.split, shard_name(source), len(records), meta.style or "", things
     )
-    return entry, np.concatenate(images), records
+    return entry, np.concatenate(images), records, np.concatenate(surfaces)
 
 
 def _ensure_scene(source: SceneSource, config: DataConfig) -> None:
@@ -287,8 +299,8 @@ def build_data(
             bar.update(1)
             continue
         _ensure_scene(source, config)
-        entry, images, records = render_scene(source, k, config)
-        write_shard(out / entry.shard, images, records)
+        entry, images, records, surfaces = render_scene(source, k, config)
+        write_shard(out / entry.shard, images, records, surfaces)
         entries[entry.name] = entry
         views += len(records)
         write_manifest(out, config.size, cfg, list(entries.values()), {})
@@ -296,6 +308,6 @@ def build_data(
         bar.set_postfix(views=views, views_per_s=f"{views / (time.perf_counter() - t0):.0f}")
     bar.close()
     ordered = list(entries.values())
-    counts = label_counts((e, read_shard(out / e.shard)[1]) for e in ordered)
+    counts = label_counts((e, read_shard(out / e.shard).records) for e in ordered)
     write_manifest(out, config.size, cfg, ordered, counts)
     return out / "manifest.json"

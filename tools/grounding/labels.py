@@ -35,6 +35,39 @@ KEEP_SHARE = 0.0005
 """Shares below this are not stored."""
 
 
+SURFACES: tuple[str, ...] = ("other", "wall", "floor", "ceiling", "trim")
+"""Surface classes of a view's pixels (their index is the class id): the structure that
+captions never name a colour of, so training may repaint it (``grounding-train --repaint``)."""
+
+
+def surface_of(geom_name: str) -> int:
+    """The :data:`SURFACES` id of a generated scene's geom by its name: wall slabs
+    ("wall_3/s0", not the pictures on them), room floors and ceilings ("room_1/floor"),
+    door and window frames ("door_0/jamb_1", "window_2/stile_0"); everything else
+    (objects, lamps, handles, window panes, the robot, imported meshes) is "other"."""
+    prefix, _, part = geom_name.partition("/")
+    if prefix.startswith("wall_") and not part.startswith("decor"):
+        return 1
+    if prefix.startswith("room_") and part in ("floor", "ceiling"):
+        return 2 if part == "floor" else 3
+    if prefix.startswith(("door_", "window_")) and not part.startswith(("handle", "pane")):
+        return 4
+    return 0
+
+
+def surface_masks(segmentation: np.ndarray, geom_surface: np.ndarray, size: int) -> np.ndarray:
+    """(n_views, size, size) uint8 surface ids from (n_views, H, W) geom ids (-1
+    background) and ``geom_surface`` ((ngeom,) ids), sampled at the nearest pixel."""
+    if segmentation.ndim != 3:
+        raise LabelError(f"segmentation must be (n_views, H, W), got {segmentation.shape}")
+    _, h, w = segmentation.shape
+    rows = ((np.arange(size) + 0.5) * h / size).astype(np.int64)
+    cols = ((np.arange(size) + 0.5) * w / size).astype(np.int64)
+    seg = segmentation[:, rows][:, :, cols]
+    lookup = np.concatenate([[0], geom_surface]).astype(np.uint8)  # -1 -> "other"
+    return lookup[seg + 1]
+
+
 class LabelError(ClipNavError):
     """A view record or label table is malformed."""
 

@@ -2,8 +2,11 @@
 
     DATA/manifest.json          format, image size, config, per scene: split, shard file,
                                 view count and its things; counts per label
-    DATA/shards/<scene>.npz     images (N, S, S, 3) uint8 and records: UTF-8 JSON of the
-                                N :class:`~tools.grounding.labels.ViewRecord` s
+    DATA/shards/<scene>.npz     images (N, S, S, 3) uint8, records: UTF-8 JSON of the
+                                N :class:`~tools.grounding.labels.ViewRecord` s, and
+                                surfaces (N, S, S) uint8: each pixel's
+                                :data:`~tools.grounding.labels.SURFACES` id (data made
+                                before surfaces were kept has none)
 
 A shard is written to a temporary name and renamed, and the manifest is rewritten after
 each scene, so an interrupted run resumes at the first scene without a shard.
@@ -69,28 +72,52 @@ class SceneEntry:
         return cls(d["name"], d["split"], d["shard"], int(d["views"]), d["style"], things)
 
 
-def write_shard(path: Path, images: np.ndarray, records: list[ViewRecord]) -> None:
-    """Write (N, S, S, 3) uint8 images and their N records to ``path`` atomically."""
+@dataclass
+class Shard:
+    """One scene's views: images (N, S, S, 3) uint8, records, surfaces (N, S, S) uint8
+    or None (data made before surfaces were kept)."""
+
+    images: np.ndarray
+    records: list[ViewRecord]
+    surfaces: np.ndarray | None = None
+
+
+def write_shard(
+    path: Path,
+    images: np.ndarray,
+    records: list[ViewRecord],
+    surfaces: np.ndarray | None = None,
+) -> None:
+    """Write (N, S, S, 3) uint8 images, their N records and (N, S, S) uint8 surface ids
+    to ``path`` atomically."""
     if images.ndim != 4 or images.shape[-1] != 3 or images.dtype != np.uint8:
         raise DataError(f"images must be (N, S, S, 3) uint8, got {images.shape} {images.dtype}")
     if len(images) != len(records):
         raise DataError(f"{len(images)} images but {len(records)} records")
-    payload = json.dumps([r.to_json() for r in records]).encode()
+    if surfaces is not None and (surfaces.shape != images.shape[:3] or surfaces.dtype != np.uint8):
+        raise DataError(
+            f"surfaces must be {images.shape[:3]} uint8, got {surfaces.shape} {surfaces.dtype}"
+        )
+    payload = np.frombuffer(json.dumps([r.to_json() for r in records]).encode(), dtype=np.uint8)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as f:
-        np.savez_compressed(f, images=images, records=np.frombuffer(payload, dtype=np.uint8))
+        if surfaces is None:
+            np.savez_compressed(f, images=images, records=payload)
+        else:
+            np.savez_compressed(f, images=images, records=payload, surfaces=surfaces)
     os.replace(tmp, path)
 
 
-def read_shard(path: Path) -> tuple[np.ndarray, list[ViewRecord]]:
-    """(images (N, S, S, 3) uint8, records) of one shard; DataError if it is corrupt."""
+def read_shard(path: Path) -> Shard:
+    """One shard's views; DataError if it is corrupt."""
     if not path.is_file():
         raise DataError(f"shard {path} does not exist; rerun `clipnav grounding-data` to resume")
     try:
         with np.load(path, allow_pickle=False) as z:
             images = z["images"]
             raw = z["records"].tobytes()
+            surfaces = z["surfaces"] if "surfaces" in z.files else None
         records = [ViewRecord.from_json(d) for d in json.loads(raw.decode())]
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as exc:
         raise DataError(
@@ -101,7 +128,9 @@ def read_shard(path: Path) -> tuple[np.ndarray, list[ViewRecord]]:
         raise DataError(
             f"shard {path} holds images {images.shape} {images.dtype} and {len(records)} records"
         )
-    return images, records
+    if surfaces is not None and surfaces.shape != images.shape[:3]:
+        raise DataError(f"shard {path} holds surfaces {surfaces.shape} for images {images.shape}")
+    return Shard(images, records, surfaces)
 
 
 def label_counts(entries: Iterable[tuple[SceneEntry, list[ViewRecord]]]) -> dict[str, int]:
@@ -156,12 +185,13 @@ def read_manifest(directory: Path) -> dict[str, Any]:
 
 @dataclass
 class GroundingData:
-    """A data directory in memory: images (N, S, S, 3) uint8, their records, and per view
-    its scene entry (things, split)."""
+    """A data directory in memory: images (N, S, S, 3) uint8, their records, per view its
+    scene entry (things, split), and surfaces (N, S, S) uint8 when every shard has them."""
 
     images: np.ndarray
     records: list[ViewRecord]
     scenes: dict[str, SceneEntry]
+    surfaces: np.ndarray | None = None
 
     @property
     def size(self) -> int:
@@ -189,10 +219,19 @@ def load_data(directory: Path, splits: tuple[str, ...] | None = None) -> Groundi
         have = sorted({s["split"] for s in manifest["scenes"]})
         raise DataError(f"{directory} has no scenes of splits {splits}; it has {have}")
     images, records = [], []
+    surfaces: list[np.ndarray | None] = []
     for e in entries:
-        im, rec = read_shard(directory / e.shard)
-        if im.shape[1] != manifest["size"]:
-            raise DataError(f"shard {e.shard} has size {im.shape[1]}, manifest {manifest['size']}")
-        images.append(im)
-        records += rec
-    return GroundingData(np.concatenate(images), records, {e.name: e for e in entries})
+        shard = read_shard(directory / e.shard)
+        size = shard.images.shape[1]
+        if size != manifest["size"]:
+            raise DataError(f"shard {e.shard} has size {size}, manifest {manifest['size']}")
+        images.append(shard.images)
+        records += shard.records
+        surfaces.append(shard.surfaces)
+    masks = [s for s in surfaces if s is not None]
+    return GroundingData(
+        np.concatenate(images),
+        records,
+        {e.name: e for e in entries},
+        np.concatenate(masks) if len(masks) == len(surfaces) else None,
+    )

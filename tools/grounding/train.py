@@ -8,8 +8,11 @@ Captions are re-drawn from the templates every step; images get colour-safe augm
 view whose caption names no colour ("the bathroom", "water the plant") has its colour
 channels permuted with that chance, so that rooms and objects are told by shape and
 layout rather than one style's palette, while every caption with a colour word still sees
-the true colours. Step ``k`` draws its batch from ``PCG64([seed, k])``, so a run killed and
-resumed from its checkpoint continues exactly as an uninterrupted one.
+the true colours; with ``repaint`` > 0 (off by default) a view's walls, ceiling and door
+and window frames are repainted in random colours of the table with that chance (data
+keeps each pixel's surface class), which is true for every caption. Step ``k`` draws its
+batch from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint continues
+exactly as an uninterrupted one.
 
 The run directory:
 
@@ -43,6 +46,7 @@ from sim.apartment.styles import COLOURS
 from sim.errors import ClipNavError
 from tools.grounding.captions import ViewContent, content_of, sample_caption
 from tools.grounding.config import TrainConfig
+from tools.grounding.labels import SURFACES
 from tools.grounding.model import build_model, image_size, model_config
 from tools.grounding.shards import GroundingData, load_data
 
@@ -50,6 +54,12 @@ RUN_FORMAT = "clipnav-grounder"
 COLOUR_WORDS: frozenset[str] = frozenset(w for c in COLOURS.values() for w in c.words)
 RECOLOUR_STREAM = 0xC010
 """Third word of the recolouring generator's seed (the batch stream stays as it was)."""
+REPAINT_STREAM = 0x5EF1
+"""Third word of the repainting generator's seed."""
+REPAINTED: tuple[str, ...] = ("wall", "ceiling", "trim")
+"""The surfaces ``--repaint`` repaints. Not floors: repainting them too (measured at 0.5
+and 0.25) cost seen-style bedrooms, dining rooms and offices more room AUC than it gained
+unseen; carpet, wood and tile colours tell those rooms apart."""
 PERMUTATIONS = torch.tensor([[0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]])
 """The colour-channel orders other than RGB."""
 
@@ -72,6 +82,45 @@ def recolour(
     rng = np.random.Generator(np.random.PCG64([seed, step, RECOLOUR_STREAM]))
     rows = np.array([not names_colour(t) for t in texts]) & (rng.random(len(texts)) < chance)
     return permute_channels(pixels, rows, rng) if rows.any() else pixels
+
+
+def repaint(
+    pixels: torch.Tensor,
+    surfaces: torch.Tensor,
+    chance: float,
+    seed: int,
+    step: int,
+    kinds: tuple[str, ...] = REPAINTED,
+) -> torch.Tensor:
+    """``pixels`` ([B, 3, H, W] in [0, 1]) with, in each image chosen with ``chance``, every
+    surface of ``kinds`` (by ``surfaces``, [B, H, W] SURFACES ids) repainted: its pixels
+    scaled per channel so that their mean becomes a random colour of the table (shading
+    and tile patterns stay). No caption names the colour of a wall, ceiling or frame, so
+    every caption stays true. Drawn from its own stream ``PCG64([seed, step,
+    REPAINT_STREAM])``."""
+    rng = np.random.Generator(np.random.PCG64([seed, step, REPAINT_STREAM]))
+    b = len(pixels)
+    rows = torch.from_numpy(np.flatnonzero(rng.random(b) < chance))
+    table = torch.tensor([c.rgb for c in COLOURS.values()], dtype=pixels.dtype)
+    target = table[torch.from_numpy(rng.integers(0, len(table), (len(rows), len(kinds))))]
+    target = target * torch.from_numpy(rng.uniform(0.8, 1.1, (len(rows), len(kinds), 1))).to(
+        pixels.dtype
+    )  # [R, K, 3]
+    if not len(rows):
+        return pixels
+    x, ids = pixels[rows], surfaces[rows]
+    painted = x.clone()
+    for j, kind in enumerate(kinds):
+        mask = ids == SURFACES.index(kind)  # [R, H, W]
+        count = mask.sum(dim=(1, 2))
+        if not count.any():
+            continue
+        mean = (x * mask[:, None]).sum(dim=(2, 3)) / count.clamp(min=1)[:, None]  # [R, 3]
+        gain = (target[:, j] / mean.clamp(min=0.02)).clamp(0.2, 5.0)
+        painted = torch.where(mask[:, None], x * gain[:, :, None, None], painted)
+    out = pixels.clone()
+    out[rows] = painted.clamp_(0.0, 1.0)
+    return out
 
 
 def names_colour(caption: str) -> bool:
@@ -112,10 +161,20 @@ class Batcher:
     def __len__(self) -> int:
         return len(self.indices)
 
-    def pixels(self, rows: np.ndarray, rng: np.random.Generator | None) -> torch.Tensor:
-        """[B, 3, s, s] float32 in [0, 1] for data rows; augmented when ``rng`` is given."""
+    def pixels(
+        self,
+        rows: np.ndarray,
+        rng: np.random.Generator | None,
+        repainted: tuple[float, int, int] | None = None,
+    ) -> torch.Tensor:
+        """[B, 3, s, s] float32 in [0, 1] for data rows; augmented when ``rng`` is given;
+        with ``repainted`` = (chance, seed, step) structure surfaces repainted first."""
         x = torch.from_numpy(self.data.images[self.indices[rows]]).permute(0, 3, 1, 2).float()
         x = x.div_(255.0)  # [B, 3, S, S] in [0, 1]
+        if repainted is not None:
+            assert self.data.surfaces is not None, "train() checks --repaint's data first"
+            surfaces = torch.from_numpy(self.data.surfaces[self.indices[rows]])
+            x = repaint(x, surfaces, *repainted)
         if rng is not None:
             b = len(rows)
             gain = torch.from_numpy(rng.uniform(0.75, 1.25, (b, 1, 1, 1))).float()
@@ -221,7 +280,9 @@ def train_steps(
             g["lr"] = lr_at(done, config)
         rng = np.random.Generator(np.random.PCG64([config.seed, step]))
         rows = rng.choice(len(batcher), size=min(config.batch, len(batcher)), replace=False)
-        pixels = batcher.pixels(rows, rng if config.augment else None)
+        repaints = config.augment and config.repaint > 0
+        repainted = (config.repaint, config.seed, step) if repaints else None
+        pixels = batcher.pixels(rows, rng if config.augment else None, repainted)
         texts = batcher.captions(rows, rng)
         if config.augment and config.recolour > 0:
             pixels = recolour(pixels, texts, config.recolour, config.seed, step)
@@ -301,6 +362,12 @@ def train(
     styles = sorted({data.scenes[data.records[i].scene].style for i in train_idx} - {""})
     if "B" in styles:
         raise TrainError("the training data holds style-B scenes; style B is never trained on")
+    if config.augment and config.repaint > 0 and data.surfaces is None:
+        raise TrainError(
+            f"--repaint needs data with surface masks; {data_dir} was made before "
+            "grounding-data kept them: render it again into a new --out, or train with "
+            "--repaint 0"
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     name, model_cfg = model_config(config.model)
