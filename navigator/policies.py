@@ -94,7 +94,7 @@ class ClipNavConfig:
     ac_thresholds: tuple[tuple[str, float], ...] = ()
     """per-object activity thresholds, (object name, threshold): an activity naming one of
     them stops at its threshold, any other at ac_threshold (navigator/thresholds.py; a
-    grounder run stores them, an explicit --ac-threshold replaces them)"""
+    grounder run stores them: --object-thresholds)"""
     max_steps: int = 20
     """decision budget"""
     breakdown: BreakdownMethod = "steps"

@@ -51,6 +51,9 @@ class NavigatorSpec:
     clip_precision: Precision = "auto"
     """CLIP inference precision; auto: bf16 where the CPU (AMX / AVX-512-BF16) or GPU runs
     it natively, else fp32. The precision that ran is recorded with the results"""
+    object_thresholds: bool = False
+    """with a grounder run (--clip-pretrained RUN): stop at its per-object activity
+    thresholds (RUN/thresholds.json ac_thresholds) instead of its one ac_threshold"""
     semantic_reference_share: float = 0.05
     """Pixel share that counts as full grounding for the semantic oracle."""
     clipnav: ClipNavConfig = field(default_factory=ClipNavConfig)
@@ -102,12 +105,14 @@ class NavigatorSpec:
     def with_learned_run(self, run: str | Path, explicit: Collection[str] = ()) -> NavigatorSpec:
         """This spec scoring with the grounder trained in run directory ``run``: its model
         config and checkpoint, and the thresholds stored with it (``RUN/thresholds.json``)
-        for every ClipNavConfig field not in ``explicit`` (those the user set; an explicit
-        ``ac_threshold`` also replaces the run's per-object activity thresholds)."""
+        for every ClipNavConfig field not in ``explicit`` (those the user set); its
+        per-object activity thresholds only with ``object_thresholds`` and no explicit
+        ``ac_threshold``."""
         from navigator.scorers.learned import PER_OBJECT, load_run
 
         learned = load_run(run)
-        skip = {*explicit, PER_OBJECT} if "ac_threshold" in explicit else set(explicit)
+        per_object = self.object_thresholds and "ac_threshold" not in explicit
+        skip = set(explicit) if per_object else {*explicit, PER_OBJECT}
         stored: dict[str, Any] = {k: v for k, v in learned.thresholds.items() if k not in skip}
         return replace(
             self,
@@ -130,7 +135,13 @@ class NavigatorSpec:
         if self.navigator != "value-map":
             d.pop("valuemap")
         if self.scorer == "semantic":
-            for k in ("clip_model", "clip_pretrained", "clip_threads", "clip_precision"):
+            for k in (
+                "clip_model",
+                "clip_pretrained",
+                "clip_threads",
+                "clip_precision",
+                "object_thresholds",
+            ):
                 d.pop(k)
         else:
             d.pop("semantic_reference_share")

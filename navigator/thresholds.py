@@ -1,11 +1,12 @@
 """Per-object activity thresholds.
 
-A grounder's activity scores are not equally high for every object: a learned grounder
-scores "water the plant" near 0.999 where a plant is in view, and "wipe the desk" lower.
-One stop threshold for all of them stops too early on some objects and never on others,
-so a grounder run may store a threshold per object category (``clipnav
-grounding-calibrate`` writes them to ``RUN/thresholds.json``). An activity uses the
-threshold of the object it names, any other activity the single ``ac_threshold``.
+A grounder's activity scores are not equally high for every object: the default learned
+grounder's F0.5-best stop thresholds run from 0.91 (bookshelf) to 0.996 (shower), and 0.45
+for the TV, which it tells apart best. One threshold for all is a compromise, so a grounder
+run also stores a threshold per object category (``clipnav grounding-calibrate`` writes
+them to ``RUN/thresholds.json``) and ``--object-thresholds`` uses them: an activity stops
+at the threshold of the object it names, any other at the single ``ac_threshold``. On the
+benchmark they measured no better than the single one (README), so they are opt-in.
 """
 
 from __future__ import annotations

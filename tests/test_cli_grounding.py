@@ -34,21 +34,12 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
     assert spec.clip_model == str(run / "model.json") and spec.clip_pretrained == str(run)
     assert (spec.clipnav.kgs_threshold, spec.clipnav.ac_threshold) == (0.71, 0.83)
     assert spec.clipnav.sgs_threshold == 0.3
+    assert spec.clipnav.ac_thresholds == ()  # one activity threshold unless asked
+    evaluate = ["eval", "--benchmark", "b", "--out", "o", "--clip-pretrained", str(run)]
+    spec = navigator_spec(parser.parse_args([*evaluate, "--object-thresholds"]))
     assert spec.clipnav.ac_thresholds == (("bed", 0.8), ("plant", 0.9))
     spec = navigator_spec(
-        parser.parse_args(
-            [
-                "eval",
-                "--benchmark",
-                "b",
-                "--out",
-                "o",
-                "--clip-pretrained",
-                str(run),
-                "--ac-threshold",
-                "0.5",
-            ]
-        )
+        parser.parse_args([*evaluate, "--object-thresholds", "--ac-threshold", "0.5"])
     )
     assert (spec.clipnav.kgs_threshold, spec.clipnav.ac_threshold) == (0.71, 0.5)  # flag wins
     assert spec.clipnav.ac_thresholds == ()  # for every object

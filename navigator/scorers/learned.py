@@ -30,8 +30,8 @@ THRESHOLDS = "thresholds.json"
 THRESHOLD_FIELDS: tuple[str, ...] = ("kgs_threshold", "ac_threshold", "sgs_threshold")
 """The ClipNavConfig fields a run may store, one number each."""
 PER_OBJECT = "ac_thresholds"
-"""ClipNavConfig's per-object activity thresholds, stored as {object: threshold}; they
-belong to ``ac_threshold``: an explicit --ac-threshold replaces both."""
+"""ClipNavConfig's per-object activity thresholds, stored as {object: threshold}; used with
+--object-thresholds, and never with an explicit --ac-threshold."""
 
 
 class LearnedRunError(ScorerError):

@@ -23,6 +23,7 @@ NAVIGATOR = Options(
         "clip_pretrained",
         "clip_threads",
         "clip_precision",
+        "object_thresholds",
         "clipnav.breakdown",
         "clipnav.kgs_threshold",
         "clipnav.ac_threshold",

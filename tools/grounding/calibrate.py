@@ -15,9 +15,9 @@ pose the best of the four views' scores, as the navigator compares them:
   any of it. The threshold maximising F0.5: a false stop ends the episode, a miss only
   costs steps, so precision weighs double.
 - ``ac_thresholds``: the same rule per object category, for categories with
-  ``MIN_OBJECT_CASES`` positive and negative poses (the navigator uses an object's own
-  threshold for an activity that names it, the single one otherwise; a grounder's scores
-  run higher for some objects than for others).
+  ``MIN_OBJECT_CASES`` positive and negative poses. With ``--object-thresholds`` the
+  navigator stops at an object's own threshold for an activity that names it (the single
+  one otherwise); a grounder's scores run higher for some objects than for others.
 - ``sgs_threshold`` keeps the defaults' ratio to ``kgs_threshold`` (0.25 / 0.6).
 """
 
