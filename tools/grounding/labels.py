@@ -11,6 +11,7 @@ neither and is left out of AUC and top-1.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,21 +37,29 @@ KEEP_SHARE = 0.0005
 
 
 SURFACES: tuple[str, ...] = ("other", "wall", "floor", "ceiling", "trim")
+_ROOM_SURFACE = re.compile(r"(floor|ceiling)(_\d+)?")
 """Surface classes of a view's pixels (their index is the class id): the structure that
 captions never name a colour of, so training may repaint it (``grounding-train --repaint``)."""
 
 
 def surface_of(geom_name: str) -> int:
-    """The :data:`SURFACES` id of a generated scene's geom by its name: wall slabs
-    ("wall_3/s0", not the pictures on them), room floors and ceilings ("room_1/floor"),
-    door and window frames ("door_0/jamb_1", "window_2/stile_0"); everything else
-    (objects, lamps, handles, window panes, the robot, imported meshes) is "other"."""
+    """The :data:`SURFACES` id of a generated scene's geom by its name
+    (:mod:`sim.apartment.structure`, :mod:`sim.apartment.openings`):
+    - "wall": wall slabs ("wall_3/s0");
+    - "floor" / "ceiling": a room's floor and ceiling rectangles ("room_1/floor",
+      "room_1/ceiling_1"), not its lamp ("room_1/ceiling_lamp");
+    - "trim": doors, door and window frames ("door_0/jamb_1", "door_0/leaf",
+      "window_2/stile_0", the front door "wall_5/front_frame_0", "wall_5/front_door");
+    - "other": everything else (objects, lamps, pictures, handles, window panes, the robot,
+      imported meshes)."""
     prefix, _, part = geom_name.partition("/")
-    if prefix.startswith("wall_") and not part.startswith("decor"):
-        return 1
-    if prefix.startswith("room_") and part in ("floor", "ceiling"):
-        return 2 if part == "floor" else 3
-    if prefix.startswith(("door_", "window_")) and not part.startswith(("handle", "pane")):
+    if "handle" in part or part.startswith("pane"):
+        return 0
+    if prefix.startswith("wall_"):
+        return 4 if part.startswith("front_") else 1
+    if prefix.startswith("room_") and _ROOM_SURFACE.fullmatch(part):
+        return 2 if part.startswith("floor") else 3
+    if prefix.startswith(("door_", "window_")):
         return 4
     return 0
 
