@@ -217,7 +217,8 @@ class ClipNav:
         self._start_distance: np.ndarray | None = None
         self.relation = relation_of(self.activity) if self.config.confirm_landmark else None
         self.ac_threshold = self.config.activity_threshold(self.activity)
-        # confirm_landmark: the head and the landmark, each at its own object's threshold
+        # confirm_landmark: the head ("water the plant") and the landmark ("the blanket"),
+        # each at its object's activity threshold (as with one ac_threshold for both)
         self.relation_thresholds = np.array(
             [self.config.activity_threshold(p) for p in self.relation or ()]
         )

@@ -52,8 +52,9 @@ class NavigatorSpec:
     """CLIP inference precision; auto: bf16 where the CPU (AMX / AVX-512-BF16) or GPU runs
     it natively, else fp32. The precision that ran is recorded with the results"""
     object_thresholds: bool = False
-    """with a grounder run (--clip-pretrained RUN): stop at its per-object activity
-    thresholds (RUN/thresholds.json ac_thresholds) instead of its one ac_threshold"""
+    """with a grounder run (--clip-pretrained RUN): an activity naming an object the run
+    has a threshold for (RUN/thresholds.json ac_thresholds) stops at it, any other at the
+    run's ac_threshold; not with --ac-threshold"""
     semantic_reference_share: float = 0.05
     """Pixel share that counts as full grounding for the semantic oracle."""
     clipnav: ClipNavConfig = field(default_factory=ClipNavConfig)
@@ -106,13 +107,24 @@ class NavigatorSpec:
         """This spec scoring with the grounder trained in run directory ``run``: its model
         config and checkpoint, and the thresholds stored with it (``RUN/thresholds.json``)
         for every ClipNavConfig field not in ``explicit`` (those the user set); its
-        per-object activity thresholds only with ``object_thresholds`` and no explicit
-        ``ac_threshold``."""
+        per-object activity thresholds only with ``object_thresholds`` (ConfigError when
+        the run has none, or with an explicit ``ac_threshold``)."""
         from navigator.scorers.learned import PER_OBJECT, load_run
 
         learned = load_run(run)
-        per_object = self.object_thresholds and "ac_threshold" not in explicit
-        skip = set(explicit) if per_object else {*explicit, PER_OBJECT}
+        if self.object_thresholds:
+            if "ac_threshold" in explicit:
+                raise ConfigError(
+                    "--object-thresholds and --ac-threshold exclude each other: the flag "
+                    "sets one activity threshold for every object"
+                )
+            if not learned.thresholds.get(PER_OBJECT):
+                raise ConfigError(
+                    f"--object-thresholds: {learned.directory} stores no per-object "
+                    "activity thresholds; calibrate it again with `clipnav "
+                    "grounding-calibrate --model RUN --data DATA`"
+                )
+        skip = set(explicit) if self.object_thresholds else {*explicit, PER_OBJECT}
         stored: dict[str, Any] = {k: v for k, v in learned.thresholds.items() if k not in skip}
         return replace(
             self,
@@ -134,15 +146,21 @@ class NavigatorSpec:
             }
         if self.navigator != "value-map":
             d.pop("valuemap")
+        # options added later are left out at their defaults, so that results made
+        # before them still resume
+        if not d["clipnav"]["ac_thresholds"]:
+            d["clipnav"].pop("ac_thresholds")
+        if not self.object_thresholds:
+            d.pop("object_thresholds")
         if self.scorer == "semantic":
             for k in (
                 "clip_model",
                 "clip_pretrained",
                 "clip_threads",
                 "clip_precision",
-                "object_thresholds",
             ):
                 d.pop(k)
+            d.pop("object_thresholds", None)
         else:
             d.pop("semantic_reference_share")
             d.pop("clip_threads")  # speed only

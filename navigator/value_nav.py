@@ -218,7 +218,11 @@ class ValueMapNavigator:
         pose = obs.pose
         step = self.step
         self.step += 1
-        data: dict[str, Any] = {"keyphrase_index": self.k, "keyphrase": self.phrase}
+        data: dict[str, Any] = {
+            "keyphrase_index": self.k,
+            "keyphrase": self.phrase,
+            "ac_threshold": self.ac_threshold,
+        }
         if step >= policy.max_steps:
             return STOP, decision(step, "stop", pose, stop_reason="budget", data=data)
         scores = self.scorer.score(obs.views, self.phrases)  # [4 views, n_phrases]

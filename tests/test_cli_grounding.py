@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
+from sim.errors import ConfigError
 from tests.grounding_fixtures import write_tiny_config, write_tiny_data
 from tools.cli.commands import build_parser, navigator_spec
 from tools.cli.main import main
@@ -36,13 +39,24 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
     assert spec.clipnav.sgs_threshold == 0.3
     assert spec.clipnav.ac_thresholds == ()  # one activity threshold unless asked
     evaluate = ["eval", "--benchmark", "b", "--out", "o", "--clip-pretrained", str(run)]
+    assert "object_thresholds" not in spec.to_json()  # results made before it still resume
+    assert "ac_thresholds" not in spec.to_json()["clipnav"]
     spec = navigator_spec(parser.parse_args([*evaluate, "--object-thresholds"]))
     assert spec.clipnav.ac_thresholds == (("bed", 0.8), ("plant", 0.9))
-    spec = navigator_spec(
-        parser.parse_args([*evaluate, "--object-thresholds", "--ac-threshold", "0.5"])
-    )
+    assert spec.to_json()["clipnav"]["ac_thresholds"] == (("bed", 0.8), ("plant", 0.9))
+    spec = navigator_spec(parser.parse_args([*evaluate, "--ac-threshold", "0.5"]))
     assert (spec.clipnav.kgs_threshold, spec.clipnav.ac_threshold) == (0.71, 0.5)  # flag wins
-    assert spec.clipnav.ac_thresholds == ()  # for every object
+    with pytest.raises(ConfigError, match="--object-thresholds and --ac-threshold exclude"):
+        navigator_spec(
+            parser.parse_args([*evaluate, "--object-thresholds", "--ac-threshold", "0.5"])
+        )
+    with pytest.raises(ConfigError, match="--object-thresholds needs a grounder run directory"):
+        navigator_spec(
+            parser.parse_args(["eval", "--benchmark", "b", "--out", "o", "--object-thresholds"])
+        )
+    (run / "thresholds.json").write_text(json.dumps({"ac_threshold": 0.83}))
+    with pytest.raises(ConfigError, match="stores no per-object activity thresholds; calibrate"):
+        navigator_spec(parser.parse_args([*evaluate, "--object-thresholds"]))
     plain = navigator_spec(parser.parse_args(["eval", "--benchmark", "b", "--out", "o"]))
     assert (plain.clipnav.kgs_threshold, plain.clipnav.ac_threshold) == (0.6, 0.6)
 

@@ -82,7 +82,7 @@ def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
     )
     for name, v in result["ac_objects"].items():
         print(
-            f"  {name}: {v['threshold']} (F0.5 {v['f05']}, {v['cases'][0]}/{v['cases'][1]} poses)"
+            f"  {name}: {v['threshold']} (F0.5 {v['f05']}, {v['cases'][0]}/{v['cases'][1]} cases)"
         )
     return 0
 

@@ -12,6 +12,7 @@ import argparse
 from navigator.policies import ClipNavConfig
 from navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
 from navigator.spec import NavigatorSpec
+from sim.errors import ConfigError
 from tools.cli.options import Options
 
 NAVIGATOR = Options(
@@ -84,4 +85,9 @@ def navigator_spec(a: argparse.Namespace) -> NavigatorSpec:
     spec = NAVIGATOR.build(a, **overrides)
     if spec.uses_clip and spec.clip_pretrained is not None and is_run_dir(spec.clip_pretrained):
         spec = spec.with_learned_run(spec.clip_pretrained, given)
+    elif spec.object_thresholds:
+        raise ConfigError(
+            "--object-thresholds needs a grounder run directory: --clip-pretrained RUN "
+            "(from `clipnav grounding-train` and `grounding-calibrate`)"
+        )
     return spec

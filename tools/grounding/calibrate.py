@@ -15,7 +15,7 @@ pose the best of the four views' scores, as the navigator compares them:
   any of it. The threshold maximising F0.5: a false stop ends the episode, a miss only
   costs steps, so precision weighs double.
 - ``ac_thresholds``: the same rule per object category, for categories with
-  ``MIN_OBJECT_CASES`` positive and negative poses. With ``--object-thresholds`` the
+  ``MIN_OBJECT_CASES`` positive and negative cases. With ``--object-thresholds`` the
   navigator stops at an object's own threshold for an activity that names it (the single
   one otherwise); a grounder's scores run higher for some objects than for others.
 - ``sgs_threshold`` keeps the defaults' ratio to ``kgs_threshold`` (0.25 / 0.6).
@@ -38,8 +38,9 @@ from tools.grounding.shards import DataError, GroundingData, load_data
 
 DEFAULTS = ClipNavConfig()
 MIN_OBJECT_CASES = 20
-"""An object gets its own activity threshold when it has this many positive poses and
-as many negative ones in the calibration data."""
+"""An object gets its own activity threshold when it has this many positive cases and as
+many negative ones in the calibration data (a case: one pose and one of the object's
+activity phrases, one per colour it comes in)."""
 SGS_RATIO = DEFAULTS.sgs_threshold / DEFAULTS.kgs_threshold
 
 
@@ -118,7 +119,7 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
         "ac_objects": per_object,
         "rule": "tools.grounding.calibrate: kgs max F1 (robot in the room), ac max F0.5 "
         "(a view shows the object), per object where it has "
-        f"{MIN_OBJECT_CASES} positive and negative poses, sgs = kgs * 0.25 / 0.6; best of "
+        f"{MIN_OBJECT_CASES} positive and negative cases, sgs = kgs * 0.25 / 0.6; best of "
         "four views per pose",
     }
 
@@ -127,8 +128,8 @@ def object_thresholds(
     scores: np.ndarray, positive: np.ndarray, objects: np.ndarray
 ) -> dict[str, dict[str, Any]]:
     """Object -> {threshold, f05, cases: [positives, all]}: the F0.5-best activity
-    threshold over that object's poses, for objects with at least MIN_OBJECT_CASES
-    positive and negative poses (the others keep the single threshold)."""
+    threshold over that object's cases, for objects with at least MIN_OBJECT_CASES
+    positive and negative cases (the others keep the single threshold)."""
     out: dict[str, dict[str, Any]] = {}
     for name in sorted(set(objects.tolist())):
         m = objects == name
@@ -188,4 +189,11 @@ def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     return result
 
 
-__all__ = ["ACTIVITIES", "best_threshold", "calibrate", "calibrate_run"]
+__all__ = [
+    "ACTIVITIES",
+    "MIN_OBJECT_CASES",
+    "best_threshold",
+    "calibrate",
+    "calibrate_run",
+    "object_thresholds",
+]

@@ -30,8 +30,9 @@ class DataConfig:
     episode_share: float = 0.25
     """fraction of poses near episode starts and goals (scenes with episodes)"""
     appearance: Literal["mixed", "random", "style"] = "mixed"
-    """colours of generated --apartments: mixed (every other one random, the rest the
-    style's own; training), random, or the style's own"""
+    """colours of generated --apartments: mixed (every other one randomised, the rest the
+    style's own; training), randomised, or the style's own (see --no-variants for what
+    randomised means)"""
     variants: bool = True
     """--no-variants: randomised --apartments keep the style's furniture and draw tile pairs
     of two independent colours (appearance "random"); by default they also draw every
@@ -94,7 +95,7 @@ class TrainConfig:
     """augment: chance that a view whose caption names no colour has its colour channels
     permuted (measured at 0.5: better unseen-style grounding, worse navigation; off)"""
     repaint: float = 0.5
-    """augment: chance that a view's walls, ceiling and door and window frames are
+    """augment: chance that a view's walls, ceiling, doors and door and window frames are
     repainted in random colours of the table, keeping their shading and tile pattern
     (needs data with surface masks; 0 turns it off)"""
 

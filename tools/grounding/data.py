@@ -116,7 +116,7 @@ def apartment_sources(spec: str, out: Path, config: DataConfig) -> list[SceneSou
     return sources
 
 
-def apartment_appearance(appearance: str, index: int, variants: bool = False) -> str:
+def apartment_appearance(appearance: str, index: int, variants: bool) -> str:
     """The appearance of the ``index``-th generated apartment: "mixed" alternates the
     style's own colours (even indices) and random colours (odd ones); with ``variants``
     random apartments are "varied"."""
@@ -287,9 +287,10 @@ def build_data(
     if (out / "manifest.json").is_file():
         old = read_manifest(out)
         if old["config"] != cfg:
-            raise DataError(
-                f"{out} holds data made with {old['config']}, not {cfg}; use another --out"
-            )
+            keys = sorted(k for k in {*old["config"], *cfg} if old["config"].get(k) != cfg.get(k))
+            was = ", ".join(f"{k}={old['config'].get(k)!r}" for k in keys)
+            now = ", ".join(f"{k}={cfg.get(k)!r}" for k in keys)
+            raise DataError(f"{out} holds data made with {was}, not {now}; use another --out")
         entries = {s["name"]: SceneEntry.from_json(s) for s in old["scenes"]}
     done = {e.shard for e in entries.values()}
     bar = tqdm(total=len(sources), desc="grounding data", unit="scene", disable=not progress)

@@ -226,7 +226,8 @@ def evaluate_run(run: Path, data_dirs: Sequence[Path], out: Path) -> dict[str, A
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """Markdown: one row per scorer and split, AUC and top-1 per phrase type."""
+    """Markdown: one row per scorer and split, AUC and top-1 per phrase type; then the
+    learned grounder's room AUC per room type and split."""
     head = "| scorer | split | views | " + " | ".join(f"{k} AUC | {k} top-1" for k in PHRASE_TYPES)
     lines = [head + " |", "|---|---|---:|" + "---:|" * (2 * len(PHRASE_TYPES))]
     for r in result["rows"]:

@@ -8,8 +8,8 @@ Captions are re-drawn from the templates every step; images get colour-safe augm
 view whose caption names no colour ("the bathroom", "water the plant") has its colour
 channels permuted with that chance, so that rooms and objects are told by shape and
 layout rather than one style's palette, while every caption with a colour word still sees
-the true colours; with ``repaint`` > 0 (off by default) a view's walls, ceiling and door
-and window frames are repainted in random colours of the table with that chance (data
+the true colours; with ``repaint`` > 0 (0.5 by default) a view's walls, ceiling, doors and
+door and window frames are repainted in random colours of the table with that chance (data
 keeps each pixel's surface class), which is true for every caption. Step ``k`` draws its
 batch from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint continues
 exactly as an uninterrupted one.
@@ -57,9 +57,10 @@ RECOLOUR_STREAM = 0xC010
 REPAINT_STREAM = 0x5EF1
 """Third word of the repainting generator's seed."""
 REPAINTED: tuple[str, ...] = ("wall", "ceiling", "trim")
-"""The surfaces ``--repaint`` repaints. Not floors: repainting them too (measured at 0.5
-and 0.25) cost seen-style bedrooms, dining rooms and offices more room AUC than it gained
-unseen; carpet, wood and tile colours tell those rooms apart."""
+"""The surfaces ``--repaint`` repaints (names of :data:`SURFACES`; "trim" is doors and
+door and window frames). Not floors: repainting them too (measured at 0.5 and 0.25) cost
+seen-style bedrooms, dining rooms and offices more room AUC than it gained unseen;
+carpet, wood and tile colours tell those rooms apart."""
 PERMUTATIONS = torch.tensor([[0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]])
 """The colour-channel orders other than RGB."""
 
@@ -172,7 +173,8 @@ class Batcher:
         x = torch.from_numpy(self.data.images[self.indices[rows]]).permute(0, 3, 1, 2).float()
         x = x.div_(255.0)  # [B, 3, S, S] in [0, 1]
         if repainted is not None:
-            assert self.data.surfaces is not None, "train() checks --repaint's data first"
+            if self.data.surfaces is None:
+                raise TrainError("--repaint needs data with surface masks")
             surfaces = torch.from_numpy(self.data.surfaces[self.indices[rows]])
             x = repaint(x, surfaces, *repainted)
         if rng is not None:
