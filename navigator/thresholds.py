@@ -1,12 +1,13 @@
 """Per-object activity thresholds.
 
 A grounder's activity scores are not equally high for every object: the default learned
-grounder's F0.5-best stop thresholds run from 0.91 (bookshelf) to 0.996 (shower), and 0.45
+grounder's F0.5-best stop thresholds run from 0.925 (sofa) to 0.999 (towel rack), and 0.48
 for the TV, which it tells apart best. One threshold for all is a compromise, so a grounder
 run also stores a threshold per object category (``clipnav grounding-calibrate`` writes
 them to ``RUN/thresholds.json``) and ``--object-thresholds`` uses them: an activity stops
 at the threshold of the object it names, any other at the single ``ac_threshold``. On the
-benchmark they measured no better than the single one (README), so they are opt-in.
+benchmark they helped the navigators that approach a target and not the paper-rule ones
+(README), so they are opt-in.
 """
 
 from __future__ import annotations
