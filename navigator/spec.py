@@ -150,17 +150,11 @@ class NavigatorSpec:
         # before them still resume
         if not d["clipnav"]["ac_thresholds"]:
             d["clipnav"].pop("ac_thresholds")
-        if not self.object_thresholds:
+        if not self.object_thresholds or self.scorer == "semantic":
             d.pop("object_thresholds")
         if self.scorer == "semantic":
-            for k in (
-                "clip_model",
-                "clip_pretrained",
-                "clip_threads",
-                "clip_precision",
-            ):
+            for k in ("clip_model", "clip_pretrained", "clip_threads", "clip_precision"):
                 d.pop(k)
-            d.pop("object_thresholds", None)
         else:
             d.pop("semantic_reference_share")
             d.pop("clip_threads")  # speed only

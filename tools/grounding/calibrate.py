@@ -97,13 +97,14 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
         for row, g in enumerate(poses):
             truth = [shows(data.records[i], data.things(i), p.query) for i in g]
             if any(t is True for t in truth):
-                a_s.append(scores[row, col])
-                a_y.append(True)
-                a_obj.append(p.query.name)
+                positive = True
             elif all(shows(data.records[i], data.things(i), anything) is False for i in g):
-                a_s.append(scores[row, col])
-                a_y.append(False)
-                a_obj.append(p.query.name)
+                positive = False
+            else:
+                continue  # another of its kind, or a little of it, in view: neither
+            a_s.append(scores[row, col])
+            a_y.append(positive)
+            a_obj.append(p.query.name)
     kgs, f1 = best_threshold(np.array(k_s), np.array(k_y), beta=1.0)
     ac, f05 = best_threshold(np.array(a_s), np.array(a_y), beta=0.5)
     per_object = object_thresholds(np.array(a_s), np.array(a_y), np.array(a_obj))

@@ -61,6 +61,8 @@ REPAINTED: tuple[str, ...] = ("wall", "ceiling", "trim")
 door and window frames). Not floors: repainting them too (measured at 0.5 and 0.25) cost
 seen-style bedrooms, dining rooms and offices more room AUC than it gained unseen;
 carpet, wood and tile colours tell those rooms apart."""
+COLOUR_TABLE = torch.tensor([c.rgb for c in COLOURS.values()], dtype=torch.float32)
+"""[C, 3] the colour table's RGB, the colours ``repaint`` draws from."""
 PERMUTATIONS = torch.tensor([[0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]])
 """The colour-channel orders other than RGB."""
 
@@ -102,7 +104,7 @@ def repaint(
     rng = np.random.Generator(np.random.PCG64([seed, step, REPAINT_STREAM]))
     b = len(pixels)
     rows = torch.from_numpy(np.flatnonzero(rng.random(b) < chance))
-    table = torch.tensor([c.rgb for c in COLOURS.values()], dtype=pixels.dtype)
+    table = COLOUR_TABLE.to(pixels.dtype)
     target = table[torch.from_numpy(rng.integers(0, len(table), (len(rows), len(kinds))))]
     target = target * torch.from_numpy(rng.uniform(0.8, 1.1, (len(rows), len(kinds), 1))).to(
         pixels.dtype
