@@ -193,14 +193,16 @@ class ClipNav:
     def reset(self, instruction: str, context: NavContext) -> None:
         if self._chooser is None or self._navmap_id != id(context.navmap):
             self._chooser = WaypointChooser(context.navmap, self.config.waypoints)
-            needs_planner = self.config.approach or self._anchored or self.config.rank_ordinals
+            needs_planner = (
+                self.config.approach or self.config.sequence or self.config.rank_ordinals
+            )
             self._planner = Planner(context.navmap) if needs_planner else None
             self._navmap_id = id(context.navmap)
         self.navmap = context.navmap
         self.explored = ExploredMap(context.navmap) if self.config.memory else None
         self.target: np.ndarray | None = None  # approach: (N, 2) points of the activity
         self.trail: AnchorTrail | None = None  # backtrack_to_anchor: since the last advance
-        self.returning: tuple[float, float] | None = None  # driving back to this anchor
+        self.returning: tuple[float, float] | None = None  # driving back to this node or anchor
         begin_episode = getattr(self.scorer, "begin_episode", None)
         if callable(begin_episode):  # scorers with per-episode caches (CLIP's images)
             begin_episode()
@@ -323,10 +325,16 @@ class ClipNav:
                         step, "backtrack", pose, waypoint=back, data=data
                     )
         elif cfg.sequence and not self._anchored:
-            back = self._sequence_check(data)
-            if back is not None:
-                self.excluded.append(wp)
-                return Waypoint(*back), decision(step, "backtrack", pose, waypoint=back, data=data)
+            back_to = self._sequence_check(data)
+            if back_to is not None:
+                # drive back along the planner's path, never straight through a wall
+                self.returning = back_to
+                back = self._return_step_from(here)
+                if back is not None:
+                    self.excluded.append(wp)
+                    return Waypoint(*back), decision(
+                        step, "backtrack", pose, waypoint=back, data=data
+                    )
         if not in_activity and chosen_kgs >= cfg.kgs_threshold and counted in (None, chosen):
             if self._anchored:
                 self.trail = AnchorTrail(position=here, phrase=self.phrase)
@@ -370,8 +378,9 @@ class ClipNav:
         return self._return_step_from((pose.x, pose.y))
 
     def _return_step_from(self, here: tuple[float, float]) -> tuple[float, float] | None:
-        """The next straight segment toward the anchor; None (and the return ends) when
-        the robot is there."""
+        """The next straight segment of the planner's path back to ``self.returning`` (the
+        anchor, or the node Seq CLIP-Nav backtracks to); None (and the return ends) when
+        the robot is there or the path cannot be driven."""
         assert self._planner is not None and self.returning is not None
         goal = np.asarray(self.returning)
         if float(np.linalg.norm(goal - np.asarray(here))) < 0.3:
@@ -400,7 +409,8 @@ class ClipNav:
     ) -> tuple[int, tuple[float, float] | None]:
         """Best-scoring view that has a waypoint (the ``prefer`` view first), avoiding
         visited and excluded nodes; when no view has one, allow visited nodes, then
-        anything (never a dead stop while the map has a way out). With memory and no
+        anything, then nearer waypoints (never a dead stop while the map has a way out).
+        With memory and no
         preferred view, the most unexplored space among near-ties."""
         assert self._chooser is not None
         order = [int(v) for v in np.argsort(-kgs, kind="stable")]
@@ -424,7 +434,7 @@ class ClipNav:
                 wp = self._chooser.best(pose, view, avoid=avoid)
                 if wp is not None:
                     return view, wp
-        return -1, None
+        return self._chooser.way_out(pose, order) or (-1, None)
 
     def _sequence_check(self, data: dict[str, Any]) -> tuple[float, float] | None:
         """Seq CLIP-Nav: SGS over the last n nodes of the current keyphrase. Backtrack k

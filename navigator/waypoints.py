@@ -4,6 +4,11 @@ The continuous stand-in for "the navigable viewpoint seen in the CLIP-chosen ima
 navigable points inside the camera's 90 degree sector, in line of sight, 1-2.5 m away
 (Matterport's viewpoint spacing); the rule picks the one nearest the point at the
 preferred distance along the view's centre line, skipping points near visited nodes.
+
+Lines of sight start at the robot, or at the navigable point nearest it when it stands
+outside the navigable cells (a drive blocked against a wall ends inside the clearance
+margin); otherwise every line would start in an occupied cell and no view would have a
+waypoint.
 """
 
 from __future__ import annotations
@@ -19,6 +24,10 @@ from sim.geometry import Pose2D, wrap_angle
 from sim.navmap import NavMap
 from sim.robot import CAMERA_YAW_OFFSETS
 
+SHORT_STEP = 0.3
+"""Metres: the nearest a waypoint may be when no view has one ``min_distance`` away (a
+start in a narrow passage that bends within a metre)."""
+
 
 @dataclass(frozen=True)
 class WaypointConfig:
@@ -29,6 +38,7 @@ class WaypointConfig:
     """
 
     min_distance: float = 1.0
+    """(``SHORT_STEP`` when no view has a waypoint this far: see ``way_out``)"""
     max_distance: float = 2.5
     preferred_distance: float = 1.75
     half_fov: float = math.pi / 4.0
@@ -59,16 +69,25 @@ class WaypointChooser:
         self.points = pts[np.sort(first)]  # (K, 2) metres
 
     def candidates(
-        self, pose: Pose2D, view: int, avoid: Sequence[tuple[float, float]] = ()
+        self,
+        pose: Pose2D,
+        view: int,
+        avoid: Sequence[tuple[float, float]] = (),
+        min_distance: float | None = None,
     ) -> np.ndarray:
         """(C, 2) navigable points in camera ``view``'s sector, in line of sight, ranked
         best first by distance to the preferred point on the view's centre line."""
-        cand = self._ranked(pose, view, avoid)
-        los = [i for i, p in enumerate(cand) if self.navmap.grid_line_of_sight(pose.xy, p)]
+        cand = self._ranked(pose, view, avoid, min_distance)
+        origin = self.navmap.nearest_free(pose.xy)
+        los = [i for i, p in enumerate(cand) if self.navmap.grid_line_of_sight(origin, p)]
         return cand[los]
 
     def _ranked(
-        self, pose: Pose2D, view: int, avoid: Sequence[tuple[float, float]] = ()
+        self,
+        pose: Pose2D,
+        view: int,
+        avoid: Sequence[tuple[float, float]] = (),
+        min_distance: float | None = None,
     ) -> np.ndarray:
         """The best (up to) 64 points of the sector before the line-of-sight test."""
         cfg = self.config
@@ -78,7 +97,7 @@ class WaypointChooser:
         bearing = np.arctan2(d[:, 1], d[:, 0]) - heading
         bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
         sel = (
-            (dist >= cfg.min_distance)
+            (dist >= (cfg.min_distance if min_distance is None else min_distance))
             & (dist <= cfg.max_distance)
             & (np.abs(bearing) <= cfg.half_fov)
         )
@@ -94,29 +113,43 @@ class WaypointChooser:
         return cand[order[:64]]
 
     def best(
-        self, pose: Pose2D, view: int, avoid: Sequence[tuple[float, float]] = ()
+        self,
+        pose: Pose2D,
+        view: int,
+        avoid: Sequence[tuple[float, float]] = (),
+        min_distance: float | None = None,
     ) -> tuple[float, float] | None:
         """The rule's waypoint in ``view`` (``candidates(...)[0]``, testing line of sight
         only until one passes), or None if the view has no candidate."""
-        for p in self._ranked(pose, view, avoid):
-            if self.navmap.grid_line_of_sight(pose.xy, p):
+        origin = self.navmap.nearest_free(pose.xy)
+        for p in self._ranked(pose, view, avoid, min_distance):
+            if self.navmap.grid_line_of_sight(origin, p):
                 return (float(p[0]), float(p[1]))
+        return None
+
+    def way_out(self, pose: Pose2D, order: Sequence[int]) -> tuple[int, tuple[float, float]] | None:
+        """(view, waypoint) at least ``SHORT_STEP`` away in the first view of ``order``
+        that has one, visited or not: for when no view has a waypoint ``min_distance``
+        away. None only when nothing in line of sight is navigable."""
+        for view in order:
+            wp = self.best(pose, view, min_distance=SHORT_STEP)
+            if wp is not None:
+                return view, wp
         return None
 
     def random(
         self, pose: Pose2D, rng: np.random.Generator, avoid: Sequence[tuple[float, float]] = ()
     ) -> tuple[float, float] | None:
-        """A uniformly random candidate from any of the four views (random-walk baseline)."""
-        pools = [self.candidates(pose, v, avoid) for v in range(len(CAMERA_YAW_OFFSETS))]
-        allc = (
-            np.concatenate([p for p in pools if len(p)], axis=0)
-            if any(len(p) for p in pools)
-            else None
-        )
-        if allc is None:
-            return None
-        p = allc[int(rng.integers(len(allc)))]
-        return (float(p[0]), float(p[1]))
+        """A uniformly random candidate from any of the four views (random-walk baseline);
+        the nearer ones (``SHORT_STEP``) when no view has a candidate."""
+        views = range(len(CAMERA_YAW_OFFSETS))
+        for near in (None, SHORT_STEP):
+            pools = [self.candidates(pose, v, avoid, near) for v in views]
+            if any(len(p) for p in pools):
+                allc = np.concatenate([p for p in pools if len(p)], axis=0)
+                p = allc[int(rng.integers(len(allc)))]
+                return (float(p[0]), float(p[1]))
+        return None
 
 
 def heading_to(pose: Pose2D, xy: tuple[float, float]) -> float:

@@ -191,11 +191,41 @@ def test_seq_clip_nav_backtracks_when_the_trail_is_lost(env: NavEnv) -> None:
     # SGS over the last 2 nodes: 0.5 (one node), 0.5, 0.3, 0.1 < 0.3 after reaching 0.5
     assert sgs == pytest.approx([0.5, 0.5, 0.3, 0.1])
     assert actions == ["waypoint", "waypoint", "waypoint", "backtrack"]
-    assert isinstance(action, Waypoint) and (action.x, action.y) == (3.0, 1.0)  # one node back
+    assert isinstance(action, Waypoint)  # one node back, along the planner's path
+    assert (action.x, action.y) == pytest.approx((3.0, 1.0), abs=0.06)
     assert d.data["backtracks"] == 1 and (3.0, 2.0) in nav.excluded
     # back at (3, 1): the abandoned node is not chosen again
     _, d = nav.act(obs_at(env, POSES[2]))
     assert d.action == "waypoint" and np.hypot(d.waypoint[0] - 3.0, d.waypoint[1] - 2.0) >= 0.6
+
+
+def test_seq_clip_nav_backtracks_around_a_wall_not_through_it(env: NavEnv) -> None:
+    """The node to go back to is in the kitchen and the robot is in the bedroom: the
+    straight line crosses the wall, so it drives back through the door, leg by leg."""
+    poses = [Pose2D(2.0, 1.0, 0.0), Pose2D(3.0, 1.0, 0.0), Pose2D(5.0, 0.7, 0.0)]
+    rows = rows_with_front([0.5, 0.5, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1])
+    nav = ClipNav(ScriptedScorer(rows), SEQ)
+    nav.reset(
+        "Go to the kitchen and clean the sink.", NavContext(env.navmap, np.random.default_rng(0))
+    )
+    for pose in poses[:2] + [Pose2D(3.0, 0.7, 0.0)]:
+        nav.act(obs_at(env, pose))
+    action, d = nav.act(obs_at(env, poses[2]))  # SGS 0.1 < 0.3 after 0.5: back to (3, 0.7)
+    assert d.action == "backtrack" and d.data["backtracks"] == 1
+    assert not env.navmap.grid_line_of_sight(np.array([5.0, 0.7]), np.array([3.0, 0.7]))
+    nm = env.navmap
+    legs = [(action.x, action.y)]
+    while d.action == "backtrack" and len(legs) < 6:
+        here = np.array(legs[-1])
+        start = np.array([poses[2].x, poses[2].y]) if len(legs) == 1 else np.array(legs[-2])
+        # each leg is straight from the centre of the cell it starts in
+        assert nm.grid_line_of_sight(nm.cell_to_world(nm.world_to_cell(start)), here)
+        action, d = nav.act(obs_at(env, Pose2D(float(here[0]), float(here[1]), 0.0)))
+        if d.action == "backtrack":
+            legs.append((action.x, action.y))
+    assert len(legs) >= 2 and legs[0][1] > 1.4  # by the door, in straight legs
+    assert legs[-1] == pytest.approx((3.0, 0.7), abs=0.06)
+    assert d.action == "waypoint" and nav.returning is None  # arrived: navigating again
 
 
 def test_seq_clip_nav_does_not_backtrack_before_anything_was_grounded(env: NavEnv) -> None:
@@ -212,8 +242,8 @@ def test_seq_clip_nav_respects_max_backtracks(env: NavEnv) -> None:
     nav.reset(
         "Go to the kitchen and clean the sink.", NavContext(env.navmap, np.random.default_rng(0))
     )
-    actions = [nav.act(obs_at(env, POSES[i % 4]))[1].action for i in range(len(values))]
-    assert actions.count("backtrack") == 1
+    counts = [nav.act(obs_at(env, POSES[i % 4]))[1].data["backtracks"] for i in range(12)]
+    assert counts[-1] == 1 and counts.index(1) == 3  # one backtrack, where the SGS fell
 
 
 def test_plain_clip_nav_never_backtracks(env: NavEnv) -> None:

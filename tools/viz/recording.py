@@ -282,7 +282,8 @@ class RerunObserver(StepObserver):
             self._keyphrase = phrase
         rec.log("log/decision", rr.TextLog(describe_decision(d), level="DEBUG"))
         backtracks = int(d.get("backtracks") or 0)
-        if d.get("action") == "backtrack" or backtracks > self._backtracks:
+        # once per backtrack, not at every leg of the drive back
+        if backtracks > self._backtracks or (d.get("action") == "backtrack" and not backtracks):
             rec.log("log/backtrack", rr.TextLog(f"backtrack {backtracks}", level="WARN"))
             self._backtracks = max(self._backtracks, backtracks)
         if d.get("stop_reason"):
