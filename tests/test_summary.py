@@ -14,7 +14,14 @@ from PIL import Image
 
 from tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
 from tools.results.store import ResultsStore, failed_record
-from tools.results.summary import SummaryError, compare, summarize, write_summary
+from tools.results.summary import (
+    SummaryError,
+    compare,
+    mcnemar_p,
+    summarize,
+    wilson_interval,
+    write_summary,
+)
 
 
 def rec(eid: str, split: str, s: bool, o: bool, spl: float, ne: float, pl: float,
@@ -81,12 +88,14 @@ def test_rcs_absent_without_both_splits() -> None:
 
 def test_markdown_table() -> None:
     md = summarize(RECORDS).to_markdown().splitlines()
-    assert md[0] == "| Split | N | Failed | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW |"
-    assert md[1] == "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
-    assert md[2] == "| seen | 2 | 0 | 50.0 | 100.0 | 40.0 | 1.75 | 6.00 | 70.0 | 45.0 |"
-    assert md[3] == "| unseen | 2 | 1 | 50.0 | 50.0 | 30.0 | 2.50 | 5.00 | 55.0 | 35.0 |"
-    assert md[4] == "| all | 4 | 1 | 50.0 | 75.0 | 35.0 | 2.12 | 5.50 | 62.5 | 40.0 |"
-    assert md[5] == "| RCS (%) |  |  | 0.0 | 50.0 | 25.0 | 30.0 | 16.7 | 21.4 | 22.2 |"
+    head = "| Split | N | Failed | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW | SR 95% CI |"
+    assert md[0] == head
+    assert md[1] == "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+    # Wilson, z = 1.96: 1 of 2 -> 0.5 +- 0.4055, 2 of 4 -> 0.5 +- 0.3500
+    assert md[2] == "| seen | 2 | 0 | 50.0 | 100.0 | 40.0 | 1.75 | 6.00 | 70.0 | 45.0 | 9.5-90.5 |"
+    assert md[3] == "| unseen | 2 | 1 | 50.0 | 50.0 | 30.0 | 2.50 | 5.00 | 55.0 | 35.0 | 9.5-90.5 |"
+    assert md[4] == "| all | 4 | 1 | 50.0 | 75.0 | 35.0 | 2.12 | 5.50 | 62.5 | 40.0 | 15.0-85.0 |"
+    assert md[5] == "| RCS (%) |  |  | 0.0 | 50.0 | 25.0 | 30.0 | 16.7 | 21.4 | 22.2 |  |"
     assert "failed episodes are excluded" in md[7]
 
 
@@ -94,10 +103,10 @@ def test_format_table_is_aligned() -> None:
     text = summarize(RECORDS).format_table()
     rows = text.splitlines()
     assert rows[0].split() == ["Split", "N", "Failed", "SR", "OSR", "SPL", "NE", "(m)", "PL",
-                               "(m)", "nDTW", "SDTW"]  # fmt: skip
+                               "(m)", "nDTW", "SDTW", "SR", "95%", "CI"]  # fmt: skip
     assert set(rows[1]) == {"-", " "}
     # right-aligned numbers: every row ends at the same column, the SR column too
-    assert len({len(r) for r in rows}) == 1
+    assert len({len(r) for r in rows[:5]}) == 1 and len(rows[5]) < len(rows[4])  # blank CI
     col = rows[0].index("SR") + len("SR")
     assert rows[2][col - 4 : col] == "50.0" and rows[5][col - 3 : col] == "0.0"
     assert "|" not in text
@@ -110,6 +119,7 @@ def test_to_json_and_write_summary(tmp_path: Path) -> None:
     assert data == json.loads(s.to_json())
     assert data["splits"]["seen"]["spl"] == pytest.approx(0.4)
     assert data["rcs"]["osr"] == pytest.approx(50.0)
+    assert data["splits"]["seen"]["sr_ci95"] == pytest.approx([0.0945312, 0.9054688])
     assert md_path.read_text() == s.to_markdown()
 
 
@@ -129,14 +139,35 @@ def test_compare_two_runs(tmp_path: Path) -> None:
     assert "clip-nav (clip)" in lines[0] and "random (rand)" in lines[0]
     assert lines[0].index("clip-nav") < lines[0].index("random")
     assert lines[1].split() == ["Metric"] + ["seen", "unseen", "all", "RCS"] * 2
-    by_name = {line.split()[0]: line.split()[1:] for line in lines[3:]}
+    table = [line for line in lines[3:] if not line.startswith(("SR 95% CI", "random"))]
+    by_name = {line.split()[0]: line.split()[1:] for line in table}
     # clip-nav: SR 50 / 50 / 50, RCS 0; random: SR 0 / 100 / 50, RCS |0 - 1| / 1 = 100
     assert by_name["SR"] == ["50.0", "50.0", "50.0", "0.0", "0.0", "100.0", "50.0", "100.0"]
+    ci = next(line.split()[3:] for line in lines if line.startswith("SR 95% CI"))
+    # 0 of 1: 0-79.3; 1 of 1: 20.7-100; 1 of 2: 9.5-90.5
+    assert ci == ["9.5-90.5", "9.5-90.5", "15.0-85.0", "0.0-79.3", "20.7-100.0", "9.5-90.5"]
+    # random against clip-nav on the shared episodes a (seen) and c (unseen)
+    assert lines[-3:] == [
+        "random (rand) vs clip-nav (clip), seen: SR -100.0 points on 1 shared episodes "
+        "(0 won, 1 lost), exact McNemar p = 1.000",
+        "random (rand) vs clip-nav (clip), unseen: SR +100.0 points on 1 shared episodes "
+        "(1 won, 0 lost), exact McNemar p = 1.000",
+        "random (rand) vs clip-nav (clip), all: SR +0.0 points on 2 shared episodes "
+        "(1 won, 1 lost), exact McNemar p = 1.000",
+    ]
     assert by_name["N"] == ["2", "2", "4", "1", "1", "2"]  # RCS cells are blank here
     assert by_name["Failed"] == ["0", "1", "1", "0", "0", "0"]
     assert by_name["NE"][1:] == ["1.75", "2.50", "2.12", "30.0", "5.00", "1.00", "3.00", "80.0"]
     md = compare([tmp_path / "clip", tmp_path / "rand"], markdown=True).splitlines()
     assert md[0].startswith("| Metric | clip-nav (clip): seen | clip-nav (clip): unseen |")
+
+
+def test_mcnemar_exact_against_hand_computation() -> None:
+    assert mcnemar_p(0, 0) == 1.0
+    assert mcnemar_p(0, 6) == pytest.approx(2 * 0.5**6)  # 0.03125
+    assert mcnemar_p(5, 1) == pytest.approx(2 * 7 / 64)  # P(X <= 1), X ~ B(6, 1/2), twice
+    assert wilson_interval(0, 0) is None
+    assert wilson_interval(17, 100) == pytest.approx((0.1089357, 0.2554800))
 
 
 def test_compare_needs_a_results_directory(tmp_path: Path) -> None:

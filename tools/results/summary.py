@@ -5,6 +5,10 @@ NE and PL (metres) and RCS (already percent). Failed episodes (status ``"failed"
 left out of every mean and counted in their own column, never scored as navigation misses.
 Below the means, the failure taxonomy (:mod:`tools.results.taxonomy`) says why episodes
 did not succeed, per split.
+
+SR comes with its 95 % Wilson score interval (one run of N episodes pins SR down only to
+that), and :func:`compare` tests each run against the first on the episodes both ran:
+exact McNemar (a two-sided binomial test of the discordant episodes).
 """
 
 from __future__ import annotations
@@ -14,6 +18,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
+
+from scipy.stats import binomtest
 
 from sim.errors import ClipNavError
 from tools.results.metrics import aggregate, rcs
@@ -56,9 +62,26 @@ class SplitStats:
     pl: float | None
     ndtw: float | None
     sdtw: float | None
+    sr_ci95: tuple[float, float] | None = None
+    """95 % Wilson score interval of SR (fractions); None without ok episodes"""
 
     def value(self, metric: str) -> float | None:
         return getattr(self, metric)  # type: ignore[no-any-return]
+
+
+def wilson_interval(successes: int, n: int) -> tuple[float, float] | None:
+    """95 % Wilson score interval of a success rate (fractions); None when ``n`` is 0."""
+    if n == 0:
+        return None
+    ci = binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
+    return (float(ci.low), float(ci.high))
+
+
+def mcnemar_p(only_a: int, only_b: int) -> float:
+    """Two-sided exact McNemar p-value from the discordant counts (episodes only run A
+    succeeded on, only run B); 1.0 when there are none."""
+    n = only_a + only_b
+    return 1.0 if n == 0 else float(binomtest(only_b, n, 0.5).pvalue)
 
 
 @dataclass(frozen=True)
@@ -95,23 +118,25 @@ class Summary:
 
     def rows(self) -> list[list[str]]:
         """Header + one row per split, the overall row and the RCS row, as strings."""
-        header = ["Split", "N", "Failed", *(_header(m) for m in METRICS)]
+        header = ["Split", "N", "Failed", *(_header(m) for m in METRICS), SR_CI_LABEL]
         rows = [header]
         for name, stats in [*self.splits.items(), (OVERALL, self.overall)]:
             rows.append(
                 [name, str(stats.count), str(stats.failed)]
                 + [_cell(m, stats.value(m)) for m in METRICS]
+                + [_interval(stats.sr_ci95)]
             )
         if self.rcs is not None:
             rcs_values = self.rcs
-            rows.append([RCS_ROW, "", ""] + [_number(rcs_values[m], 1) for m in METRICS])
+            rows.append([RCS_ROW, "", ""] + [_number(rcs_values[m], 1) for m in METRICS] + [""])
         return rows
 
     def to_markdown(self) -> str:
         note = (
             "SR, OSR, SPL, nDTW, SDTW in %; NE, PL in metres; RCS = |seen - unseen| / "
             f"max(seen, unseen) * 100 between {self.split_names[0]!r} and "
-            f"{self.split_names[1]!r}; failed episodes are excluded from the means."
+            f"{self.split_names[1]!r}; SR 95% CI: Wilson score interval; failed episodes "
+            "are excluded from the means."
         )
         out = _markdown(self.rows()) + "\n" + note + "\n"
         if self.taxonomy is not None:
@@ -132,6 +157,13 @@ TAXONOMY_NOTE = (
     "out; never reached = the budget ran out without; stop distance: stop position to "
     "the target's footprint."
 )
+
+
+SR_CI_LABEL = "SR 95% CI"
+
+
+def _interval(ci: tuple[float, float] | None) -> str:
+    return "-" if ci is None else f"{ci[0] * 100:.1f}-{ci[1] * 100:.1f}"
 
 
 def _header(metric: str) -> str:
@@ -176,6 +208,7 @@ def _stats(records: Sequence[Mapping[str, Any]]) -> SplitStats:
         count=means["count"],
         failed=sum(1 for r in records if r["status"] == "failed"),
         **{m: means[m] for m in METRICS},
+        sr_ci95=wilson_interval(sum(bool(m["success"]) for m in ok), len(ok)),
     )
 
 
@@ -249,9 +282,11 @@ def compare(
     if not dirs:
         raise SummaryError("compare() needs at least one results directory")
     groups: list[tuple[str, Summary]] = []
+    records: list[list[dict[str, Any]]] = []
     for d in dirs:
         run = read_run(Path(d))
-        groups.append((run_label(Path(d), run), summarize(read_records(Path(d)), split_names)))
+        records.append(read_records(Path(d)))
+        groups.append((run_label(Path(d), run), summarize(records[-1], split_names)))
     sub = [split_names[0], split_names[1], OVERALL, "RCS"]
 
     def column(summary: Summary, split: str, metric: str) -> str:
@@ -266,6 +301,8 @@ def compare(
             return str(stats.count)
         if metric == "failed":
             return str(stats.failed)
+        if metric == "sr_ci95":
+            return _interval(stats.sr_ci95)
         if metric.startswith(("outcome:", "stop_")):
             return outcome_column(summary, split, metric)
         return _cell(metric, stats.value(metric))
@@ -279,10 +316,12 @@ def compare(
         return _number(t.stop_distance_mean if key == "stop_mean" else t.stop_distance_median, 2)
 
     outcome_keys = [f"outcome:{o}" for o in OUTCOMES]
-    row_keys = ["n", "failed", *METRICS, *outcome_keys, "stop_mean", "stop_median"]
+    row_keys = ["n", "failed", "sr", "sr_ci95", *METRICS[1:], *outcome_keys]
+    row_keys += ["stop_mean", "stop_median"]
     row_names = {
         "n": "N",
         "failed": "Failed",
+        "sr_ci95": SR_CI_LABEL,
         **{m: _header(m) for m in METRICS},
         **{f"outcome:{o}": OUTCOME_LABELS[o] + " %" for o in OUTCOMES},
         "stop_mean": "Stop dist mean (m)",
@@ -291,10 +330,51 @@ def compare(
     body = [
         [row_names[k]] + [column(s, split, k) for _, s in groups for split in sub] for k in row_keys
     ]
+    paired = "".join(
+        paired_line(groups[0][0], records[0], label, recs, split_names)
+        for (label, _), recs in zip(groups[1:], records[1:], strict=True)
+    )
     if markdown:
         header = ["Metric"] + [f"{label}: {split}" for label, _ in groups for split in sub]
-        return _markdown([header, *body])
-    return _plain_grouped([label for label, _ in groups], sub, body)
+        return _markdown([header, *body]) + ("\n" + paired if paired else "")
+    return _plain_grouped([label for label, _ in groups], sub, body) + paired
+
+
+def paired_line(
+    label_a: str,
+    records_a: Sequence[Mapping[str, Any]],
+    label_b: str,
+    records_b: Sequence[Mapping[str, Any]],
+    split_names: tuple[str, str] = ("seen", "unseen"),
+) -> str:
+    """One line per split and overall: run B against run A on the episodes both ran ok
+    (by scene and episode id): SR difference, the discordant counts and the exact
+    McNemar p-value. Empty when they share no episode."""
+
+    def ok(records: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], Mapping[str, Any]]:
+        return {(str(r["scene"]), str(r["episode_id"])): r for r in records if r["status"] == "ok"}
+
+    a, b = ok(records_a), ok(records_b)
+    shared = [k for k in a if k in b]
+    if not shared:
+        return ""
+    lines = []
+    splits = [*split_names, *sorted({str(a[k]["split"]) for k in shared} - set(split_names))]
+    for split in [*splits, OVERALL]:
+        keys = [k for k in shared if split == OVERALL or a[k]["split"] == split]
+        if not keys:
+            continue
+        sa = [bool(a[k]["metrics"]["success"]) for k in keys]
+        sb = [bool(b[k]["metrics"]["success"]) for k in keys]
+        only_a = sum(x and not y for x, y in zip(sa, sb, strict=True))
+        only_b = sum(y and not x for x, y in zip(sa, sb, strict=True))
+        diff = (sum(sb) - sum(sa)) / len(keys) * 100.0
+        lines.append(
+            f"{label_b} vs {label_a}, {split}: SR {diff:+.1f} points on {len(keys)} shared "
+            f"episodes ({only_b} won, {only_a} lost), exact McNemar p = "
+            f"{mcnemar_p(only_a, only_b):.3f}\n"
+        )
+    return "".join(lines)
 
 
 def _plain_grouped(labels: Sequence[str], sub: Sequence[str], body: list[list[str]]) -> str:
