@@ -12,8 +12,9 @@ budget stops it otherwise.
 Seq CLIP-Nav adds backtracking: the Sequence Grounding Score (SGS) is the mean KGS of the
 chosen images over the last ``sgs_window`` nodes of the current keyphrase. When the SGS
 falls below ``sgs_threshold`` after having reached it (the trail was found, then lost),
-the agent goes back ``backtrack_nodes`` nodes and excludes the abandoned branch from later
-choices. (Backtracking while nothing has been grounded yet would only undo exploration.)
+the agent drives back ``backtrack_nodes`` nodes, along the navmap path in straight legs
+(never straight through a wall), and excludes the abandoned branch from later choices.
+(Backtracking while nothing has been grounded yet would only undo exploration.)
 
 Hints (:class:`~navigator.instructions.NavHint`, the directions the breakdown takes out of
 the keyphrases): with ``follow_hints``, on the first decision of a keyphrase CLIP-Nav tries
@@ -48,7 +49,7 @@ Continuous-space options (all off by default, which is the paper's method):
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -56,106 +57,19 @@ import numpy as np
 from navigator.anchor import AnchorTrail
 from navigator.approach import ApproachConfig, approach_goal, grounded_points, relation_of
 from navigator.base import Action, Decision, NavContext, decision
+from navigator.clip_nav_config import ClipNavConfig as ClipNavConfig  # re-exported
 from navigator.coverage import ExploredMap, footprints
 from navigator.instances import Ordinals
-from navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod, NavHint, break_down
+from navigator.instructions import NavHint, break_down
 from navigator.llm import LLMConfig
 from navigator.memory import most_unexplored
 from navigator.planning import Planner
-from navigator.projection import CameraModel
 from navigator.random_walk import RandomWalk as RandomWalk  # re-exported: navigator.spec
 from navigator.random_walk import RandomWalkConfig as RandomWalkConfig
 from navigator.scorers.base import GroundingScorer
-from navigator.thresholds import activity_threshold
-from navigator.waypoints import WaypointChooser, WaypointConfig
+from navigator.waypoints import WaypointChooser
 from sim.env import STOP, Observation, Waypoint
-from sim.errors import ConfigError
 from sim.robot import CAMERA_NAMES
-
-BREAKDOWNS = BREAKDOWN_METHODS
-
-
-@dataclass(frozen=True)
-class ClipNavConfig:
-    """Every threshold, window and budget of CLIP-Nav and Seq CLIP-Nav.
-
-    kgs_threshold / ac_threshold: normalised scores in [0, 1].
-    max_steps: decisions before a forced STOP. breakdown: keyphrase method.
-    max_words: keyphrase length limit (long phrases hurt CLIP).
-    sequence: enable Seq CLIP-Nav backtracking with sgs_window (n), sgs_threshold,
-    backtrack_nodes (k) and max_backtracks. follow_hints: try the view a turn or
-    straight hint names first (see the module docstring).
-    approach / memory: the continuous-space options of the module docstring, with
-    approach_distance (metres), tie_margin (score) and gain_radius (metres).
-    """
-
-    kgs_threshold: float = 0.6
-    ac_threshold: float = 0.6
-    ac_thresholds: tuple[tuple[str, float], ...] = ()
-    """per-object activity thresholds, (object name, threshold): an activity naming one of
-    them stops at its threshold, any other at ac_threshold (navigator/thresholds.py; a
-    grounder run stores them: --object-thresholds)"""
-    max_steps: int = 20
-    """decision budget"""
-    breakdown: BreakdownMethod = "steps"
-    """keyphrase method (llm: CLIPNAV_LLM_BASE_URL, CLIPNAV_LLM_MODEL, CLIPNAV_LLM_API_KEY)"""
-    max_words: int = 6
-    """keyphrase word limit"""
-    stop_after_last_keyphrase: bool = True
-    sequence: bool = False
-    sgs_window: int = 3
-    """Seq: n nodes in the SGS"""
-    sgs_threshold: float = 0.25
-    backtrack_nodes: int = 2
-    """Seq: k"""
-    max_backtracks: int = 3
-    backtrack_to_anchor: bool = False
-    """Seq: backtrack to where the last keyphrase was grounded once its SGS is lost
-    (navigator/anchor.py) instead of the paper's rule"""
-    approach: bool = False
-    """drive toward the grounded activity before STOP (needs depth)"""
-    approach_distance: float = 1.0
-    """approach: stop within this many metres of the target's seen points"""
-    memory: bool = False
-    """exploration memory: prefer waypoints that open unexplored space (needs depth)"""
-    confirm_landmark: bool = False
-    """an activity "X beside Y" is grounded only where X and Y both are"""
-    rank_ordinals: bool = False
-    """CLIP-Nav: "the second bedroom" counts only at the second-nearest bedroom seen (the
-    value map always does; --no-count-ordinals there)"""
-    tie_margin: float = 0.05
-    gain_radius: float = 1.5
-    waypoints: WaypointConfig = field(default_factory=WaypointConfig)
-    follow_hints: bool = True
-    """ignore the turn and straight hints (by default CLIP-Nav tries the view they name first)"""
-    camera: CameraModel = field(default_factory=CameraModel)
-
-    def activity_threshold(self, phrase: str) -> float:
-        """The stop threshold of activity ``phrase`` (its object's, else ac_threshold)."""
-        return activity_threshold(phrase, self.ac_threshold, self.ac_thresholds)
-
-    def __post_init__(self) -> None:
-        for name in ("kgs_threshold", "ac_threshold", "sgs_threshold"):
-            v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
-                raise ConfigError(f"{name} must be in [0, 1] (scores are normalised), got {v}")
-        for obj, v in self.ac_thresholds:
-            if not obj.strip() or not 0.0 <= v <= 1.0:
-                raise ConfigError(
-                    f"ac_thresholds needs an object name and a threshold in [0, 1], "
-                    f"got ({obj!r}, {v})"
-                )
-        if self.breakdown not in BREAKDOWNS:
-            raise ConfigError(f"breakdown must be one of {BREAKDOWNS}, got {self.breakdown!r}")
-        if self.max_steps < 1 or self.max_words < 1:
-            raise ConfigError("max_steps and max_words must be >= 1")
-        if self.sgs_window < 1 or self.backtrack_nodes < 1 or self.max_backtracks < 0:
-            raise ConfigError("need sgs_window >= 1, backtrack_nodes >= 1, max_backtracks >= 0")
-        if self.approach_distance <= 0 or self.gain_radius <= 0 or self.tie_margin < 0:
-            raise ConfigError(
-                "need approach_distance > 0, gain_radius > 0 (metres) and tie_margin >= 0, "
-                f"got {self.approach_distance}, {self.gain_radius}, {self.tie_margin}"
-            )
 
 
 class ClipNav:
