@@ -59,6 +59,31 @@ def test_articles_and_the_room_seen_through_a_door():
     assert drawn <= set(texts) and len(drawn) > 5
 
 
+def test_through_doors_names_the_room_seen_through_a_door_too():
+    # in the bedroom, looking through its door into the office (its floor and ceiling
+    # 30 % of the view: shown, as the ground truth counts it); a 10 % glimpse is not
+    view = _view("room_1", {"room_1": 0.2, "room_2": 0.3, "obj_1": 0.1})
+    assert shows(view, THINGS, Query("room", "office")) is True
+    plain = content_of(view, THINGS)
+    assert plain.room == "bedroom" and plain.through == () and "the office" not in captions(plain)
+    content = content_of(view, THINGS, through_doors=True)
+    assert content.room == "bedroom" and content.through == ("office",)
+    texts = captions(content)
+    assert texts[:10] == [
+        "the bedroom", "a bedroom", "bedroom", "a photo of the bedroom", "inside the bedroom",
+        "the office", "an office", "office", "a photo of the office", "inside the office",
+    ]  # fmt: skip
+    assert "a bedroom with a bed" in texts and "an office with a bed" not in texts
+    rng = np.random.default_rng(0)
+    drawn = [sample_caption(content, rng) for _ in range(400)]
+    assert {"the office", "the bedroom"} <= set(drawn) and set(drawn) <= set(texts)
+    glimpse = _view("room_1", {"room_1": 0.2, "room_2": 0.1})
+    assert content_of(glimpse, THINGS, through_doors=True).through == ()
+    same = _view("room_1", {"room_1": 0.2, "room_3": 0.3})  # another bedroom: named once
+    things = {**THINGS, "room_3": Thing("room_3", "room", "bedroom")}
+    assert content_of(same, things, through_doors=True).through == ()
+
+
 def test_a_view_with_nothing_labelled_has_no_caption():
     content = content_of(_view(None, {}), THINGS)
     assert captions(content) == []

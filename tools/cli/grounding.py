@@ -20,7 +20,18 @@ DATA = Options(
 )
 TRAIN = Options(
     TrainConfig,
-    ("model", "init", "minutes", "steps", "batch", "precision", "threads", "recolour", "repaint"),
+    (
+        "model",
+        "init",
+        "minutes",
+        "steps",
+        "batch",
+        "precision",
+        "threads",
+        "recolour",
+        "repaint",
+        "through_doors",
+    ),
 )
 TRAIN_MINUTES = TrainConfig().minutes
 

@@ -2,9 +2,11 @@
 
 "the living room", "a bedroom", "the green plant", "a bedroom with a blue bed", "water the
 green plant": the room the camera stands in (or, failing that, the room that fills most of
-the view), and the objects covering at least ``MIN_OBJECT_SHARE`` of it with their colour
-words. :func:`captions` lists every caption a view supports, in a fixed order;
-:func:`sample_caption` draws one, so training can re-draw captions every step.
+the view), with ``through_doors`` also the other rooms it shows through a door (floor and
+ceiling at ``ROOM_OTHER_SHARE`` or more, as the ground truth counts them), and the objects
+covering at least ``MIN_OBJECT_SHARE`` of it with their colour words. :func:`captions`
+lists every caption a view supports, in a fixed order; :func:`sample_caption` draws one,
+so training can re-draw captions every step.
 """
 
 from __future__ import annotations
@@ -49,23 +51,36 @@ class ViewContent:
 
     room: str | None
     objects: tuple[tuple[str, tuple[str, ...]], ...]
+    through: tuple[str, ...] = ()
+    """other room types the view shows through a door, largest share first (room
+    captions name one of ``room`` and these; composites name ``room``)"""
+
+    @property
+    def rooms(self) -> tuple[str, ...]:
+        return () if self.room is None else (self.room, *self.through)
 
 
 def content_of(
-    view: ViewRecord, things: Mapping[str, Thing], min_share: float = MIN_OBJECT_SHARE
+    view: ViewRecord,
+    things: Mapping[str, Thing],
+    min_share: float = MIN_OBJECT_SHARE,
+    through_doors: bool = False,
 ) -> ViewContent:
     """The camera's room type (true of every view from inside it, even of a bare wall),
-    else the room covering ``ROOM_OTHER_SHARE`` or more; objects at ``min_share`` or more
-    (one entry per category and colour set)."""
+    else the room covering ``ROOM_OTHER_SHARE`` or more; with ``through_doors``, from
+    inside a room, also the other room types covering ``ROOM_OTHER_SHARE`` or more;
+    objects at ``min_share`` or more (one entry per category and colour set)."""
     room = None
+    through: list[str] = []
     here = things.get(view.camera_room or "")
+    rooms = [(s, things[t].name) for t, s in view.shares.items() if things[t].kind == "room"]
+    rooms = sorted((r for r in rooms if r[0] >= ROOM_OTHER_SHARE), reverse=True)
     if here is not None and here.kind == "room":
         room = here.name
-    else:
-        rooms = [(s, things[t].name) for t, s in view.shares.items() if things[t].kind == "room"]
-        rooms = [r for r in rooms if r[0] >= ROOM_OTHER_SHARE]
-        if rooms:
-            room = max(rooms)[1]
+        if through_doors:
+            through = list(dict.fromkeys(name for _, name in rooms if name != room))
+    elif rooms:
+        room = rooms[0][1]
     objects: dict[tuple[str, tuple[str, ...]], float] = {}
     for tid, share in view.shares.items():
         t = things.get(tid)
@@ -73,7 +88,7 @@ def content_of(
             key = (t.name, t.colors)
             objects[key] = objects.get(key, 0.0) + share
     shown = sorted(((s, k) for k, s in objects.items() if s >= min_share), key=lambda x: -x[0])
-    return ViewContent(room, tuple(k for _, k in shown))
+    return ViewContent(room, tuple(k for _, k in shown), tuple(through))
 
 
 def _article(text: str) -> str:
@@ -90,8 +105,8 @@ def captions(content: ViewContent) -> list[str]:
     activities), without duplicates."""
     out: list[str] = []
     r = content.room
-    if r is not None:
-        out += [t.format(r=r) for t in ROOM_TEMPLATES]
+    for room in content.rooms:
+        out += [t.format(r=room) for t in ROOM_TEMPLATES]
     for category, colors in content.objects:
         for o in _object_phrases(category, colors):
             out += [t.format(o=o) for t in OBJECT_TEMPLATES]
@@ -116,7 +131,7 @@ def _sample(content: ViewContent, rng: np.random.Generator) -> str | None:
     kind = kinds[int(rng.choice(len(kinds), p=w / w.sum()))]
     r = content.room
     if kind == "room":
-        return _pick(ROOM_TEMPLATES, rng).format(r=r)
+        return _pick(ROOM_TEMPLATES, rng).format(r=_pick(content.rooms, rng))
     objs = content.objects
     if kind == "activity":
         objs = tuple(o for o in objs if o[0] in ACTIVITIES)

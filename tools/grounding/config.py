@@ -98,6 +98,9 @@ class TrainConfig:
     """augment: chance that a view's walls, ceiling, doors and door and window frames are
     repainted in random colours of the table, keeping their shading and tile pattern
     (needs data with surface masks; 0 turns it off)"""
+    through_doors: bool = False
+    """room captions also name the rooms a view shows through a door, as the ground truth
+    counts them (floor and ceiling covering 0.15 of the view), not only the camera's room"""
 
     def __post_init__(self) -> None:
         if (self.minutes is None) == (self.steps is None):

@@ -148,9 +148,19 @@ class Batcher:
     """Image tensors and re-drawn captions for training steps (views without a caption
     are left out)."""
 
-    def __init__(self, data: GroundingData, indices: np.ndarray, model: Any, size: int) -> None:
+    def __init__(
+        self,
+        data: GroundingData,
+        indices: np.ndarray,
+        model: Any,
+        size: int,
+        through_doors: bool = False,
+    ) -> None:
         self.data = data
-        contents = [content_of(data.records[i], data.things(int(i))) for i in indices]
+        contents = [
+            content_of(data.records[i], data.things(int(i)), through_doors=through_doors)
+            for i in indices
+        ]
         keep = [k for k, c in enumerate(contents) if c.room is not None or c.objects]
         if not keep:
             raise TrainError("no training view has a caption (no room or object in view)")
@@ -393,7 +403,7 @@ def train(
         model.load_state_dict(saved["model"])
         optimizer.load_state_dict(saved["optimizer"])
         state = saved["state"]
-    batcher = Batcher(data, train_idx, model, image_size(model_cfg))
+    batcher = Batcher(data, train_idx, model, image_size(model_cfg), config.through_doors)
 
     def checkpoint(st: dict[str, Any]) -> None:
         _atomic_save(
