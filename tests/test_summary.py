@@ -14,14 +14,7 @@ from PIL import Image
 
 from tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
 from tools.results.store import ResultsStore, failed_record
-from tools.results.summary import (
-    SummaryError,
-    compare,
-    mcnemar_p,
-    summarize,
-    wilson_interval,
-    write_summary,
-)
+from tools.results.summary import SummaryError, compare, summarize, write_summary
 
 
 def rec(eid: str, split: str, s: bool, o: bool, spl: float, ne: float, pl: float,
@@ -160,14 +153,6 @@ def test_compare_two_runs(tmp_path: Path) -> None:
     assert by_name["NE"][1:] == ["1.75", "2.50", "2.12", "30.0", "5.00", "1.00", "3.00", "80.0"]
     md = compare([tmp_path / "clip", tmp_path / "rand"], markdown=True).splitlines()
     assert md[0].startswith("| Metric | clip-nav (clip): seen | clip-nav (clip): unseen |")
-
-
-def test_mcnemar_exact_against_hand_computation() -> None:
-    assert mcnemar_p(0, 0) == 1.0
-    assert mcnemar_p(0, 6) == pytest.approx(2 * 0.5**6)  # 0.03125
-    assert mcnemar_p(5, 1) == pytest.approx(2 * 7 / 64)  # P(X <= 1), X ~ B(6, 1/2), twice
-    assert wilson_interval(0, 0) is None
-    assert wilson_interval(17, 100) == pytest.approx((0.1089357, 0.2554800))
 
 
 def test_compare_needs_a_results_directory(tmp_path: Path) -> None:

@@ -6,9 +6,8 @@ left out of every mean and counted in their own column, never scored as navigati
 Below the means, the failure taxonomy (:mod:`tools.results.taxonomy`) says why episodes
 did not succeed, per split.
 
-SR comes with its 95 % Wilson score interval (one run of N episodes pins SR down only to
-that), and :func:`compare` tests each run against the first on the episodes both ran:
-exact McNemar (a two-sided binomial test of the discordant episodes).
+SR comes with its 95 % Wilson score interval, and :func:`compare` tests each run against
+the first on the episodes both ran (:mod:`tools.results.significance`).
 """
 
 from __future__ import annotations
@@ -19,10 +18,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from scipy.stats import binomtest
-
 from sim.errors import ClipNavError
 from tools.results.metrics import aggregate, rcs
+from tools.results.significance import paired_lines, wilson_interval
 from tools.results.store import read_records, read_run
 from tools.results.taxonomy import LABELS as OUTCOME_LABELS
 from tools.results.taxonomy import OUTCOMES, Taxonomy, taxonomy_by_split
@@ -67,21 +65,6 @@ class SplitStats:
 
     def value(self, metric: str) -> float | None:
         return getattr(self, metric)  # type: ignore[no-any-return]
-
-
-def wilson_interval(successes: int, n: int) -> tuple[float, float] | None:
-    """95 % Wilson score interval of a success rate (fractions); None when ``n`` is 0."""
-    if n == 0:
-        return None
-    ci = binomtest(successes, n).proportion_ci(confidence_level=0.95, method="wilson")
-    return (float(ci.low), float(ci.high))
-
-
-def mcnemar_p(only_a: int, only_b: int) -> float:
-    """Two-sided exact McNemar p-value from the discordant counts (episodes only run A
-    succeeded on, only run B); 1.0 when there are none."""
-    n = only_a + only_b
-    return 1.0 if n == 0 else float(binomtest(only_b, n, 0.5).pvalue)
 
 
 @dataclass(frozen=True)
@@ -331,50 +314,13 @@ def compare(
         [row_names[k]] + [column(s, split, k) for _, s in groups for split in sub] for k in row_keys
     ]
     paired = "".join(
-        paired_line(groups[0][0], records[0], label, recs, split_names)
+        paired_lines(groups[0][0], records[0], label, recs, split_names, OVERALL)
         for (label, _), recs in zip(groups[1:], records[1:], strict=True)
     )
     if markdown:
         header = ["Metric"] + [f"{label}: {split}" for label, _ in groups for split in sub]
         return _markdown([header, *body]) + ("\n" + paired if paired else "")
     return _plain_grouped([label for label, _ in groups], sub, body) + paired
-
-
-def paired_line(
-    label_a: str,
-    records_a: Sequence[Mapping[str, Any]],
-    label_b: str,
-    records_b: Sequence[Mapping[str, Any]],
-    split_names: tuple[str, str] = ("seen", "unseen"),
-) -> str:
-    """One line per split and overall: run B against run A on the episodes both ran ok
-    (by scene and episode id): SR difference, the discordant counts and the exact
-    McNemar p-value. Empty when they share no episode."""
-
-    def ok(records: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], Mapping[str, Any]]:
-        return {(str(r["scene"]), str(r["episode_id"])): r for r in records if r["status"] == "ok"}
-
-    a, b = ok(records_a), ok(records_b)
-    shared = [k for k in a if k in b]
-    if not shared:
-        return ""
-    lines = []
-    splits = [*split_names, *sorted({str(a[k]["split"]) for k in shared} - set(split_names))]
-    for split in [*splits, OVERALL]:
-        keys = [k for k in shared if split == OVERALL or a[k]["split"] == split]
-        if not keys:
-            continue
-        sa = [bool(a[k]["metrics"]["success"]) for k in keys]
-        sb = [bool(b[k]["metrics"]["success"]) for k in keys]
-        only_a = sum(x and not y for x, y in zip(sa, sb, strict=True))
-        only_b = sum(y and not x for x, y in zip(sa, sb, strict=True))
-        diff = (sum(sb) - sum(sa)) / len(keys) * 100.0
-        lines.append(
-            f"{label_b} vs {label_a}, {split}: SR {diff:+.1f} points on {len(keys)} shared "
-            f"episodes ({only_b} won, {only_a} lost), exact McNemar p = "
-            f"{mcnemar_p(only_a, only_b):.3f}\n"
-        )
-    return "".join(lines)
 
 
 def _plain_grouped(labels: Sequence[str], sub: Sequence[str], body: list[list[str]]) -> str:
