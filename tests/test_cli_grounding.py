@@ -103,3 +103,12 @@ def test_demo_falls_back_to_a_trained_grounder_then_to_the_oracle(tmp_path):
     assert f"running the LEARNED grounder {run} instead" in line and "'data'" in line
     assert (learned.scorer, learned.clip_pretrained) == ("clip", str(run))
     assert (learned.clipnav.kgs_threshold, learned.clipnav.ac_threshold) == (0.7, 0.6)
+
+
+def test_through_doors_is_on_by_default_and_can_be_turned_off():
+    from tools.cli.grounding import TRAIN
+
+    parser = build_parser()
+    argv = ["grounding-train", "--data", "d", "--out", "o", "--steps", "1"]
+    assert TRAIN.build(parser.parse_args(argv)).through_doors is True
+    assert TRAIN.build(parser.parse_args([*argv, "--no-through-doors"])).through_doors is False

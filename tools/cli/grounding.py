@@ -32,6 +32,7 @@ TRAIN = Options(
         "repaint",
         "through_doors",
     ),
+    flags={"through_doors": "--no-through-doors"},
 )
 TRAIN_MINUTES = TrainConfig().minutes
 

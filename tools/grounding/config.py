@@ -98,9 +98,10 @@ class TrainConfig:
     """augment: chance that a view's walls, ceiling, doors and door and window frames are
     repainted in random colours of the table, keeping their shading and tile pattern
     (needs data with surface masks; 0 turns it off)"""
-    through_doors: bool = False
+    through_doors: bool = True
     """room captions also name the rooms a view shows through a door, as the ground truth
-    counts them (floor and ceiling covering 0.15 of the view), not only the camera's room"""
+    counts them (floor and ceiling covering 0.15 of the view), not only the camera's room;
+    --no-through-doors: only the camera's room (the grounders before this option)"""
 
     def __post_init__(self) -> None:
         if (self.minutes is None) == (self.steps is None):
