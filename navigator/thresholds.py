@@ -1,8 +1,9 @@
 """Per-object activity thresholds.
 
-A grounder's activity scores are not equally high for every object: the default learned
-grounder's F0.5-best stop thresholds run from 0.925 (sofa) to 0.999 (towel rack), and 0.48
-for the TV, which it tells apart best. One threshold for all is a compromise, so a grounder
+A grounder's activity scores are not equally high for every object: a learned grounder's
+F0.5-best stop thresholds run from about 0.9 to 0.999 for most objects, and near 0.5 for
+one it tells apart easily (the TV; the README lists the default grounder's). One threshold
+for all is a compromise, so a grounder
 run also stores a threshold per object category (``clipnav grounding-calibrate`` writes
 them to ``RUN/thresholds.json``) and ``--object-thresholds`` uses them: an activity stops
 at the threshold of the object it names, any other at the single ``ac_threshold``. On the

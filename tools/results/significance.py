@@ -9,6 +9,8 @@ from typing import Any
 
 from scipy.stats import binomtest
 
+from tools.results.store import EpisodeKey, episode_key
+
 
 def wilson_interval(successes: int, n: int) -> tuple[float, float] | None:
     """95 % Wilson score interval of a success rate (fractions); None when ``n`` is 0."""
@@ -37,8 +39,8 @@ def paired_lines(
     (by scene and episode id): SR difference, the discordant counts and the exact
     McNemar p-value. Empty when they share no episode."""
 
-    def ok(records: Sequence[Mapping[str, Any]]) -> dict[tuple[str, str], Mapping[str, Any]]:
-        return {(str(r["scene"]), str(r["episode_id"])): r for r in records if r["status"] == "ok"}
+    def ok(records: Sequence[Mapping[str, Any]]) -> dict[EpisodeKey, Mapping[str, Any]]:
+        return {episode_key(r): r for r in records if r["status"] == "ok"}
 
     a, b = ok(records_a), ok(records_b)
     shared = [k for k in a if k in b]
