@@ -32,14 +32,19 @@ def folder(module: str) -> str:
     return ".".join(parts[:2]) if parts[0] == "tools" and len(parts) >= 2 else parts[0]
 
 
+def _local(name: str) -> str:
+    """``clipnav.sim.env`` -> ``sim.env``: the installed import name of a folder's module."""
+    return name.removeprefix("clipnav.")
+
+
 def imports(path: Path) -> list[str]:
     out = []
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
-            out += [a.name for a in node.names]
+            out += [_local(a.name) for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            out.append(node.module)
-            out += [f"{node.module}.{a.name}" for a in node.names]
+            out.append(_local(node.module))
+            out += [f"{_local(node.module)}.{a.name}" for a in node.names]
     return out
 
 

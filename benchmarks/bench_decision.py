@@ -15,8 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from navigator.scorers.precision import PRECISIONS
-from sim import gl
+from clipnav.navigator.scorers.precision import PRECISIONS
+from clipnav.sim import gl
 
 
 def main() -> None:
@@ -28,16 +28,15 @@ def main() -> None:
     a = p.parse_args()
     gl.configure()
     import numpy as np
-
-    from navigator.scorers.base import GroundingScorer
-    from navigator.scorers.clip import ClipConfig, ClipScorer
-    from navigator.scorers.semantic import SemanticScorer
-    from navigator.waypoints import WaypointChooser
-    from sim.apartment import ApartmentConfig, generate_apartment
-    from sim.control import drive_to
-    from sim.env import EnvConfig, NavEnv
-    from sim.robot import RobotConfig
-    from sim.scene import load_scene
+    from clipnav.navigator.scorers.base import GroundingScorer
+    from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
+    from clipnav.navigator.scorers.semantic import SemanticScorer
+    from clipnav.navigator.waypoints import WaypointChooser
+    from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+    from clipnav.sim.control import drive_to
+    from clipnav.sim.env import EnvConfig, NavEnv
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import load_scene
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sim import gl
+from clipnav.sim import gl
 
 
 def main() -> None:
@@ -23,9 +23,9 @@ def main() -> None:
     p.add_argument("--episodes", default="3", help="first N episodes per scene")
     a = p.parse_args()
     gl.configure()
-    from navigator.spec import NavigatorSpec
-    from tools.evaluation.evaluate import jobs_from_benchmark
-    from tools.perf.throughput import time_evaluation
+    from clipnav.navigator.spec import NavigatorSpec
+    from clipnav.tools.evaluation.evaluate import jobs_from_benchmark
+    from clipnav.tools.perf.throughput import time_evaluation
 
     jobs = jobs_from_benchmark(Path(a.benchmark), a.episodes)
     rate = time_evaluation(jobs, NavigatorSpec(navigator=a.navigator, scorer=a.scorer))

@@ -20,8 +20,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-
-from sim import gl
+from clipnav.sim import gl
 
 Part = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -137,12 +136,11 @@ def write_scan(directory: Path, target_faces: int) -> tuple[Path, int]:
 def render_rate(scene_dir: Path, steps: int) -> tuple[float, int]:
     """Four-camera 224 px fast renders per second; and the scene's rendered triangles."""
     import mujoco
-
-    from sim.control import RobotHandles
-    from sim.geometry import Pose2D
-    from sim.render import CameraRig
-    from sim.robot import RobotConfig
-    from sim.scene import load_scene
+    from clipnav.sim.control import RobotHandles
+    from clipnav.sim.geometry import Pose2D
+    from clipnav.sim.render import CameraRig
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import load_scene
 
     robot = RobotConfig()
     scene = load_scene(scene_dir, robot)
@@ -163,8 +161,7 @@ def render_rate(scene_dir: Path, steps: int) -> tuple[float, int]:
 
 def physics_rate(scene_dir: Path, n: int = 5000) -> float:
     import mujoco
-
-    from sim.scene import load_scene
+    from clipnav.sim.scene import load_scene
 
     scene = load_scene(scene_dir)
     data = mujoco.MjData(scene.model)
@@ -182,7 +179,7 @@ def main() -> None:
     p.add_argument("--full", action="store_true", help="also import and render undecimated")
     a = p.parse_args()
     backend = gl.configure()
-    from sim.importer import ImportConfig, import_scene
+    from clipnav.sim.importer import ImportConfig, import_scene
 
     rows: list[tuple[str, str, str]] = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from sim import gl
+from clipnav.sim import gl
 
 INSTRUCTION = "Go to the kitchen and clean the sink."
 
@@ -28,20 +28,19 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
     gl.configure()
-    from navigator.scorers.clip import ClipConfig, ClipScorer
+    from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 
     clip = ClipScorer.load(ClipConfig(pretrained=None, threads=a.threads))  # before GL
     import numpy as np
-
-    from navigator.base import NavContext, Navigator
-    from navigator.policies import ClipNav, ClipNavConfig
-    from navigator.scorers.base import GroundingScorer
-    from navigator.scorers.semantic import SemanticScorer
-    from navigator.value_nav import ValueMapNavigator
-    from sim.apartment import ApartmentConfig, generate_apartment
-    from sim.env import STOP, EnvConfig, NavEnv
-    from sim.robot import RobotConfig
-    from sim.scene import load_scene
+    from clipnav.navigator.base import NavContext, Navigator
+    from clipnav.navigator.policies import ClipNav, ClipNavConfig
+    from clipnav.navigator.scorers.base import GroundingScorer
+    from clipnav.navigator.scorers.semantic import SemanticScorer
+    from clipnav.navigator.value_nav import ValueMapNavigator
+    from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+    from clipnav.sim.env import STOP, EnvConfig, NavEnv
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import load_scene
 
     policy = ClipNavConfig(max_steps=a.decisions, ac_threshold=1.0)  # never stops early
     rows: list[tuple[str, float, float]] = []

@@ -18,7 +18,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from sim import gl
+from clipnav.sim import gl
 
 
 def main() -> None:
@@ -35,11 +35,11 @@ def main() -> None:
     gl.configure()
     if a.scorer == "clip":
         import open_clip  # noqa: F401 - before any GL context (see tools.evaluation.worker.open_env)
-    from navigator.policies import ClipNavConfig
-    from navigator.spec import NavigatorSpec
-    from tools.evaluation.evaluate import jobs_from_benchmark, jobs_from_scenes
-    from tools.evaluation.tasks import ParallelConfig
-    from tools.perf.throughput import time_evaluation
+    from clipnav.navigator.policies import ClipNavConfig
+    from clipnav.navigator.spec import NavigatorSpec
+    from clipnav.tools.evaluation.evaluate import jobs_from_benchmark, jobs_from_scenes
+    from clipnav.tools.evaluation.tasks import ParallelConfig
+    from clipnav.tools.perf.throughput import time_evaluation
 
     spec = NavigatorSpec(
         navigator=a.navigator,
@@ -54,7 +54,7 @@ def main() -> None:
         else:
             scene = Path(a.scene) if a.scene else Path(tmp) / "apartment"
             if not a.scene:
-                from tools.episodes.benchmark_set import build_scene
+                from clipnav.tools.episodes.benchmark_set import build_scene
 
                 build_scene(0, "A", scene, episodes=a.episodes)
             jobs = jobs_from_scenes([scene], str(a.episodes))

@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sim import gl
+from clipnav.sim import gl
 
 ROOM_XML = """<mujoco model="bench_room">
   <asset>
@@ -58,10 +58,10 @@ ROOM_XML = """<mujoco model="bench_room">
 
 def room_scene(directory: Path) -> tuple[Any, Any]:
     """The built-in room and one episode in it."""
-    from sim.geometry import Pose2D
-    from sim.robot import RobotConfig
-    from sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
-    from tools.episodes.episode import Episode, Goal
+    from clipnav.sim.geometry import Pose2D
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+    from clipnav.tools.episodes.episode import Episode, Goal
 
     objects = (
         SceneObject("obj_1", "sofa", "room_1", (2.8, 2.3, 0.4), (1.8, 0.8, 0.8)),
@@ -84,12 +84,11 @@ def apartment_scene(directory: Path, seed: int, style: str) -> tuple[Any, Any]:
     """A generated apartment and its first episode (or one made up: a random start, the
     first object as the goal, when the generator writes none)."""
     import numpy as np
-
-    from sim.env import NavEnv
-    from sim.geometry import polyline_length
-    from sim.scene import load_scene
-    from tools.episodes.benchmark_set import build_scene
-    from tools.episodes.episode import Episode, Goal
+    from clipnav.sim.env import NavEnv
+    from clipnav.sim.geometry import polyline_length
+    from clipnav.sim.scene import load_scene
+    from clipnav.tools.episodes.benchmark_set import build_scene
+    from clipnav.tools.episodes.episode import Episode, Goal
 
     _, episodes = build_scene(seed, style, directory, episodes=1)
     scene = load_scene(directory)
@@ -110,7 +109,7 @@ def apartment_scene(directory: Path, seed: int, style: str) -> tuple[Any, Any]:
 
 def thinking_walk() -> type:
     """RandomWalk that sleeps ``think`` seconds before each decision (like CLIP would)."""
-    from navigator.policies import RandomWalk, RandomWalkConfig
+    from clipnav.navigator.policies import RandomWalk, RandomWalkConfig
 
     class Thinking(RandomWalk):
         def __init__(self, config: RandomWalkConfig, think: float) -> None:
@@ -133,12 +132,12 @@ def main() -> None:
     p.add_argument("--think", type=float, default=0.0, help="seconds per decision")
     a = p.parse_args()
     gl.configure()
-    from navigator.policies import RandomWalkConfig
-    from sim.env import EnvConfig, NavEnv
-    from sim.robot import RobotConfig
-    from tools.evaluation.runner import StepObserver, run_episode
-    from tools.evaluation.success import SuccessChecker
-    from tools.viz.recording import RerunObserver
+    from clipnav.navigator.policies import RandomWalkConfig
+    from clipnav.sim.env import EnvConfig, NavEnv
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.tools.evaluation.runner import StepObserver, run_episode
+    from clipnav.tools.evaluation.success import SuccessChecker
+    from clipnav.tools.viz.recording import RerunObserver
 
     Thinking = thinking_walk()
     settings: list[tuple[str, dict[str, Any] | None]] = [

@@ -12,7 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from sim import gl
+from clipnav.sim import gl
 
 
 def main() -> None:
@@ -24,11 +24,10 @@ def main() -> None:
     backend = gl.configure()
     import mujoco
     import numpy as np
-
-    from sim.apartment import ApartmentConfig, generate_apartment
-    from sim.render import CameraRig, RenderConfig
-    from sim.robot import RobotConfig
-    from sim.scene import load_scene
+    from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+    from clipnav.sim.render import CameraRig, RenderConfig
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import load_scene
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()

@@ -23,15 +23,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from clipnav.navigator.instructions import segments
+from clipnav.navigator.projection import CameraModel, back_project
+from clipnav.navigator.scorers.base import GroundingScorer, PixelGrounder
+from clipnav.sim.env import Observation
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.navmap import NavMap
 from scipy import ndimage
 from scipy.spatial import cKDTree
-
-from navigator.instructions import segments
-from navigator.projection import CameraModel, back_project
-from navigator.scorers.base import GroundingScorer, PixelGrounder
-from sim.env import Observation
-from sim.errors import ConfigError
-from sim.navmap import NavMap
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,8 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-
-from sim.env import Observation, Stop, Waypoint
-from sim.navmap import NavMap
+from clipnav.sim.env import Observation, Stop, Waypoint
+from clipnav.sim.navmap import NavMap
 
 Action = Waypoint | Stop
 

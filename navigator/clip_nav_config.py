@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod
-from navigator.projection import CameraModel
-from navigator.thresholds import activity_threshold
-from navigator.waypoints import WaypointConfig
-from sim.errors import ConfigError
+from clipnav.navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod
+from clipnav.navigator.projection import CameraModel
+from clipnav.navigator.thresholds import activity_threshold
+from clipnav.navigator.waypoints import WaypointConfig
+from clipnav.sim.errors import ConfigError
 
 
 @dataclass(frozen=True)

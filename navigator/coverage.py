@@ -14,12 +14,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from clipnav.navigator.projection import CameraModel, free_ranges, ray_cells, view_heading
+from clipnav.navigator.scorers.base import ScorerError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.navmap import NavMap
 from scipy import ndimage
-
-from navigator.projection import CameraModel, free_ranges, ray_cells, view_heading
-from navigator.scorers.base import ScorerError
-from sim.geometry import Pose2D
-from sim.navmap import NavMap
 
 
 @dataclass(frozen=True)

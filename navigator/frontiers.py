@@ -14,10 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.navmap import NavMap
 from scipy import ndimage
-
-from sim.errors import ConfigError
-from sim.navmap import NavMap
 
 
 @dataclass(frozen=True)

@@ -20,11 +20,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from clipnav.navigator.instructions.vocabulary import ORDINAL_WORDS
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.navmap import NavMap
 from scipy import ndimage
-
-from navigator.instructions.vocabulary import ORDINAL_WORDS
-from sim.errors import ConfigError
-from sim.navmap import NavMap
 
 
 def ordinal_of(phrase: str) -> int | None:

@@ -17,7 +17,7 @@ import urllib.request
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from sim.errors import ClipNavError, ConfigError
+from clipnav.sim.errors import ClipNavError, ConfigError
 
 PROMPT = "Break this down into steps."
 ENV_BASE_URL = "CLIPNAV_LLM_BASE_URL"

@@ -6,10 +6,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-
-from navigator.coverage import ExploredMap
-from navigator.waypoints import WaypointChooser
-from sim.geometry import Pose2D
+from clipnav.navigator.coverage import ExploredMap
+from clipnav.navigator.waypoints import WaypointChooser
+from clipnav.sim.geometry import Pose2D
 
 
 def most_unexplored(

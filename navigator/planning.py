@@ -13,10 +13,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from clipnav.sim.navmap import NavMap
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
-
-from sim.navmap import NavMap
 
 
 def grid_graph(

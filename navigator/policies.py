@@ -53,23 +53,22 @@ from dataclasses import asdict
 from typing import Any
 
 import numpy as np
-
-from navigator.anchor import AnchorTrail
-from navigator.approach import ApproachConfig, approach_goal, grounded_points, relation_of
-from navigator.base import Action, Decision, NavContext, decision
-from navigator.clip_nav_config import ClipNavConfig as ClipNavConfig  # re-exported
-from navigator.coverage import ExploredMap, footprints
-from navigator.instances import Ordinals
-from navigator.instructions import NavHint, break_down
-from navigator.llm import LLMConfig
-from navigator.memory import most_unexplored
-from navigator.planning import Planner
-from navigator.random_walk import RandomWalk as RandomWalk  # re-exported: navigator.spec
-from navigator.random_walk import RandomWalkConfig as RandomWalkConfig
-from navigator.scorers.base import GroundingScorer
-from navigator.waypoints import WaypointChooser
-from sim.env import STOP, Observation, Waypoint
-from sim.robot import CAMERA_NAMES
+from clipnav.navigator.anchor import AnchorTrail
+from clipnav.navigator.approach import ApproachConfig, approach_goal, grounded_points, relation_of
+from clipnav.navigator.base import Action, Decision, NavContext, decision
+from clipnav.navigator.clip_nav_config import ClipNavConfig as ClipNavConfig  # re-exported
+from clipnav.navigator.coverage import ExploredMap, footprints
+from clipnav.navigator.instances import Ordinals
+from clipnav.navigator.instructions import NavHint, break_down
+from clipnav.navigator.llm import LLMConfig
+from clipnav.navigator.memory import most_unexplored
+from clipnav.navigator.planning import Planner
+from clipnav.navigator.random_walk import RandomWalk as RandomWalk  # re-exported: navigator.spec
+from clipnav.navigator.random_walk import RandomWalkConfig as RandomWalkConfig
+from clipnav.navigator.scorers.base import GroundingScorer
+from clipnav.navigator.waypoints import WaypointChooser
+from clipnav.sim.env import STOP, Observation, Waypoint
+from clipnav.sim.robot import CAMERA_NAMES
 
 
 class ClipNav:

@@ -20,10 +20,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from sim.errors import ConfigError
-from sim.geometry import Pose2D
-from sim.robot import CAMERA_YAW_OFFSETS, RobotConfig
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.robot import CAMERA_YAW_OFFSETS, RobotConfig
 
 _DEFAULT_CAMERA_HEIGHT = RobotConfig().camera_height
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from navigator.base import Action, Decision, NavContext, decision
-from navigator.waypoints import WaypointChooser, WaypointConfig
-from sim.env import STOP, Observation, Waypoint
-from sim.errors import ConfigError
+from clipnav.navigator.base import Action, Decision, NavContext, decision
+from clipnav.navigator.waypoints import WaypointChooser, WaypointConfig
+from clipnav.sim.env import STOP, Observation, Waypoint
+from clipnav.sim.errors import ConfigError
 
 
 @dataclass(frozen=True)

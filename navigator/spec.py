@@ -13,16 +13,16 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
-from navigator.base import Navigator
-from navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
-from navigator.scorers.base import GroundingScorer
-from navigator.scorers.precision import Precision, resolve_precision
-from navigator.value_nav import ValueMapConfig, ValueMapNavigator
-from sim.errors import ConfigError
-from sim.scene import Scene
+from clipnav.navigator.base import Navigator
+from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.scorers.base import GroundingScorer
+from clipnav.navigator.scorers.precision import Precision, resolve_precision
+from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.scene import Scene
 
 if TYPE_CHECKING:  # open_clip (torch) loads on first use only
-    from navigator.scorers.clip import ClipScorer
+    from clipnav.navigator.scorers.clip import ClipScorer
 
 NavigatorName = Literal["random", "clip-nav", "seq-clip-nav", "value-map"]
 ScorerName = Literal["clip", "semantic"]
@@ -109,7 +109,7 @@ class NavigatorSpec:
         for every ClipNavConfig field not in ``explicit`` (those the user set); its
         per-object activity thresholds only with ``object_thresholds`` (ConfigError when
         the run has none, or with an explicit ``ac_threshold``)."""
-        from navigator.scorers.learned import PER_OBJECT, load_run
+        from clipnav.navigator.scorers.learned import PER_OBJECT, load_run
 
         learned = load_run(run)
         if self.object_thresholds:
@@ -173,8 +173,8 @@ class NavigatorFactory:
     def clip_scorer(self) -> ClipScorer:
         """The CLIP scorer, loaded once on first use (ClipWeightsError says how to fix)."""
         if self._clip is None:
-            from navigator.scorers.clip import ClipConfig, ClipScorer
-            from navigator.scorers.learned import is_run_dir, load_run_scorer
+            from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
+            from clipnav.navigator.scorers.learned import is_run_dir, load_run_scorer
 
             config = ClipConfig(
                 model_name=self.spec.clip_model,
@@ -191,7 +191,7 @@ class NavigatorFactory:
     def scorer_for(self, scene: Scene) -> GroundingScorer:
         """The spec's grounding scorer for ``scene``."""
         if self.spec.scorer == "semantic":
-            from navigator.scorers.semantic import SemanticScorer
+            from clipnav.navigator.scorers.semantic import SemanticScorer
 
             return SemanticScorer.from_scene(
                 scene, reference_share=self.spec.semantic_reference_share
@@ -213,3 +213,8 @@ class NavigatorFactory:
         if spec.navigator == "value-map":
             return ValueMapNavigator(self.scorer_for(scene), spec.policy_config, spec.valuemap)
         return self.clip_nav(scene)
+
+
+def make_navigator(spec: NavigatorSpec, scene: Scene) -> Navigator:
+    """The navigator ``spec`` describes, for ``scene`` (loads CLIP when the spec needs it)."""
+    return NavigatorFactory(spec).for_scene(scene)

@@ -17,9 +17,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-
-from navigator.coverage import Footprint
-from sim.errors import ConfigError
+from clipnav.navigator.coverage import Footprint
+from clipnav.sim.errors import ConfigError
 
 
 class ValueMap:

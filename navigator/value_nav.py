@@ -33,24 +33,23 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from clipnav.navigator.approach import ApproachConfig, approach_goal, grounded_points
+from clipnav.navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
+from clipnav.navigator.coverage import ExploredMap, footprints
+from clipnav.navigator.frontiers import Frontier, beyond_frontier, frontier_clusters
+from clipnav.navigator.instances import Ordinals
+from clipnav.navigator.instructions import break_down
+from clipnav.navigator.llm import LLMConfig
+from clipnav.navigator.planning import Planner
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.scorers.base import GroundingScorer
+from clipnav.navigator.value_map import ValueMap
+from clipnav.sim.env import STOP, Observation, Waypoint
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.navmap import NavMap
+from clipnav.sim.robot import CAMERA_NAMES
 from scipy import ndimage
-
-from navigator.approach import ApproachConfig, approach_goal, grounded_points
-from navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
-from navigator.coverage import ExploredMap, footprints
-from navigator.frontiers import Frontier, beyond_frontier, frontier_clusters
-from navigator.instances import Ordinals
-from navigator.instructions import break_down
-from navigator.llm import LLMConfig
-from navigator.planning import Planner
-from navigator.policies import ClipNavConfig
-from navigator.scorers.base import GroundingScorer
-from navigator.value_map import ValueMap
-from sim.env import STOP, Observation, Waypoint
-from sim.errors import ConfigError
-from sim.geometry import Pose2D
-from sim.navmap import NavMap
-from sim.robot import CAMERA_NAMES
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-
-from sim.errors import ConfigError
-from sim.geometry import Pose2D, wrap_angle
-from sim.navmap import NavMap
-from sim.robot import CAMERA_YAW_OFFSETS
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D, wrap_angle
+from clipnav.sim.navmap import NavMap
+from clipnav.sim.robot import CAMERA_YAW_OFFSETS
 
 SHORT_STEP = 0.3
 """Metres: the nearest a waypoint may be when no view has one ``min_distance`` away (a

@@ -20,10 +20,9 @@ from typing import Literal
 
 import mujoco
 import numpy as np
+from clipnav.sim.errors import ConfigError, ControlError
+from clipnav.sim.geometry import Pose2D, wrap_angle
 from numpy.typing import ArrayLike
-
-from sim.errors import ConfigError, ControlError
-from sim.geometry import Pose2D, wrap_angle
 
 DriveStatus = Literal["reached", "blocked", "timeout"]
 

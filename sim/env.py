@@ -16,14 +16,13 @@ from typing import Any
 
 import mujoco
 import numpy as np
-
-from sim.control import ControlConfig, DriveResult, RobotHandles, drive_to
-from sim.errors import ConfigError, ControlError, NavMapError
-from sim.geometry import Pose2D
-from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
-from sim.render import CameraRig, RenderConfig, Views
-from sim.robot import RobotConfig
-from sim.scene import Scene, load_scene
+from clipnav.sim.control import ControlConfig, DriveResult, RobotHandles, drive_to
+from clipnav.sim.errors import ConfigError, ControlError, NavMapError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
+from clipnav.sim.render import CameraRig, RenderConfig, Views
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import Scene, load_scene
 
 """File name of the navmap cache inside a scene directory."""
 

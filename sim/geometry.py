@@ -6,8 +6,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from sim.errors import ConfigError
+from clipnav.sim.errors import ConfigError
 
 
 @dataclass(frozen=True)

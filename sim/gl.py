@@ -16,7 +16,7 @@ import importlib
 import os
 import sys
 
-from sim.errors import RenderError
+from clipnav.sim.errors import RenderError
 
 DEBIAN_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6"
 INSTALL_HINT = (

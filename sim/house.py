@@ -32,8 +32,7 @@ from pathlib import Path
 from typing import cast
 
 import numpy as np
-
-from sim.errors import ClipNavError
+from clipnav.sim.errors import ClipNavError
 
 HEADER = "ASCII 1.1"
 

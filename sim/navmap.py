@@ -20,18 +20,17 @@ from pathlib import Path
 import mujoco
 import networkx as nx
 import numpy as np
-from numpy.typing import ArrayLike
-from scipy import ndimage
-
-from sim.errors import NavMapError
-from sim.geometry import polyline_length
-from sim.occupancy import (
+from clipnav.sim.errors import NavMapError
+from clipnav.sim.geometry import polyline_length
+from clipnav.sim.occupancy import (
     NAVMAP_FORMAT_VERSION,
     Bounds,
     NavMapConfig,
     model_fingerprint,
     occupancy_grid,
 )
+from numpy.typing import ArrayLike
+from scipy import ndimage
 
 NAVMAP_FILE = "navmap.npz"
 """The cached map in a scene directory (written by NavEnv and the scan importer)."""

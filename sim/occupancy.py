@@ -28,9 +28,8 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 import trimesh
+from clipnav.sim.errors import ConfigError, NavMapError
 from PIL import Image, ImageDraw
-
-from sim.errors import ConfigError, NavMapError
 
 NAVMAP_FORMAT_VERSION = 1
 """Bumped whenever the occupancy algorithm changes, so old caches read as stale."""

@@ -6,10 +6,9 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-
-from sim.errors import RenderError
-from sim.gl import INSTALL_HINT, ensure_offscreen
-from sim.robot import CAMERA_NAMES, RobotConfig
+from clipnav.sim.errors import RenderError
+from clipnav.sim.gl import INSTALL_HINT, ensure_offscreen
+from clipnav.sim.robot import CAMERA_NAMES, RobotConfig
 
 
 @dataclass(frozen=True)

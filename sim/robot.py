@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.errors import ConfigError
+from clipnav.sim.errors import ConfigError
 
 CAMERA_NAMES: tuple[str, ...] = ("front", "left", "back", "right")
 """Camera order everywhere in clipnav; yaw offsets 0, +90, 180, 270 degrees from the base."""

@@ -14,9 +14,8 @@ from typing import Any
 
 import mujoco
 import numpy as np
-
-from sim.errors import SceneError
-from sim.robot import RobotConfig, robot_xml
+from clipnav.sim.errors import SceneError
+from clipnav.sim.robot import RobotConfig, robot_xml
 
 SCENE_FORMAT = "clipnav-scene"
 SCENE_VERSION = 1

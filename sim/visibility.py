@@ -13,11 +13,10 @@ import math
 
 import mujoco
 import numpy as np
+from clipnav.sim.errors import SceneError
+from clipnav.sim.robot import CAMERA_NAMES
+from clipnav.sim.scene import SceneMeta, SceneObject
 from numpy.typing import ArrayLike
-
-from sim.errors import SceneError
-from sim.robot import CAMERA_NAMES
-from sim.scene import SceneMeta, SceneObject
 
 _INSET = 0.8
 """Box sample points sit this fraction of the way from the centre to corners and faces."""

@@ -1,5 +1,5 @@
 """Test set-up: choose the offscreen GL backend before anything imports mujoco."""
 
-from sim import gl
+from clipnav.sim import gl
 
 gl.configure()

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from sim.navmap import NavMap, NavMapConfig
+from clipnav.sim.navmap import NavMap, NavMapConfig
 
 
 def corridor(rows: int = 10, cols: int = 100) -> NavMap:

@@ -6,9 +6,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-
-from tools.grounding.labels import Thing, ViewRecord
-from tools.grounding.shards import SceneEntry, label_counts, write_manifest, write_shard
+from clipnav.tools.grounding.labels import Thing, ViewRecord
+from clipnav.tools.grounding.shards import SceneEntry, label_counts, write_manifest, write_shard
 
 TINY_GROUNDER = {
     "embed_dim": 16,

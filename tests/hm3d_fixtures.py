@@ -16,9 +16,9 @@ import alktx2
 import DracoPy
 import meshopt
 import numpy as np
+from clipnav.sim.importer.gltf import write_glb
 from PIL import Image
 
-from sim.importer.gltf import write_glb
 from tests import scan_fixtures as fx
 
 HM3D_ID = "00800-TEEsavR23oF"

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim.geometry import Pose2D, polyline_length
-from sim.navmap import NavMap
-from sim.scene import Door, Room, SceneMeta, SceneObject, write_scene_dir
-from tools.episodes.episode import Episode, Goal, save_episodes
+from clipnav.sim.geometry import Pose2D, polyline_length
+from clipnav.sim.navmap import NavMap
+from clipnav.sim.scene import Door, Room, SceneMeta, SceneObject, write_scene_dir
+from clipnav.tools.episodes.episode import Episode, Goal, save_episodes
 
 # (id, category, room, centre xyz, full size xyz, rgba)
 OBJECTS = [

@@ -8,15 +8,14 @@ from collections import deque
 import mujoco
 import numpy as np
 import pytest
+from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+from clipnav.sim.apartment.preview import box_distance, entry_poses, free_spot, polygon_mask
+from clipnav.sim.apartment.rooms import REQUIRED
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.render import CameraRig, RenderConfig
+from clipnav.sim.scene import ROOM_TYPES, STRUCTURAL_PREFIXES, Scene, SceneMeta, load_scene
 from scipy.ndimage import distance_transform_edt, label
-
-from sim.apartment import ApartmentConfig, generate_apartment
-from sim.apartment.preview import box_distance, entry_poses, free_spot, polygon_mask
-from sim.apartment.rooms import REQUIRED
-from sim.errors import ConfigError
-from sim.geometry import Pose2D
-from sim.render import CameraRig, RenderConfig
-from sim.scene import ROOM_TYPES, STRUCTURAL_PREFIXES, Scene, SceneMeta, load_scene
 
 SEEDS = (("A", 0), ("A", 1), ("A", 2), ("A", 3), ("A", 4), ("A", 5), ("B", 0), ("B", 1), ("B", 2))
 """Together these cover every room type, both templates and en-suite bathrooms."""
@@ -316,7 +315,7 @@ def test_bad_config_raises_with_the_valid_choices():
 
 
 def test_cli_prints_a_summary(tmp_path, capsys):
-    from sim.apartment.__main__ import main
+    from clipnav.sim.apartment.__main__ import main
 
     assert main(["--seed", "4", "--style", "A", "--out", str(tmp_path / "apt")]) == 0
     out = capsys.readouterr().out

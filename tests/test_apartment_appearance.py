@@ -7,11 +7,10 @@ import json
 from pathlib import Path
 
 import pytest
-
-from sim.apartment import ApartmentConfig, generate_apartment
-from sim.apartment.appearance import VARIANT_FLAGS, appearance_rng, randomized_style
-from sim.apartment.styles import COLOURS, STYLES
-from sim.errors import ConfigError
+from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+from clipnav.sim.apartment.appearance import VARIANT_FLAGS, appearance_rng, randomized_style
+from clipnav.sim.apartment.styles import COLOURS, STYLES
+from clipnav.sim.errors import ConfigError
 
 DEFAULT_A0_SHA256 = "f61ae74c3b748980669025788c9b1b4262433b7034014dd0be2beb21e06bfbc8"
 """Hash of apartment A/0's files as built before appearance randomisation existed (the

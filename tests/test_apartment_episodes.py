@@ -9,15 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.geometry import distance_to_box, point_in_polygon, polyline_length, wrap_angle
+from clipnav.sim.scene import Room, SceneMeta, load_scene
+from clipnav.tools.episodes.apartment import ORDINALS
+from clipnav.tools.episodes.benchmark_set import build_scene, make_episodes
+from clipnav.tools.episodes.episode import Episode, load_episodes
+from clipnav.tools.evaluation.success import SuccessChecker
 from matplotlib.path import Path as MplPath
-
-from sim.env import EnvConfig, NavEnv
-from sim.geometry import distance_to_box, point_in_polygon, polyline_length, wrap_angle
-from sim.scene import Room, SceneMeta, load_scene
-from tools.episodes.apartment import ORDINALS
-from tools.episodes.benchmark_set import build_scene, make_episodes
-from tools.episodes.episode import Episode, load_episodes
-from tools.evaluation.success import SuccessChecker
 
 SEED = 7  # a style-A apartment with an en-suite bathroom
 

@@ -9,17 +9,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from navigator.approach import ApproachConfig, approach_goal, target_distance
-from navigator.base import Decision, NavContext
-from navigator.planning import Planner
-from navigator.policies import ClipNav, ClipNavConfig
-from navigator.scorers.semantic import SemanticScorer
-from sim.env import STOP, EnvConfig, NavEnv
-from sim.errors import ConfigError
-from sim.geometry import Pose2D, distance_to_box
-from sim.robot import RobotConfig
-from sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+from clipnav.navigator.approach import ApproachConfig, approach_goal, target_distance
+from clipnav.navigator.base import Decision, NavContext
+from clipnav.navigator.planning import Planner
+from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.scorers.semantic import SemanticScorer
+from clipnav.sim.env import STOP, EnvConfig, NavEnv
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D, distance_to_box
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
 
 ROBOT = RobotConfig(width=64, height=64, depth=True, segmentation=True)
 CABINET = ((8.55, 0.75, 0.6), (0.5, 1.0, 1.2))  # centre, size: at the corridor's end
@@ -138,7 +137,7 @@ def test_approach_config_validation() -> None:
 
 
 def test_head_of_a_phrase_is_the_part_before_its_first_preposition() -> None:
-    from navigator.approach import head_of
+    from clipnav.navigator.approach import head_of
 
     assert head_of("water the plant beside the dining table") == "water the plant"
     assert head_of("hang a fresh towel on the silver towel rack") == "hang a fresh towel"
@@ -146,7 +145,7 @@ def test_head_of_a_phrase_is_the_part_before_its_first_preposition() -> None:
 
 
 def test_relation_of_splits_a_nearness_relation_only() -> None:
-    from navigator.approach import relation_of
+    from clipnav.navigator.approach import relation_of
 
     assert relation_of("water the plant beside the blanket") == ("water the plant", "the blanket")
     assert relation_of("wipe the counter next to the stove") == ("wipe the counter", "the stove")
@@ -155,7 +154,7 @@ def test_relation_of_splits_a_nearness_relation_only() -> None:
 
 
 def test_near_landmark_keeps_the_points_of_the_instance_beside_it() -> None:
-    from navigator.approach import LANDMARK_SLACK, near_landmark
+    from clipnav.navigator.approach import LANDMARK_SLACK, near_landmark
 
     near = np.array([[5.0, 0.0], [5.2, 0.1]])  # 0.5 and 0.3 m from the landmark at x = 5.5
     far = np.array([[1.0, 0.0], [1.2, 0.0]])

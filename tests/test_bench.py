@@ -7,14 +7,14 @@ from pathlib import Path
 
 import open_clip  # noqa: F401 - before any GL context: imported after one, it crashes
 import pytest
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.scene import load_scene
+from clipnav.tools.perf.floors import BenchConfig
+from clipnav.tools.perf.report import bench_command
 
-from sim.env import EnvConfig, NavEnv
-from sim.errors import ConfigError
-from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
 from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.perf.floors import BenchConfig
-from tools.perf.report import bench_command
 
 
 @pytest.fixture(scope="module")

@@ -7,10 +7,9 @@ import json
 from pathlib import Path
 
 import pytest
-
-from tools.cli.main import main
-from tools.episodes.breakdown_report import build_report, format_report, read_instructions
-from tools.episodes.datasets import DatasetError
+from clipnav.tools.cli.main import main
+from clipnav.tools.episodes.breakdown_report import build_report, format_report, read_instructions
+from clipnav.tools.episodes.datasets import DatasetError
 
 REVERIE = [
     {"path_id": 1, "instructions": ["Go to the bathroom next to the gym and clean the sink"]},
@@ -90,7 +89,7 @@ def test_report_counts_by_hand() -> None:
 
 
 def test_worst_examples_show_lost_landmarks(monkeypatch: pytest.MonkeyPatch) -> None:
-    import navigator.instructions.quality as quality
+    import clipnav.navigator.instructions.quality as quality
 
     real = quality.find_landmarks
     monkeypatch.setattr(quality, "find_landmarks", lambda nc: [*real(nc), "unicorn"])

@@ -8,13 +8,13 @@ from pathlib import Path
 import open_clip
 import pytest
 import torch
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.scene import load_scene
+from clipnav.tools.cli.main import main
 from PIL import Image
 
-from sim.env import EnvConfig, NavEnv
-from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
 from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.cli.main import main
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +126,7 @@ def test_clip_precision_is_recorded_and_mixing_precisions_is_refused(
 def test_auto_precision_is_recorded_as_what_ran(
     house: Path, tiny_clip: tuple[Path, Path], tmp_path: Path
 ) -> None:
-    from navigator.scorers.precision import resolve_precision
+    from clipnav.navigator.scorers.precision import resolve_precision
 
     cfg, ckpt = tiny_clip
     assert main([

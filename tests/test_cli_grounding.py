@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 
 import pytest
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.cli.commands import build_parser, navigator_spec
+from clipnav.tools.cli.main import main
 
-from sim.errors import ConfigError
 from tests.grounding_fixtures import write_tiny_config, write_tiny_data
-from tools.cli.commands import build_parser, navigator_spec
-from tools.cli.main import main
 
 
 def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
@@ -85,8 +85,8 @@ def test_empty_data_directory_is_a_clear_error(tmp_path, capsys):
 
 
 def test_demo_falls_back_to_a_trained_grounder_then_to_the_oracle(tmp_path):
-    from navigator.spec import NavigatorSpec
-    from tools.cli.demo import fallback
+    from clipnav.navigator.spec import NavigatorSpec
+    from clipnav.tools.cli.demo import fallback
 
     spec = NavigatorSpec()
     oracle, line = fallback(spec, tmp_path / "none")
@@ -106,7 +106,7 @@ def test_demo_falls_back_to_a_trained_grounder_then_to_the_oracle(tmp_path):
 
 
 def test_through_doors_is_on_by_default_and_can_be_turned_off():
-    from tools.cli.grounding import TRAIN
+    from clipnav.tools.cli.grounding import TRAIN
 
     parser = build_parser()
     argv = ["grounding-train", "--data", "d", "--out", "o", "--steps", "1"]

@@ -7,12 +7,11 @@ import math
 import mujoco
 import numpy as np
 import pytest
-
-from sim.control import ControlConfig, RobotHandles, drive_to, turn_to
-from sim.errors import ConfigError, ControlError
-from sim.geometry import Pose2D
-from sim.robot import BASE_RADIUS, RobotConfig
-from sim.scene import Scene, SceneMeta, load_scene, write_scene_dir
+from clipnav.sim.control import ControlConfig, RobotHandles, drive_to, turn_to
+from clipnav.sim.errors import ConfigError, ControlError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.robot import BASE_RADIUS, RobotConfig
+from clipnav.sim.scene import Scene, SceneMeta, load_scene, write_scene_dir
 
 WALL_X = 2.0
 """Inner face of the room's +x wall, metres (the room is [-2, 2] x [-1.5, 1.5])."""

@@ -10,9 +10,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-
-from tests import scan_fixtures as fx
-from tools.episodes.datasets import (
+from clipnav.tools.episodes.datasets import (
     DatasetError,
     habitat_rotation_to_yaw,
     habitat_to_scene,
@@ -20,7 +18,9 @@ from tools.episodes.datasets import (
     import_episodes,
     load_connectivity,
 )
-from tools.episodes.episode import EpisodeError, load_episodes
+from clipnav.tools.episodes.episode import EpisodeError, load_episodes
+
+from tests import scan_fixtures as fx
 
 
 @pytest.fixture()
@@ -196,13 +196,13 @@ def test_structural_target_falls_back_to_the_last_viewpoint(files: dict[str, Pat
 
 def test_imported_episodes_run_on_the_imported_scan(files: dict[str, Path], tmp_path: Path) -> None:
     """The object ids match the importer's: success is reachable at the REVERIE goal."""
-    from sim.control import RobotHandles
-    from sim.geometry import Pose2D
-    from sim.importer import ImportConfig, import_scene
-    from sim.navmap import NavMap
-    from sim.scene import load_scene
-    from tools.evaluation.evaluate import jobs_from_scenes
-    from tools.evaluation.success import SuccessChecker
+    from clipnav.sim.control import RobotHandles
+    from clipnav.sim.geometry import Pose2D
+    from clipnav.sim.importer import ImportConfig, import_scene
+    from clipnav.sim.navmap import NavMap
+    from clipnav.sim.scene import load_scene
+    from clipnav.tools.evaluation.evaluate import jobs_from_scenes
+    from clipnav.tools.evaluation.success import SuccessChecker
 
     obj = fx.write_room_obj(tmp_path / "src")
     scene_dir = tmp_path / "scene"

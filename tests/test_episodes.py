@@ -6,9 +6,8 @@ import json
 from pathlib import Path
 
 import pytest
-
-from sim.geometry import Pose2D
-from tools.episodes.episode import (
+from clipnav.sim.geometry import Pose2D
+from clipnav.tools.episodes.episode import (
     Episode,
     EpisodeError,
     Goal,

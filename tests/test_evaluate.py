@@ -5,18 +5,18 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import clipnav.tools.evaluation.worker as worker_mod
 import pytest
+from clipnav.navigator.spec import NavigatorSpec
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.scene import load_scene
+from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
+from clipnav.tools.evaluation.runner import run_episode as real_run_episode
+from clipnav.tools.results.report import finish_run
+from clipnav.tools.results.store import ResultsError
 from PIL import Image
 
-import tools.evaluation.worker as worker_mod
-from navigator.spec import NavigatorSpec
-from sim.env import EnvConfig, NavEnv
-from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
-from tools.evaluation.evaluate import evaluate, jobs_from_scenes
-from tools.evaluation.runner import run_episode as real_run_episode
-from tools.results.report import finish_run
-from tools.results.store import ResultsError
 
 
 @pytest.fixture(scope="module")

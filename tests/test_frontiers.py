@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from navigator.frontiers import Frontier, frontier_clusters, frontier_mask
-from sim.errors import ConfigError
+from clipnav.navigator.frontiers import Frontier, frontier_clusters, frontier_mask
+from clipnav.sim.errors import ConfigError
 
 
 def grid() -> tuple[np.ndarray, np.ndarray]:

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from tools.grounding.captions import captions, content_of, sample_caption
-from tools.grounding.labels import Query, Thing, ViewRecord, label_shares, shows
+from clipnav.tools.grounding.captions import captions, content_of, sample_caption
+from clipnav.tools.grounding.labels import Query, Thing, ViewRecord, label_shares, shows
 
 THINGS = {
     "room_1": Thing("room_1", "room", "bedroom"),

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from sim.errors import ConfigError
-from tests.scenes import write_house
-from tools.episodes.benchmark_set import BenchmarkConfig
-from tools.grounding.data import (
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.episodes.benchmark_set import BenchmarkConfig
+from clipnav.tools.grounding.data import (
     BENCHMARK_SEEDS,
     DataConfig,
     apartment_sources,
@@ -16,8 +14,10 @@ from tools.grounding.data import (
     parse_apartments,
     scene_sources,
 )
-from tools.grounding.labels import SURFACES, surface_of
-from tools.grounding.shards import DataError, load_data, read_manifest
+from clipnav.tools.grounding.labels import SURFACES, surface_of
+from clipnav.tools.grounding.shards import DataError, load_data, read_manifest
+
+from tests.scenes import write_house
 
 CONFIG = DataConfig(views_per_scene=8, size=32, render_size=64, val_scenes=0)
 
@@ -117,9 +117,10 @@ def test_mixed_appearance_alternates_own_and_random_colours(
 
 
 def test_an_imported_scan_with_house_semantics_gives_labelled_views(tmp_path):
-    from sim.importer import ImportConfig, import_scene
+    from clipnav.sim.importer import ImportConfig, import_scene
+    from clipnav.tools.grounding.captions import content_of
+
     from tests import scan_fixtures as fx
-    from tools.grounding.captions import content_of
 
     obj = fx.write_room_obj(tmp_path / "src")
     house = fx.write_house(tmp_path / f"{fx.SCAN}.house")

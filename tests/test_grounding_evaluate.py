@@ -6,17 +6,17 @@ import json
 
 import numpy as np
 import pytest
-
-from tests.grounding_fixtures import write_tiny_config, write_tiny_data
-from tools.grounding.calibrate import calibrate
-from tools.grounding.evaluate import (
+from clipnav.tools.grounding.calibrate import calibrate
+from clipnav.tools.grounding.evaluate import (
     evaluate_run,
     grounding_metrics,
     oracle_score_fn,
     phrases_for,
 )
-from tools.grounding.shards import load_data
-from tools.grounding.train import TrainConfig, train
+from clipnav.tools.grounding.shards import load_data
+from clipnav.tools.grounding.train import TrainConfig, train
+
+from tests.grounding_fixtures import write_tiny_config, write_tiny_data
 
 
 @pytest.fixture()

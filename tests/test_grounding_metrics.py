@@ -6,10 +6,9 @@ import math
 
 import numpy as np
 import pytest
-
-from sim.errors import ConfigError
-from tools.grounding.calibrate import best_threshold
-from tools.grounding.metrics import four_view_top1, roc_auc
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.grounding.calibrate import best_threshold
+from clipnav.tools.grounding.metrics import four_view_top1, roc_auc
 
 
 def test_auc_by_hand():

@@ -4,9 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from clipnav.tools.grounding.shards import (
+    DataError,
+    load_data,
+    read_manifest,
+    read_shard,
+    write_shard,
+)
 
 from tests.grounding_fixtures import write_tiny_data
-from tools.grounding.shards import DataError, load_data, read_manifest, read_shard, write_shard
 
 
 def test_shard_round_trip(tmp_path):

@@ -11,14 +11,12 @@ import numpy as np
 import open_clip
 import pytest
 import torch
-
-from navigator.scorers.clip import ClipConfig
-from navigator.scorers.learned import LearnedRunError, load_run_scorer, run_thresholds
-from sim.errors import ConfigError
-from tests.grounding_fixtures import write_tiny_config, write_tiny_data
-from tools.grounding.model import build_model
-from tools.grounding.shards import load_data
-from tools.grounding.train import (
+from clipnav.navigator.scorers.clip import ClipConfig
+from clipnav.navigator.scorers.learned import LearnedRunError, load_run_scorer, run_thresholds
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.grounding.model import build_model
+from clipnav.tools.grounding.shards import load_data
+from clipnav.tools.grounding.train import (
     Batcher,
     TrainConfig,
     TrainError,
@@ -29,6 +27,8 @@ from tools.grounding.train import (
     train,
     train_steps,
 )
+
+from tests.grounding_fixtures import write_tiny_config, write_tiny_data
 
 
 def _config(tmp_path, **kw):
@@ -193,7 +193,7 @@ def test_init_from_a_checkpoint_fine_tunes_it(tmp_path):
 
 
 def test_permute_channels_reorders_the_chosen_images_only():
-    from tools.grounding.train import permute_channels
+    from clipnav.tools.grounding.train import permute_channels
 
     x = torch.rand(6, 3, 4, 4)
     rows = np.array([True, False, True, True, False, True])
@@ -208,7 +208,7 @@ def test_permute_channels_reorders_the_chosen_images_only():
 
 
 def test_only_captions_without_a_colour_word_may_be_recoloured():
-    from tools.grounding.train import names_colour
+    from clipnav.tools.grounding.train import names_colour
 
     assert names_colour("the green plant") and names_colour("a bedroom with a blue bed")
     assert not names_colour("the bathroom") and not names_colour("water the plant")
@@ -217,8 +217,9 @@ def test_only_captions_without_a_colour_word_may_be_recoloured():
 
 
 def test_repaint_rescales_walls_and_ceilings_and_keeps_their_pattern():
+    from clipnav.tools.grounding.train import repaint
+
     from tests.grounding_fixtures import tiny_surfaces
-    from tools.grounding.train import repaint
 
     x = torch.rand(4, 3, 32, 32) * 0.8 + 0.1
     surfaces = torch.from_numpy(tiny_surfaces(4))
@@ -248,8 +249,8 @@ def test_repaint_needs_data_with_surfaces(tmp_path):
 
 
 def test_calibration_on_a_layout_the_run_trained_on_is_refused(tmp_path):
-    from tools.grounding.calibrate import calibrate_run
-    from tools.grounding.shards import DataError
+    from clipnav.tools.grounding.calibrate import calibrate_run
+    from clipnav.tools.grounding.shards import DataError
 
     data = write_tiny_data(tmp_path / "data")
     train(data, tmp_path / "run", _config(tmp_path, steps=1), progress=False)
@@ -259,7 +260,7 @@ def test_calibration_on_a_layout_the_run_trained_on_is_refused(tmp_path):
 
 
 def test_layout_name_drops_the_appearance_suffix():
-    from tools.grounding.calibrate import layout_name
+    from clipnav.tools.grounding.calibrate import layout_name
 
     assert layout_name("apartment_A_1001_rand") == "apartment_A_1001"
     assert layout_name("apartment_A_1001_var") == "apartment_A_1001"

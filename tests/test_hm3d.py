@@ -14,17 +14,17 @@ import mujoco
 import numpy as np
 import pytest
 import trimesh
+from clipnav.sim.control import RobotHandles
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.importer import ImportConfig, ImportSummary, ScanImportError, import_scene
+from clipnav.sim.importer.gltf import decode_glb, read_gltf, write_glb
+from clipnav.sim.importer.hm3d import parse_semantic_txt
+from clipnav.sim.render import CameraRig
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import Scene, load_scene
+from clipnav.sim.visibility import geom_ids_by_label, object_visible, visible_objects
 from PIL import Image
 
-from sim.control import RobotHandles
-from sim.geometry import Pose2D
-from sim.importer import ImportConfig, ImportSummary, ScanImportError, import_scene
-from sim.importer.gltf import decode_glb, read_gltf, write_glb
-from sim.importer.hm3d import parse_semantic_txt
-from sim.render import CameraRig
-from sim.robot import RobotConfig
-from sim.scene import Scene, load_scene
-from sim.visibility import geom_ids_by_label, object_visible, visible_objects
 from tests import hm3d_fixtures as hx
 from tests import scan_fixtures as fx
 
@@ -124,7 +124,7 @@ def test_hm3d_import_summary_rooms_and_objects(hm3d: tuple[Path, ImportSummary])
 
 
 def test_render_triangles_belong_to_their_semantic_objects(scene: Scene) -> None:
-    from navigator.scorers.semantic import SemanticScorer
+    from clipnav.navigator.scorers.semantic import SemanticScorer
 
     ids = geom_ids_by_label(scene.model)
     assert {"obj_5", "obj_6", "room_0", "room_1"} <= set(ids)
@@ -216,7 +216,7 @@ def test_semantic_txt_errors_name_the_line(tmp_path: Path) -> None:
 
 
 def test_semantic_files_are_found_next_to_the_mesh_or_given(tmp_path: Path) -> None:
-    from sim.errors import ConfigError
+    from clipnav.sim.errors import ConfigError
 
     basis = hx.write_hm3d(tmp_path)
     glb, txt = tmp_path / f"{hx.STEM}.semantic.glb", tmp_path / f"{hx.STEM}.semantic.txt"

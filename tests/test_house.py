@@ -7,8 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from sim.house import (
+from clipnav.sim.house import (
     REGION_LABELS,
     ROOM_TYPE_OF_LABEL,
     HouseError,
@@ -17,6 +16,7 @@ from sim.house import (
     parse_house,
     room_id,
 )
+
 from tests import scan_fixtures as fx
 
 

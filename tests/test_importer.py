@@ -12,18 +12,18 @@ import mujoco
 import numpy as np
 import pytest
 import trimesh
+from clipnav.sim.control import ControlConfig, RobotHandles, drive_to
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.house import HouseError
+from clipnav.sim.importer import ImportConfig, ImportSummary, ScanImportError, import_scene
+from clipnav.sim.importer.collision import rectangles
+from clipnav.sim.importer.levels import TriangleStats, detect_levels
+from clipnav.sim.navmap import NavMap
+from clipnav.sim.render import CameraRig
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import Scene, load_scene
+from clipnav.sim.visibility import geom_ids_by_label, object_visible, visible_objects
 
-from sim.control import ControlConfig, RobotHandles, drive_to
-from sim.geometry import Pose2D
-from sim.house import HouseError
-from sim.importer import ImportConfig, ImportSummary, ScanImportError, import_scene
-from sim.importer.collision import rectangles
-from sim.importer.levels import TriangleStats, detect_levels
-from sim.navmap import NavMap
-from sim.render import CameraRig
-from sim.robot import RobotConfig
-from sim.scene import Scene, load_scene
-from sim.visibility import geom_ids_by_label, object_visible, visible_objects
 from tests import scan_fixtures as fx
 
 ROBOT = RobotConfig(width=96, height=96)
@@ -92,7 +92,7 @@ def test_scene_directory_layout_and_metadata(imported: tuple[Path, ImportSummary
 
 
 def test_navmap_cache_matches_the_scene(imported: tuple[Path, ImportSummary], scene: Scene) -> None:
-    from sim.navmap import NAVMAP_FILE, NavMapConfig
+    from clipnav.sim.navmap import NAVMAP_FILE, NavMapConfig
 
     cached = NavMap.load(imported[0] / NAVMAP_FILE, model=scene.model, config=NavMapConfig())
     assert cached.area_m2 == pytest.approx(imported[1].navigable_area_m2)
@@ -161,7 +161,7 @@ def test_renders_the_converted_textures_and_segments_objects(scene: Scene) -> No
 
 
 def test_semantic_oracle_labels_the_scan_geoms(scene: Scene) -> None:
-    from navigator.scorers.semantic import SemanticScorer
+    from clipnav.navigator.scorers.semantic import SemanticScorer
 
     scorer = SemanticScorer.from_scene(scene)
     ids = geom_ids_by_label(scene.model)
@@ -367,7 +367,7 @@ def test_bad_inputs_fail_clearly_and_leave_nothing(tmp_path: Path) -> None:
 def test_a_failure_late_in_the_import_removes_the_temporary_directory(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import sim.importer.convert as convert
+    import clipnav.sim.importer.convert as convert
 
     def broken(*args: object, **kwargs: object) -> None:
         raise ScanImportError("injected")
@@ -393,7 +393,7 @@ def test_existing_output_is_kept_unless_overwrite(tmp_path: Path) -> None:
 
 
 def test_config_is_validated() -> None:
-    from sim.errors import ConfigError
+    from clipnav.sim.errors import ConfigError
 
     for bad in (
         {"up": "x"},

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from clipnav.navigator.instances import InstanceConfig, Instances, ordinal_of
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.navmap import NavMap
 
-from navigator.instances import InstanceConfig, Instances, ordinal_of
-from sim.errors import ConfigError
-from sim.navmap import NavMap
 from tests.grids import corridor
 
 

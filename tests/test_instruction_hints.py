@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import pytest
-
-from navigator.instructions import Breakdown, HintError, InstructionError, NavHint, break_down
-from navigator.instructions.hints import take_hints
-from navigator.instructions.landmarks import find_landmarks, preserved
-from sim.errors import ClipNavError
+from clipnav.navigator.instructions import (
+    Breakdown,
+    HintError,
+    InstructionError,
+    NavHint,
+    break_down,
+)
+from clipnav.navigator.instructions.hints import take_hints
+from clipnav.navigator.instructions.landmarks import find_landmarks, preserved
+from clipnav.sim.errors import ClipNavError
 
 
 @pytest.mark.parametrize(

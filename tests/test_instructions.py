@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import pytest
-
-from navigator.instructions import (
+from clipnav.navigator.instructions import (
     EMPTY_MESSAGE,
     ROOM_WORDS,
     Breakdown,
@@ -16,9 +15,9 @@ from navigator.instructions import (
     shorten,
     split_instruction,
 )
-from navigator.llm import LLMError
-from sim.errors import ClipNavError, ConfigError
-from sim.scene import ROOM_TYPES
+from clipnav.navigator.llm import LLMError
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.sim.scene import ROOM_TYPES
 
 TOWEL = (
     "Go to the bathroom inside the second bedroom on the right and replace the towel on the "

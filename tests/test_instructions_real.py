@@ -9,9 +9,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
-from navigator.instructions import BreakdownMethod, break_down, find_landmarks
-from navigator.instructions.quality import artefacts, assess
+from clipnav.navigator.instructions import BreakdownMethod, break_down, find_landmarks
+from clipnav.navigator.instructions.quality import artefacts, assess
 
 DATA = json.loads((Path(__file__).parent / "data" / "instructions_ac26ZMwG7aT.json").read_text())
 SAMPLES: list[str] = DATA["reverie"] + DATA["r2rce"]

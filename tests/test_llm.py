@@ -12,10 +12,9 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from typing import Any
 
 import pytest
-
-from navigator.instructions import break_down
-from navigator.llm import PROMPT, LLMConfig, LLMError, break_into_steps, parse_steps
-from sim.errors import ConfigError
+from clipnav.navigator.instructions import break_down
+from clipnav.navigator.llm import PROMPT, LLMConfig, LLMError, break_into_steps, parse_steps
+from clipnav.sim.errors import ConfigError
 
 KEY = "sk-test-SECRET-0123456789"
 REPLY = (

@@ -6,8 +6,7 @@ import math
 
 import numpy as np
 import pytest
-
-from tools.results.metrics import (
+from clipnav.tools.results.metrics import (
     MetricError,
     aggregate,
     dtw,

@@ -7,17 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clipnav.navigator.base import Navigator
+from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.scorers.semantic import SemanticScorer
+from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import Scene, load_scene
+from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.success import SuccessChecker
 
-from navigator.base import Navigator
-from navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
-from navigator.scorers.semantic import SemanticScorer
-from navigator.value_nav import ValueMapConfig, ValueMapNavigator
-from sim.env import EnvConfig, NavEnv
-from sim.robot import RobotConfig
-from sim.scene import Scene, load_scene
 from tests.scenes import house_episodes, write_house
-from tools.evaluation.runner import run_episode
-from tools.evaluation.success import SuccessChecker
 
 ROBOT = RobotConfig(width=64, height=64, depth=True, segmentation=True)
 

@@ -7,11 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from sim.errors import ConfigError, NavMapError
-from sim.navmap import NavMap, NavMapConfig, model_fingerprint
-from sim.robot import RobotConfig
-from sim.scene import Scene, SceneMeta, load_scene, write_scene_dir
+from clipnav.sim.errors import ConfigError, NavMapError
+from clipnav.sim.navmap import NavMap, NavMapConfig, model_fingerprint
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import Scene, SceneMeta, load_scene, write_scene_dir
 
 DOOR = (0.3, 1.2)
 """y span of the door opening in the wall x in [-0.05, 0.05] of the two-room house, m."""

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clipnav.sim.errors import NavMapError
+from clipnav.sim.occupancy import NavMapConfig, OccupancyGrid, occupancy_grid
+from clipnav.sim.scene import load_scene
 
-from sim.errors import NavMapError
-from sim.occupancy import NavMapConfig, OccupancyGrid, occupancy_grid
-from sim.scene import load_scene
 from tests.scenes import write_house
 
 

@@ -12,28 +12,28 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
-
-from navigator.base import NavContext
-from navigator.policies import ClipNav, ClipNavConfig
-from navigator.scorers.clip import ClipConfig, ClipScorer
-from navigator.spec import NavigatorSpec
-from sim.env import EnvConfig, NavEnv, Observation
-from sim.errors import ConfigError, SceneError
-from sim.geometry import Pose2D
-from sim.render import Views
-from sim.scene import load_scene
-from tests.scenes import house_episodes, write_house
-from tests.worker_kill import EXIT_CODE, KillWorkers
-from tools.episodes.episode import SceneJob, save_episodes
-from tools.evaluation.backends.queue import (
+from clipnav.navigator.base import NavContext
+from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
+from clipnav.navigator.spec import NavigatorSpec
+from clipnav.sim.env import EnvConfig, NavEnv, Observation
+from clipnav.sim.errors import ConfigError, SceneError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.render import Views
+from clipnav.sim.scene import load_scene
+from clipnav.tools.episodes.episode import SceneJob, save_episodes
+from clipnav.tools.evaluation.backends.queue import (
     TaskQueue,
     WorkerDiedError,
     describe_exit,
     worker_init,
 )
-from tools.evaluation.backends.ray import describe_actor_death, import_ray
-from tools.evaluation.evaluate import evaluate, jobs_from_scenes
-from tools.evaluation.tasks import EpisodeTask, ParallelConfig, pending_tasks
+from clipnav.tools.evaluation.backends.ray import describe_actor_death, import_ray
+from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
+from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, pending_tasks
+
+from tests.scenes import house_episodes, write_house
+from tests.worker_kill import EXIT_CODE, KillWorkers
 
 RANDOM = NavigatorSpec(navigator="random", random_steps=3)
 ORACLE = NavigatorSpec(
@@ -205,14 +205,14 @@ def test_parallel_config_is_validated() -> None:
 def test_an_observer_factory_that_cannot_pickle_is_refused(house: tuple[Path, NavEnv]) -> None:
     with pytest.raises(ConfigError, match="observer_for must pickle"):
         worker_init(RANDOM, ParallelConfig(workers=2), lambda e: None)
-    from tools.viz.recording import ObserverFactory
+    from clipnav.tools.viz.recording import ObserverFactory
 
     init = worker_init(RANDOM, ParallelConfig(workers=2), ObserverFactory(Path("/tmp/x")))
     assert pickle.loads(pickle.dumps(init)) == init
 
 
 def test_a_prebuilt_factory_is_serial_only(house: tuple[Path, NavEnv], tmp_path: Path) -> None:
-    from navigator.spec import NavigatorFactory
+    from clipnav.navigator.spec import NavigatorFactory
 
     with pytest.raises(ConfigError, match="cannot be shared with local workers"):
         evaluate(
@@ -296,7 +296,7 @@ def test_ray_run_with_a_dying_actor_equals_serial(
 
 
 def test_episode_task_key() -> None:
-    from tools.episodes.episode import Episode, Goal
+    from clipnav.tools.episodes.episode import Episode, Goal
 
     goal = Goal(None, None, None, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0, 1.0, (0.0, 0.0))
     e = Episode("e1", "s", "seen", "go", Pose2D(0, 0, 0), goal, ((0.0, 0.0),), 0.0)

@@ -9,11 +9,9 @@ import numpy as np
 import open_clip
 import pytest
 import torch
-
-from navigator.scorers.clip import ClipScorer
-from sim.errors import ConfigError
-from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.perf.precision import (
+from clipnav.navigator.scorers.clip import ClipScorer
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.perf.precision import (
     KEYPHRASES,
     PRECISION_ROWS,
     bench_precision,
@@ -24,6 +22,8 @@ from tools.perf.precision import (
     top2_margins,
     view_agreement,
 )
+
+from tests.tiny_clip import TINY_CLIP_CONFIG
 
 TINY = "clipnav-tiny-bench-precision"
 
@@ -106,7 +106,7 @@ def test_rows_are_present_and_computed() -> None:
         assert 0.0 < fid[p]["max_score_diff"] < 0.05
         assert 0.0 <= fid[p]["agreement"] <= 1.0
     # the agreement is the hand definition applied to the scorers' own scores
-    from sim.render import Views
+    from clipnav.sim.render import Views
 
     s = precision_scorers(fp32)
     scores = {p: np.stack([s[p].score(Views(rgb=x), KEYPHRASES) for x in renders]) for p in s}

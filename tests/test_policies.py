@@ -7,16 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clipnav.navigator.base import NavContext
+from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.waypoints import WaypointChooser, WaypointConfig
+from clipnav.sim.env import STOP, EnvConfig, NavEnv, Waypoint
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.render import Views
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import load_scene
 
-from navigator.base import NavContext
-from navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
-from navigator.waypoints import WaypointChooser, WaypointConfig
-from sim.env import STOP, EnvConfig, NavEnv, Waypoint
-from sim.errors import ConfigError
-from sim.geometry import Pose2D
-from sim.render import Views
-from sim.robot import RobotConfig
-from sim.scene import load_scene
 from tests.scenes import write_house
 
 ROBOT = RobotConfig(width=64, height=64)

@@ -6,14 +6,14 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from clipnav.navigator.base import NavContext
+from clipnav.navigator.instructions import NavHint
+from clipnav.navigator.policies import ClipNav, ClipNavConfig, preferred_view
+from clipnav.sim.env import EnvConfig, NavEnv, Waypoint
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.robot import CAMERA_NAMES, RobotConfig
+from clipnav.sim.scene import load_scene
 
-from navigator.base import NavContext
-from navigator.instructions import NavHint
-from navigator.policies import ClipNav, ClipNavConfig, preferred_view
-from sim.env import EnvConfig, NavEnv, Waypoint
-from sim.geometry import Pose2D
-from sim.robot import CAMERA_NAMES, RobotConfig
-from sim.scene import load_scene
 from tests.scenes import write_house
 from tests.test_policies import ScriptedScorer
 

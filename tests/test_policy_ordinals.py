@@ -5,14 +5,14 @@ from __future__ import annotations
 
 from typing import Any
 
+import clipnav.navigator.policies as policies
 import numpy as np
 import pytest
+from clipnav.navigator.base import NavContext
+from clipnav.navigator.planning import Planner
+from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.scorers.semantic import SemanticScorer
 
-import navigator.policies as policies
-from navigator.base import NavContext
-from navigator.planning import Planner
-from navigator.policies import ClipNav, ClipNavConfig
-from navigator.scorers.semantic import SemanticScorer
 from tests.grids import corridor
 
 INSTRUCTION = "Walk into the second bedroom, then make the bed."

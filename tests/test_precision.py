@@ -9,17 +9,17 @@ import numpy as np
 import open_clip
 import pytest
 import torch
-
-from navigator.scorers.clip import ClipConfig, ClipScorer
-from navigator.scorers.precision import (
+from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
+from clipnav.navigator.scorers.precision import (
     PRECISIONS,
     CpuCapabilities,
     InferencePrecision,
     probe_cpu,
     resolve_precision,
 )
-from sim.errors import ConfigError
-from sim.render import Views
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.render import Views
+
 from tests.tiny_clip import TINY_CLIP_CONFIG
 
 TINY = "clipnav-tiny-precision"
@@ -200,8 +200,8 @@ def test_reduced_precision_scores_are_deterministic() -> None:
 
 # -- the navigator spec -------------------------------------------------------------------
 def test_the_spec_records_the_resolved_precision(monkeypatch: pytest.MonkeyPatch) -> None:
-    import navigator.spec as spec_mod
-    from navigator.spec import NavigatorSpec
+    import clipnav.navigator.spec as spec_mod
+    from clipnav.navigator.spec import NavigatorSpec
 
     monkeypatch.setattr(spec_mod, "resolve_precision", lambda p, *a, **k: "bf16")
     auto = NavigatorSpec(scorer="clip")
@@ -215,7 +215,7 @@ def test_the_spec_records_the_resolved_precision(monkeypatch: pytest.MonkeyPatch
 
 
 def test_training_autocast_keeps_fp32_weights_and_computes_in_bf16() -> None:
-    from navigator.scorers.precision import training_autocast
+    from clipnav.navigator.scorers.precision import training_autocast
 
     layer = torch.nn.Linear(8, 4)
     x = torch.randn(2, 8)

@@ -10,9 +10,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-
-from tools.results import store as results
-from tools.results.store import (
+from clipnav.tools.results import store as results
+from clipnav.tools.results.store import (
     EPISODES_FILE,
     RUN_FILE,
     ResultsError,
@@ -69,7 +68,7 @@ def test_resume_after_kill_mid_write(tmp_path: Path, caplog: pytest.LogCaptureFi
     # the process dies halfway through writing the 4th line: no newline, invalid JSON
     with open(d / EPISODES_FILE, "a") as f:
         f.write('{"scene": "apt_0", "episode_id": "e4", "sta')
-    with caplog.at_level(logging.WARNING, logger="tools.results.store"):
+    with caplog.at_level(logging.WARNING, logger="clipnav.tools.results.store"):
         resumed = ResultsStore(d, CONFIG)
     assert "partial last line" in caplog.text
     assert resumed.done_ids() == {("apt_0", "e1"), ("apt_0", "e2"), ("apt_0", "e3")}

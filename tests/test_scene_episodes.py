@@ -10,19 +10,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.geometry import distance_to_box, point_in_polygon, polyline_length
+from clipnav.sim.importer import ImportConfig, import_scene
+from clipnav.sim.scene import Room, SceneMeta, SceneObject, load_scene
+from clipnav.tools.cli.main import main
+from clipnav.tools.episodes.apartment import ApartmentEpisodeGenerator, EpisodeGenConfig
+from clipnav.tools.episodes.benchmark_set import load_benchmark
+from clipnav.tools.episodes.episode import Episode, load_episodes
+from clipnav.tools.episodes.scene import SKIP_REASONS, EpisodeMakeError, make_episodes, report_of
+from clipnav.tools.evaluation.success import SuccessChecker
 
-from sim.env import EnvConfig, NavEnv
-from sim.geometry import distance_to_box, point_in_polygon, polyline_length
-from sim.importer import ImportConfig, import_scene
-from sim.scene import Room, SceneMeta, SceneObject, load_scene
 from tests import hm3d_fixtures as hx
 from tests import scan_fixtures as fx
-from tools.cli.main import main
-from tools.episodes.apartment import ApartmentEpisodeGenerator, EpisodeGenConfig
-from tools.episodes.benchmark_set import load_benchmark
-from tools.episodes.episode import Episode, load_episodes
-from tools.episodes.scene import SKIP_REASONS, EpisodeMakeError, make_episodes, report_of
-from tools.evaluation.success import SuccessChecker
 
 
 @pytest.fixture(scope="module")

@@ -10,18 +10,18 @@ import numpy as np
 import open_clip
 import pytest
 import torch
-from PIL import Image
-
-from navigator.scorers import GroundingScorer, ScorerError
-from navigator.scorers.clip import (
+from clipnav.navigator.scorers import GroundingScorer, ScorerError
+from clipnav.navigator.scorers.clip import (
     DEFAULT_NEUTRAL_PROMPTS,
     ClipConfig,
     ClipModelError,
     ClipScorer,
     ClipWeightsError,
 )
-from sim.errors import ConfigError
-from sim.render import Views
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.render import Views
+from PIL import Image
+
 from tests.tiny_clip import TINY_CLIP_CONFIG
 
 TINY = "clipnav-tiny"

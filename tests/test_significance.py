@@ -5,8 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-
-from tools.results.significance import mcnemar_p, paired_lines, wilson_interval
+from clipnav.tools.results.significance import mcnemar_p, paired_lines, wilson_interval
 
 
 def test_mcnemar_exact_against_hand_computation() -> None:

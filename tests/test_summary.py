@@ -10,11 +10,10 @@ from typing import Any
 
 import numpy as np
 import pytest
+from clipnav.tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
+from clipnav.tools.results.store import ResultsStore, failed_record
+from clipnav.tools.results.summary import SummaryError, compare, summarize, write_summary
 from PIL import Image
-
-from tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
-from tools.results.store import ResultsStore, failed_record
-from tools.results.summary import SummaryError, compare, summarize, write_summary
 
 
 def rec(eid: str, split: str, s: bool, o: bool, spl: float, ne: float, pl: float,

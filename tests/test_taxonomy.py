@@ -5,8 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-
-from tools.results.taxonomy import (
+from clipnav.tools.results.taxonomy import (
     OUTCOMES,
     TaxonomyError,
     outcome,

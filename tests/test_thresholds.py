@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from navigator.policies import ClipNavConfig
-from navigator.thresholds import activity_threshold, named_object
-from sim.errors import ConfigError
-from tools.grounding.calibrate import MIN_OBJECT_CASES, best_threshold, object_thresholds
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.thresholds import activity_threshold, named_object
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.grounding.calibrate import MIN_OBJECT_CASES, best_threshold, object_thresholds
 
 NAMES = ("towel", "towel rack", "lamp", "sofa", "cushion", "coffee table", "table")
 

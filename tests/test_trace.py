@@ -16,28 +16,27 @@ from typing import Any
 import numpy as np
 import pytest
 import rerun as rr
-from PIL import Image
-from rerun.chunk import RrdReader
-
-from navigator.base import Decision, NavContext
-from navigator.policies import RandomWalk, RandomWalkConfig
-from sim.env import STOP, EnvConfig, NavEnv, Observation, Waypoint
-from sim.errors import ClipNavError, ConfigError
-from sim.geometry import Pose2D
-from sim.robot import CAMERA_NAMES, CAMERA_YAW_OFFSETS, RobotConfig
-from sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
-from tools.episodes.episode import Episode, Goal, SceneJob
-from tools.evaluation.runner import EpisodeResult, run_episode
-from tools.evaluation.success import SuccessChecker
-from tools.results.decisions import describe_decision
-from tools.viz import replay as replay_mod
-from tools.viz.recording import (
+from clipnav.navigator.base import Decision, NavContext
+from clipnav.navigator.policies import RandomWalk, RandomWalkConfig
+from clipnav.sim.env import STOP, EnvConfig, NavEnv, Observation, Waypoint
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.robot import CAMERA_NAMES, CAMERA_YAW_OFFSETS, RobotConfig
+from clipnav.sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+from clipnav.tools.episodes.episode import Episode, Goal, SceneJob
+from clipnav.tools.evaluation.runner import EpisodeResult, run_episode
+from clipnav.tools.evaluation.success import SuccessChecker
+from clipnav.tools.results.decisions import describe_decision
+from clipnav.tools.viz import replay as replay_mod
+from clipnav.tools.viz.recording import (
     RerunObserver,
     episode_file,
     observer_factory,
     segment_poses,
     thin_polyline,
 )
+from PIL import Image
+from rerun.chunk import RrdReader
 
 W, H = 64, 48  # non-square, so width and height cannot be swapped unnoticed
 

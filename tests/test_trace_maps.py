@@ -6,17 +6,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.scorers.semantic import SemanticScorer
+from clipnav.navigator.value_nav import ValueMapNavigator
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import load_scene, write_scene_dir
+from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.success import SuccessChecker
+from clipnav.tools.viz.recording import RerunObserver
 
-from navigator.policies import ClipNavConfig
-from navigator.scorers.semantic import SemanticScorer
-from navigator.value_nav import ValueMapNavigator
-from sim.env import EnvConfig, NavEnv
-from sim.robot import RobotConfig
-from sim.scene import load_scene, write_scene_dir
 from tests.test_trace import META, SCENE_XML, Recording, make_episode
-from tools.evaluation.runner import run_episode
-from tools.evaluation.success import SuccessChecker
-from tools.viz.recording import RerunObserver
 
 
 def test_value_map_and_frontiers_are_logged_per_decision(tmp_path: Path) -> None:
@@ -45,8 +45,8 @@ def test_value_map_and_frontiers_are_logged_per_decision(tmp_path: Path) -> None
 
 
 def test_value_rgba_flips_rows_and_hides_unexplored() -> None:
-    from navigator.base import NavigatorMaps
-    from tools.viz.recording import value_rgba
+    from clipnav.navigator.base import NavigatorMaps
+    from clipnav.tools.viz.recording import value_rgba
 
     value = np.array([[0.0, 1.0], [0.5, 0.5]])
     explored = np.array([[True, True], [False, True]])

@@ -9,25 +9,25 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from clipnav.navigator.llm import ENV_BASE_URL, ENV_MODEL
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer, ClipWeightsError
+from clipnav.navigator.spec import NavigatorSpec
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.importer import ImportConfig, ScanImportWarning, import_scene
+from clipnav.sim.scene import load_scene
+from clipnav.tools.cli.main import main
+from clipnav.tools.episodes.episode import Episode, EpisodeError, load_episodes, save_episodes
+from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
+from clipnav.tools.evaluation.preflight import UnnavigableEpisodeError
+from clipnav.tools.evaluation.tasks import ParallelConfig
+from clipnav.tools.viz import replay as replay_mod
 
-from navigator.llm import ENV_BASE_URL, ENV_MODEL
-from navigator.policies import ClipNavConfig
-from navigator.scorers.clip import ClipConfig, ClipScorer, ClipWeightsError
-from navigator.spec import NavigatorSpec
-from sim.env import EnvConfig, NavEnv
-from sim.errors import ClipNavError, ConfigError
-from sim.geometry import Pose2D
-from sim.importer import ImportConfig, ScanImportWarning, import_scene
-from sim.scene import load_scene
 from tests.scan_fixtures import write_room_obj
 from tests.scenes import house_episodes, write_house
 from tests.tiny_clip import TINY_CLIP_CONFIG
-from tools.cli.main import main
-from tools.episodes.episode import Episode, EpisodeError, load_episodes, save_episodes
-from tools.evaluation.evaluate import evaluate, jobs_from_scenes
-from tools.evaluation.preflight import UnnavigableEpisodeError
-from tools.evaluation.tasks import ParallelConfig
-from tools.viz import replay as replay_mod
 
 RANDOM = NavigatorSpec(navigator="random", random_steps=2)
 

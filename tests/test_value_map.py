@@ -7,15 +7,15 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from clipnav.navigator.coverage import ExploredMap, footprints, view_confidence
+from clipnav.navigator.projection import CameraModel, back_project
+from clipnav.navigator.value_map import ValueMap
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import load_scene
 
-from navigator.coverage import ExploredMap, footprints, view_confidence
-from navigator.projection import CameraModel, back_project
-from navigator.value_map import ValueMap
-from sim.env import EnvConfig, NavEnv
-from sim.errors import ConfigError
-from sim.geometry import Pose2D
-from sim.robot import RobotConfig
-from sim.scene import load_scene
 from tests.scenes import write_house
 
 ROBOT = RobotConfig(width=64, height=64, depth=True)
@@ -72,7 +72,7 @@ def test_value_goes_to_the_cells_the_scored_view_shows(env: NavEnv) -> None:
 
 
 def test_fusion_weighs_by_confidence() -> None:
-    from navigator.coverage import Footprint
+    from clipnav.navigator.coverage import Footprint
 
     vm = ValueMap((1, 2), ["p"])
     vm.update([Footprint(np.array([0, 1]), np.array([1.0, 0.5]))], np.array([[0.8]]))

@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.scene import load_scene
+from clipnav.tools.viz.value_map_episode import main
 
-from sim.env import EnvConfig, NavEnv
-from sim.scene import load_scene
 from tests.scenes import house_episodes, write_house
-from tools.viz.value_map_episode import main
 
 
 def test_the_value_map_picture_is_drawn(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

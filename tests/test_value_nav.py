@@ -8,19 +8,18 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
-from navigator.policies import ClipNav, ClipNavConfig
-from navigator.scorers.semantic import SemanticScorer
-from navigator.spec import NavigatorSpec
-from navigator.value_nav import ValueMapConfig, ValueMapNavigator
-from sim.apartment import ApartmentConfig, generate_apartment
-from sim.env import EnvConfig, NavEnv
-from sim.errors import ConfigError
-from sim.robot import RobotConfig
-from sim.scene import load_scene
-from tools.episodes.episode import Episode
-from tools.evaluation.runner import run_episode
-from tools.evaluation.success import SuccessChecker
+from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.scorers.semantic import SemanticScorer
+from clipnav.navigator.spec import NavigatorSpec
+from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import load_scene
+from clipnav.tools.episodes.episode import Episode
+from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.success import SuccessChecker
 
 ROBOT = RobotConfig(depth=True, segmentation=True)
 

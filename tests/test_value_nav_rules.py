@@ -5,16 +5,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from clipnav.navigator.base import NavContext
+from clipnav.navigator.frontiers import beyond_frontier
+from clipnav.navigator.instances import InstanceConfig, Instances
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.scorers.semantic import SemanticScorer
+from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.navmap import NavMap, NavMapConfig
 
-from navigator.base import NavContext
-from navigator.frontiers import beyond_frontier
-from navigator.instances import InstanceConfig, Instances
-from navigator.policies import ClipNavConfig
-from navigator.scorers.semantic import SemanticScorer
-from navigator.value_nav import ValueMapConfig, ValueMapNavigator
-from sim.errors import ConfigError
-from sim.geometry import Pose2D
-from sim.navmap import NavMap, NavMapConfig
 from tests.grids import corridor
 
 

@@ -5,11 +5,10 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-
-from sim.control import RobotHandles
-from sim.geometry import Pose2D
-from sim.scene import Scene, SceneMeta, SceneObject, load_scene, write_scene_dir
-from sim.visibility import (
+from clipnav.sim.control import RobotHandles
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.scene import Scene, SceneMeta, SceneObject, load_scene, write_scene_dir
+from clipnav.sim.visibility import (
     box_sample_points,
     geom_ids_by_label,
     object_visible,

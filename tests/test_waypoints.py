@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from clipnav.navigator.base import NavContext
+from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.waypoints import SHORT_STEP, WaypointChooser
+from clipnav.sim.env import Observation, Waypoint
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.navmap import NavMap, NavMapConfig
 
-from navigator.base import NavContext
-from navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
-from navigator.waypoints import SHORT_STEP, WaypointChooser
-from sim.env import Observation, Waypoint
-from sim.geometry import Pose2D
-from sim.navmap import NavMap, NavMapConfig
 from tests.test_policies import ScriptedScorer
 
 

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tools.episodes.episode import Episode
-from tools.evaluation.runner import StepObserver
+from clipnav.tools.episodes.episode import Episode
+from clipnav.tools.evaluation.runner import StepObserver
 
 EXIT_CODE = 86
 

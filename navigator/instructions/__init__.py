@@ -12,7 +12,7 @@ on PyPI (spaCy's and Stanza's models and NLTK's tagger data are downloaded from 
 install or run time; the PyPI uploads of spaCy models are third-party copies).
 """
 
-from navigator.instructions.breakdown import (
+from clipnav.navigator.instructions.breakdown import (
     BREAKDOWN_METHODS,
     Breakdown,
     BreakdownMethod,
@@ -20,17 +20,17 @@ from navigator.instructions.breakdown import (
     break_down,
     keyphrases,
 )
-from navigator.instructions.hints import HINT_KINDS, HintError, HintKind, NavHint
-from navigator.instructions.landmarks import find_landmarks
-from navigator.instructions.phrases import DEFAULT_MAX_WORDS, segments, shorten
-from navigator.instructions.split import (
+from clipnav.navigator.instructions.hints import HINT_KINDS, HintError, HintKind, NavHint
+from clipnav.navigator.instructions.landmarks import find_landmarks
+from clipnav.navigator.instructions.phrases import DEFAULT_MAX_WORDS, segments, shorten
+from clipnav.navigator.instructions.split import (
     EMPTY_MESSAGE,
     InstructionError,
     clause_kind,
     normalise,
     split_instruction,
 )
-from navigator.instructions.vocabulary import ROOM_WORDS
+from clipnav.navigator.instructions.vocabulary import ROOM_WORDS
 
 __all__ = [
     "BREAKDOWN_METHODS",

@@ -16,8 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, get_args
 
-from navigator.instructions.hints import NavHint
-from navigator.instructions.phrases import (
+from clipnav.navigator.instructions.hints import NavHint
+from clipnav.navigator.instructions.phrases import (
     DEFAULT_MAX_WORDS,
     Piece,
     by_prepositions,
@@ -26,9 +26,9 @@ from navigator.instructions.phrases import (
     route_pieces,
     split_long,
 )
-from navigator.instructions.split import InstructionError, split_instruction
-from navigator.llm import LLMConfig, break_into_steps
-from sim.errors import ConfigError
+from clipnav.navigator.instructions.split import InstructionError, split_instruction
+from clipnav.navigator.llm import LLMConfig, break_into_steps
+from clipnav.sim.errors import ConfigError
 
 BreakdownMethod = Literal["prepositions", "steps", "llm"]
 BREAKDOWN_METHODS: tuple[str, ...] = get_args(BreakdownMethod)

@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 from typing import Literal, get_args
 
-from sim.errors import ClipNavError
+from clipnav.sim.errors import ClipNavError
 
 HintKind = Literal["turn", "straight", "level", "stop"]
 HINT_KINDS: tuple[str, ...] = get_args(HintKind)

@@ -27,16 +27,16 @@ import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from navigator.instructions.hints import HintKind, take_hints
-from navigator.instructions.landmarks import is_landmark_word
-from navigator.instructions.split import (
+from clipnav.navigator.instructions.hints import HintKind, take_hints
+from clipnav.navigator.instructions.landmarks import is_landmark_word
+from clipnav.navigator.instructions.split import (
     POLITE_END,
     InstructionError,
     clauses,
     strip_fillers,
     words_of,
 )
-from navigator.instructions.vocabulary import (
+from clipnav.navigator.instructions.vocabulary import (
     ACTIVITY_VERBS,
     DETERMINERS,
     FILLERS,

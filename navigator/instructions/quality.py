@@ -12,9 +12,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from navigator.instructions.breakdown import Breakdown
-from navigator.instructions.landmarks import find_landmarks, preserved
-from navigator.instructions.vocabulary import DETERMINERS
+from clipnav.navigator.instructions.breakdown import Breakdown
+from clipnav.navigator.instructions.landmarks import find_landmarks, preserved
+from clipnav.navigator.instructions.vocabulary import DETERMINERS
 
 ARTEFACTS = (
     "doubled determiner",

@@ -15,7 +15,7 @@ import re
 from dataclasses import dataclass
 from typing import Literal
 
-from navigator.instructions.vocabulary import (
+from clipnav.navigator.instructions.vocabulary import (
     ACTIVITY_VERBS,
     DETERMINERS,
     FILLERS,
@@ -24,7 +24,7 @@ from navigator.instructions.vocabulary import (
     PARTICLES,
     PREPOSITION_WORDS,
 )
-from sim.errors import ClipNavError
+from clipnav.sim.errors import ClipNavError
 
 EMPTY_MESSAGE = (
     "instruction is empty; expected text such as 'Go to the kitchen and clean the stove'"

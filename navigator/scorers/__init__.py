@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from navigator.scorers.base import GroundingScorer, ScorerError, check_phrases, check_rgb
-from navigator.scorers.semantic import GeomLabel, SemanticScorer
+from clipnav.navigator.scorers.base import GroundingScorer, ScorerError, check_phrases, check_rgb
+from clipnav.navigator.scorers.semantic import GeomLabel, SemanticScorer
 
 if TYPE_CHECKING:
-    from navigator.scorers.clip import (
+    from clipnav.navigator.scorers.clip import (
         CacheStats,
         ClipConfig,
         ClipModelError,
@@ -39,7 +39,7 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name in _CLIP_NAMES:
-        from navigator.scorers import clip
+        from clipnav.navigator.scorers import clip
 
         return getattr(clip, name)
-    raise AttributeError(f"module 'navigator.scorers' has no attribute {name!r}")
+    raise AttributeError(f"module 'clipnav.navigator.scorers' has no attribute {name!r}")

@@ -27,11 +27,10 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
-
-from sim.errors import ClipNavError
+from clipnav.sim.errors import ClipNavError
 
 if TYPE_CHECKING:  # sim.render imports mujoco, which must wait for sim.gl.configure()
-    from sim.render import Views
+    from clipnav.sim.render import Views
 
 
 class ScorerError(ClipNavError):

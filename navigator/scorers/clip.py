@@ -31,10 +31,9 @@ import numpy as np
 import open_clip
 import torch
 import torch.nn.functional as F
-
-from navigator.scorers.base import ScorerError, check_phrases, check_rgb, odds_to_score
-from navigator.scorers.clip_config import CHECKPOINT_SUFFIXES as CHECKPOINT_SUFFIXES
-from navigator.scorers.clip_config import (
+from clipnav.navigator.scorers.base import ScorerError, check_phrases, check_rgb, odds_to_score
+from clipnav.navigator.scorers.clip_config import CHECKPOINT_SUFFIXES as CHECKPOINT_SUFFIXES
+from clipnav.navigator.scorers.clip_config import (
     DEFAULT_NEUTRAL_PROMPTS,
     NOT_A_CHECKPOINT,
     WEIGHTS_HOW_TO,
@@ -45,9 +44,9 @@ from navigator.scorers.clip_config import (
     register_config_file,
     resolve_pretrained,
 )
-from navigator.scorers.clip_config import ClipModelError as ClipModelError
-from navigator.scorers.clip_config import check_checkpoint_file as check_checkpoint_file
-from navigator.scorers.precision import (
+from clipnav.navigator.scorers.clip_config import ClipModelError as ClipModelError
+from clipnav.navigator.scorers.clip_config import check_checkpoint_file as check_checkpoint_file
+from clipnav.navigator.scorers.precision import (
     CpuCapabilities,
     InferencePrecision,
     probe_cpu,
@@ -55,7 +54,7 @@ from navigator.scorers.precision import (
 )
 
 if TYPE_CHECKING:
-    from sim.render import Views
+    from clipnav.sim.render import Views
 
 
 @dataclass(frozen=True)

@@ -15,10 +15,9 @@ from pathlib import Path
 
 import open_clip
 import torch
-
-from navigator.scorers.base import ScorerError
-from navigator.scorers.precision import PRECISIONS, Precision
-from sim.errors import ConfigError
+from clipnav.navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.precision import PRECISIONS, Precision
+from clipnav.sim.errors import ConfigError
 
 DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
     "a photo of a room",

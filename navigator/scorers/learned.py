@@ -18,10 +18,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.base import ScorerError
 
 if TYPE_CHECKING:
-    from navigator.scorers.clip import ClipConfig, ClipScorer
+    from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 
 MODEL_CONFIG = "model.json"
 CHECKPOINT = "model.pt"
@@ -105,7 +105,7 @@ def run_clip_config(config: ClipConfig) -> tuple[ClipConfig, LearnedRun]:
 
 def load_run_scorer(config: ClipConfig) -> ClipScorer:
     """The CLIP scorer of a run directory (``config.pretrained``), named ``learned:<run>``."""
-    from navigator.scorers.clip import ClipScorer, ClipWeightsError
+    from clipnav.navigator.scorers.clip import ClipScorer, ClipWeightsError
 
     resolved, run = run_clip_config(config)
     try:

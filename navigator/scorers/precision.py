@@ -30,7 +30,7 @@ from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
-from sim.errors import ConfigError
+from clipnav.sim.errors import ConfigError
 
 if TYPE_CHECKING:  # torch loads on first use: navigator.spec imports the names above
     import torch

@@ -17,13 +17,12 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-
-from navigator.scorers.base import ScorerError, check_phrases
-from sim.errors import ConfigError
+from clipnav.navigator.scorers.base import ScorerError, check_phrases
+from clipnav.sim.errors import ConfigError
 
 if TYPE_CHECKING:  # sim.scene and sim.render import mujoco (after sim.gl.configure())
-    from sim.render import Views
-    from sim.scene import Scene
+    from clipnav.sim.render import Views
+    from clipnav.sim.scene import Scene
 
 COLOR_WORDS: frozenset[str] = frozenset(
     [

@@ -7,7 +7,7 @@ import argparse
 import time
 from pathlib import Path
 
-from sim import gl
+from clipnav.sim import gl
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -19,10 +19,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     gl.configure()
     import mujoco
-
-    from sim.apartment import ApartmentConfig, generate_apartment
-    from sim.apartment.preview import render_views
-    from sim.scene import load_scene
+    from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+    from clipnav.sim.apartment.preview import render_views
+    from clipnav.sim.scene import load_scene
 
     t0 = time.perf_counter()
     meta = generate_apartment(ApartmentConfig(seed=args.seed, style=args.style), args.out)

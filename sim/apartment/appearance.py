@@ -21,8 +21,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-
-from sim.apartment.styles import COLOURS, RGB, Style
+from clipnav.sim.apartment.styles import COLOURS, RGB, Style
 
 TILE_PATTERNS: tuple[str, ...] = ("grid", "checker", "offset")
 CONTRAST_TILES = 0.25

@@ -7,7 +7,7 @@ are emissive so they read as lit in renders.
 
 from __future__ import annotations
 
-from sim.apartment.parts import Kit, Model
+from clipnav.sim.apartment.parts import Kit, Model
 
 
 def bed(k: Kit, w: float, length: float) -> Model:

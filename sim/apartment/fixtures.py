@@ -7,8 +7,8 @@ things (mirror, wall cabinet, towel rack) have no footprint: their back is at y 
 
 from __future__ import annotations
 
-from sim.apartment.mjcf import rot_axes
-from sim.apartment.parts import Kit, Model
+from clipnav.sim.apartment.mjcf import rot_axes
+from clipnav.sim.apartment.parts import Kit, Model
 
 COUNTER_H = 0.9
 """Worktop height, metres."""

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import math
 
-from sim.apartment.mjcf import rot_z
-from sim.apartment.parts import Kit, Model
+from clipnav.sim.apartment.mjcf import rot_z
+from clipnav.sim.apartment.parts import Kit, Model
 
 
 def sofa(k: Kit, w: float, d: float = 0.9) -> Model:

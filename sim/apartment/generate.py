@@ -12,14 +12,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from sim.apartment.appearance import appearance_rng, randomized_style
-from sim.apartment.layout import Placer
-from sim.apartment.materials import Palette
-from sim.apartment.mjcf import GROUP_DECOR, Body, Geom, Light
-from sim.apartment.parts import Kit, Model
-from sim.apartment.plan import WALL_HEIGHT, WALL_THICKNESS, FloorPlan
-from sim.apartment.rooms import (
+from clipnav.sim.apartment.appearance import appearance_rng, randomized_style
+from clipnav.sim.apartment.layout import Placer
+from clipnav.sim.apartment.materials import Palette
+from clipnav.sim.apartment.mjcf import GROUP_DECOR, Body, Geom, Light
+from clipnav.sim.apartment.parts import Kit, Model
+from clipnav.sim.apartment.plan import WALL_HEIGHT, WALL_THICKNESS, FloorPlan
+from clipnav.sim.apartment.rooms import (
     REQUIRED,
     LayoutError,
     furnish_bedroom,
@@ -28,12 +27,12 @@ from sim.apartment.rooms import (
     furnish_living,
     furnish_office,
 )
-from sim.apartment.structure import StructureBuilder
-from sim.apartment.styles import STYLES
-from sim.apartment.templates import make_plan
-from sim.apartment.wet_rooms import furnish_bathroom, furnish_kitchen
-from sim.errors import ConfigError, SceneError
-from sim.scene import Door, Room, SceneMeta, SceneObject, write_scene_dir
+from clipnav.sim.apartment.structure import StructureBuilder
+from clipnav.sim.apartment.styles import STYLES
+from clipnav.sim.apartment.templates import make_plan
+from clipnav.sim.apartment.wet_rooms import furnish_bathroom, furnish_kitchen
+from clipnav.sim.errors import ConfigError, SceneError
+from clipnav.sim.scene import Door, Room, SceneMeta, SceneObject, write_scene_dir
 
 FURNISH = {
     "living room": furnish_living,

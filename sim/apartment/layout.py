@@ -13,10 +13,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from clipnav.sim.apartment.parts import Model
+from clipnav.sim.apartment.plan import WALL_THICKNESS, FloorPlan, Rect, RoomPlan
 from scipy.ndimage import distance_transform_edt, label
-
-from sim.apartment.parts import Model
-from sim.apartment.plan import WALL_THICKNESS, FloorPlan, Rect, RoomPlan
 
 RES = 0.05
 """Grid cell size, metres."""

@@ -12,10 +12,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-
-from sim.apartment import textures as tx
-from sim.apartment.mjcf import AssetBook, Material
-from sim.apartment.styles import COLOURS, Style
+from clipnav.sim.apartment import textures as tx
+from clipnav.sim.apartment.mjcf import AssetBook, Material
+from clipnav.sim.apartment.styles import COLOURS, Style
 
 FLOOR_TYPES_WOOD = ("living room", "dining room", "office", "hallway")
 

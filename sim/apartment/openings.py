@@ -8,9 +8,16 @@ walls along x, toward +x for walls along y).
 
 from __future__ import annotations
 
-from sim.apartment.materials import Palette
-from sim.apartment.mjcf import GROUP_STRUCTURE, Geom, Vec3, rot_axes
-from sim.apartment.plan import DOOR_HEIGHT, JAMB, WALL_THICKNESS, DoorPlan, FloorPlan, WindowPlan
+from clipnav.sim.apartment.materials import Palette
+from clipnav.sim.apartment.mjcf import GROUP_STRUCTURE, Geom, Vec3, rot_axes
+from clipnav.sim.apartment.plan import (
+    DOOR_HEIGHT,
+    JAMB,
+    WALL_THICKNESS,
+    DoorPlan,
+    FloorPlan,
+    WindowPlan,
+)
 
 HALF = WALL_THICKNESS / 2.0
 FRAME = 0.05

@@ -10,10 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from sim.apartment.materials import Palette
-from sim.apartment.mjcf import GROUP_FURNITURE, ROT_X_TO_Z, ROT_Y_TO_Z, Geom, Mat3, Vec3
-from sim.apartment.styles import Style
+from clipnav.sim.apartment.materials import Palette
+from clipnav.sim.apartment.mjcf import GROUP_FURNITURE, ROT_X_TO_Z, ROT_Y_TO_Z, Geom, Mat3, Vec3
+from clipnav.sim.apartment.styles import Style
 
 ROD = 0.035
 """Metres: cylinders and capsules thinner than this radius are drawn as square rods."""

@@ -12,9 +12,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-
-from sim.geometry import Pose2D
-from sim.scene import Room, SceneMeta
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.scene import Room, SceneMeta
 
 FLOOR_BAND = 0.4
 """Metres: objects whose box starts below this height block the robot's base."""
@@ -97,10 +96,9 @@ def render_views(scene_dir: Path, out_dir: Path, wide: bool = True) -> dict[str,
     right) and optionally ``<room>_wide.png`` (640x480, decoration shown) for every room.
     Returns the median milliseconds of a fast four-camera render per room."""
     import mujoco
+    from clipnav.sim.render import CameraRig, RenderConfig
+    from clipnav.sim.scene import load_scene
     from PIL import Image
-
-    from sim.render import CameraRig, RenderConfig
-    from sim.scene import load_scene
 
     scene = load_scene(scene_dir)
     model, meta = scene.model, scene.meta

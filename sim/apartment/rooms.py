@@ -12,12 +12,12 @@ from __future__ import annotations
 import math
 from typing import TypeVar
 
-from sim.apartment import bedroom as bd
-from sim.apartment import furniture as fu
-from sim.apartment.layout import Placed, Placer, Slot
-from sim.apartment.parts import Kit, Model
-from sim.apartment.plan import WALL_HEIGHT
-from sim.errors import ClipNavError
+from clipnav.sim.apartment import bedroom as bd
+from clipnav.sim.apartment import furniture as fu
+from clipnav.sim.apartment.layout import Placed, Placer, Slot
+from clipnav.sim.apartment.parts import Kit, Model
+from clipnav.sim.apartment.plan import WALL_HEIGHT
+from clipnav.sim.errors import ClipNavError
 
 T = TypeVar("T")
 

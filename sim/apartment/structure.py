@@ -13,10 +13,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sim.apartment.materials import Palette
-from sim.apartment.mjcf import GROUP_STRUCTURE, Geom
-from sim.apartment.openings import FRAME, door_geoms, front_door_geoms, panel, window_geoms
-from sim.apartment.plan import (
+from clipnav.sim.apartment.materials import Palette
+from clipnav.sim.apartment.mjcf import GROUP_STRUCTURE, Geom
+from clipnav.sim.apartment.openings import FRAME, door_geoms, front_door_geoms, panel, window_geoms
+from clipnav.sim.apartment.plan import (
     DOOR_HEIGHT,
     JAMB,
     WALL_HEIGHT,

@@ -14,8 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-
-from sim.apartment.plan import (
+from clipnav.sim.apartment.plan import (
     JAMB,
     WALL_THICKNESS,
     DoorPlan,
@@ -26,7 +25,7 @@ from sim.apartment.plan import (
     cut_corner,
     rect_polygon,
 )
-from sim.apartment.windows import windows_for
+from clipnav.sim.apartment.windows import windows_for
 
 GRID = 0.05
 """Metres: every plan coordinate is a multiple of this."""

@@ -6,11 +6,11 @@ Lengths are metres; ``t`` is the along-wall coordinate of a side of the room's m
 
 from __future__ import annotations
 
-from sim.apartment import fixtures as fx
-from sim.apartment.layout import Placer, Slot, place_all
-from sim.apartment.parts import Kit
-from sim.apartment.plan import Rect
-from sim.apartment.rooms import _shuffled, by_corner, need, try_in_order, wall_item
+from clipnav.sim.apartment import fixtures as fx
+from clipnav.sim.apartment.layout import Placer, Slot, place_all
+from clipnav.sim.apartment.parts import Kit
+from clipnav.sim.apartment.plan import Rect
+from clipnav.sim.apartment.rooms import _shuffled, by_corner, need, try_in_order, wall_item
 
 
 def _overlaps(a: float, b: float, spans: list[tuple[float, float]]) -> bool:
@@ -115,7 +115,7 @@ def furnish_kitchen(pl: Placer, k: Kit) -> None:
 
 def _extras(pl: Placer, k: Kit) -> None:
     if k.rng.random() < 0.5:
-        from sim.apartment.furniture import plant
+        from clipnav.sim.apartment.furniture import plant
 
         try_in_order(
             pl, plant(k, k.u(0.8, 1.1)), by_corner(pl.slots(0.42, 0.42, 0.4, False), pl), 20

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from sim.apartment.plan import DoorPlan, Rect, RoomPlan, WindowPlan
+from clipnav.sim.apartment.plan import DoorPlan, Rect, RoomPlan, WindowPlan
 
 GRID = 0.05
 

@@ -22,11 +22,10 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from clipnav.sim.errors import NavMapError
+from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.occupancy import NavMapConfig, occupancy_grid
 from scipy import ndimage
-
-from sim.errors import NavMapError
-from sim.importer.errors import ScanImportError
-from sim.occupancy import NavMapConfig, occupancy_grid
 
 FLOOR_BAND = (-0.15, 0.05)
 """Heights (m) around the floor at z = 0 where a triangle counts as floor."""

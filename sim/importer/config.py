@@ -7,9 +7,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from sim.errors import ConfigError
-from sim.importer.errors import ScanImportError
-from sim.importer.mesh import UpAxis
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.mesh import UpAxis
 
 DEFAULT_MAX_FACES = 150_000
 """Triangle budget: software rendering runs at ~11-12 M triangles/s, so 150k triangles

@@ -22,15 +22,13 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from tqdm import tqdm
-
-from sim.errors import ConfigError, NavMapError
-from sim.house import House, load_house
-from sim.importer.collision import boxes_of, collision_grid
-from sim.importer.config import ImportConfig
-from sim.importer.decimate import decimate
-from sim.importer.errors import ScanImportError
-from sim.importer.hm3d import (
+from clipnav.sim.errors import ConfigError, NavMapError
+from clipnav.sim.house import House, load_house
+from clipnav.sim.importer.collision import boxes_of, collision_grid
+from clipnav.sim.importer.config import ImportConfig
+from clipnav.sim.importer.decimate import decimate
+from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.hm3d import (
     SemanticEntry,
     assign_semantic_owners,
     check_colors,
@@ -38,25 +36,26 @@ from sim.importer.hm3d import (
     parse_semantic_txt,
     semantic_scene,
 )
-from sim.importer.levels import (
+from clipnav.sim.importer.levels import (
     Level,
     TriangleStats,
     check_up_axis,
     detect_levels,
     detect_up_axis,
 )
-from sim.importer.mesh import LoadedMesh, Surface, UpAxis, compact, load_mesh, rotate_up
-from sim.importer.mjcf import scene_xml, write_assets
-from sim.importer.semantics import (
+from clipnav.sim.importer.mesh import LoadedMesh, Surface, UpAxis, compact, load_mesh, rotate_up
+from clipnav.sim.importer.mjcf import scene_xml, write_assets
+from clipnav.sim.importer.semantics import (
     assign_owners,
     check_extent,
     house_doors,
     house_objects,
     house_rooms,
 )
-from sim.importer.summary import ImportSummary
-from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
-from sim.scene import Door, Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+from clipnav.sim.importer.summary import ImportSummary
+from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
+from clipnav.sim.scene import Door, Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+from tqdm import tqdm
 
 
 def _all_triangles(surfaces: list[Surface]) -> np.ndarray:

@@ -27,11 +27,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from clipnav.sim.importer.mesh import Surface
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from tqdm import tqdm
-
-from sim.importer.mesh import Surface
 
 BISECTION_STEPS = 14
 

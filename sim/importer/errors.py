@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sim.errors import ClipNavError
+from clipnav.sim.errors import ClipNavError
 
 
 class ScanImportError(ClipNavError):

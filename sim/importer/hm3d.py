@@ -28,14 +28,13 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
+from clipnav.sim.house import STRUCTURAL_CATEGORIES, object_id, room_id
+from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.levels import Level
+from clipnav.sim.importer.mesh import UP_ROTATIONS, Surface, UpAxis, compact, read_scene
+from clipnav.sim.importer.semantics import numbered_names
+from clipnav.sim.scene import Room, SceneObject
 from scipy.spatial import ConvexHull, QhullError, cKDTree
-
-from sim.house import STRUCTURAL_CATEGORIES, object_id, room_id
-from sim.importer.errors import ScanImportError
-from sim.importer.levels import Level
-from sim.importer.mesh import UP_ROTATIONS, Surface, UpAxis, compact, read_scene
-from sim.importer.semantics import numbered_names
-from sim.scene import Room, SceneObject
 
 SEMANTIC_HEADER = "HM3D Semantic Annotations"
 MATCH_DISTANCE = 0.1

@@ -21,9 +21,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from sim.importer.errors import ScanImportError
-from sim.importer.mesh import UpAxis
+from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.mesh import UpAxis
 
 BIN = 0.05
 """Height histogram bin, metres."""

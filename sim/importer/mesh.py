@@ -19,12 +19,11 @@ from typing import Literal
 
 import numpy as np
 import trimesh
+from clipnav.sim.importer.errors import ScanImportError, ScanImportWarning
+from clipnav.sim.importer.gltf import check_extensions, decode_glb, needs_decoding, read_gltf
+from clipnav.sim.importer.textures import gltf_textures, mtl_texture_refs
 from PIL import Image
 from scipy.cluster.vq import kmeans2, vq
-
-from sim.importer.errors import ScanImportError, ScanImportWarning
-from sim.importer.gltf import check_extensions, decode_glb, needs_decoding, read_gltf
-from sim.importer.textures import gltf_textures, mtl_texture_refs
 
 UpAxis = Literal["z", "y"]
 RGBA = tuple[float, float, float, float]

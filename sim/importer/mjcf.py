@@ -15,11 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from clipnav.sim.importer.collision import Box
+from clipnav.sim.importer.mesh import MaterialSpec, Surface
+from clipnav.sim.importer.textures import save_png, to_texture
 from tqdm import tqdm
-
-from sim.importer.collision import Box
-from sim.importer.mesh import MaterialSpec, Surface
-from sim.importer.textures import save_png, to_texture
 
 GROUP_STRUCTURE = 0
 GROUP_OBJECT = 1

@@ -16,12 +16,11 @@ from __future__ import annotations
 from collections import Counter
 
 import numpy as np
-
-from sim.house import House, HouseObject, HouseRegion, object_id, room_id
-from sim.importer.errors import ScanImportError
-from sim.importer.levels import Level, level_of_height
-from sim.importer.mesh import Surface, compact
-from sim.scene import Door, Room, SceneObject
+from clipnav.sim.house import House, HouseObject, HouseRegion, object_id, room_id
+from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.levels import Level, level_of_height
+from clipnav.sim.importer.mesh import Surface, compact
+from clipnav.sim.scene import Door, Room, SceneObject
 
 BOX_MARGIN = 0.03
 """Metres added to every half-size of an object box when assigning triangles."""

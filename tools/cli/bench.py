@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tools.cli.options import Options
-from tools.perf.floors import BenchConfig
-from tools.perf.report import bench_command
+from clipnav.tools.cli.options import Options
+from clipnav.tools.perf.floors import BenchConfig
+from clipnav.tools.perf.report import bench_command
 
 BENCH = Options(
     BenchConfig, ("clip_model", "clip_pretrained"), metavars={"clip_pretrained": "PATH"}

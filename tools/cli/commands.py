@@ -13,12 +13,12 @@ from __future__ import annotations
 import argparse
 from importlib.metadata import PackageNotFoundError, version
 
-from tools.cli.bench import add_bench
-from tools.cli.episodes import add_breakdown_report, add_episodes
-from tools.cli.grounding import add_grounding_commands
-from tools.cli.navigator_args import navigator_spec
-from tools.cli.runs import add_demo, add_eval, add_replay, add_run, add_summarize
-from tools.cli.scenes import add_apartment, add_benchmark_build, add_import, add_render
+from clipnav.tools.cli.bench import add_bench
+from clipnav.tools.cli.episodes import add_breakdown_report, add_episodes
+from clipnav.tools.cli.grounding import add_grounding_commands
+from clipnav.tools.cli.navigator_args import navigator_spec
+from clipnav.tools.cli.runs import add_demo, add_eval, add_replay, add_run, add_summarize
+from clipnav.tools.cli.scenes import add_apartment, add_benchmark_build, add_import, add_render
 
 __all__ = ["build_parser", "navigator_spec"]
 

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from tools.evaluation.runner import EpisodeResult
-from tools.results.decisions import decision_row
+from clipnav.tools.evaluation.runner import EpisodeResult
+from clipnav.tools.results.decisions import decision_row
 
 
 def print_result(result: EpisodeResult) -> None:

@@ -16,17 +16,17 @@ from collections.abc import Collection
 from dataclasses import replace
 from pathlib import Path
 
-from navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
-from navigator.spec import NavigatorFactory, NavigatorSpec
-from tools.cli.console import print_result
-from tools.episodes.benchmark_set import build_scene
-from tools.episodes.episode import load_episodes, select_episodes
-from tools.evaluation.runner import run_episode
-from tools.evaluation.tasks import episode_seed
-from tools.evaluation.worker import open_env
-from tools.grounding.config import DEFAULT_APARTMENTS
-from tools.viz.figures import compose, topdown_map, views_strip
-from tools.viz.recording import RerunObserver
+from clipnav.navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
+from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.tools.cli.console import print_result
+from clipnav.tools.episodes.benchmark_set import build_scene
+from clipnav.tools.episodes.episode import load_episodes, select_episodes
+from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.tasks import episode_seed
+from clipnav.tools.evaluation.worker import open_env
+from clipnav.tools.grounding.config import DEFAULT_APARTMENTS
+from clipnav.tools.viz.figures import compose, topdown_map, views_strip
+from clipnav.tools.viz.recording import RerunObserver
 
 DEFAULT_SCENE = Path("scenes/apartment_A_0000")
 DEFAULT_GROUNDER = Path("out/grounder")
@@ -53,7 +53,9 @@ def run_demo(
         # Only a local cache can help: skip the hub's minute of retries. Read by
         # huggingface_hub at import, so set before open_clip is imported.
         os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    from navigator.scorers.clip import ClipWeightsError  # imports open_clip: after the above
+    from clipnav.navigator.scorers.clip import (
+        ClipWeightsError,  # imports open_clip: after the above
+    )
 
     if not (scene_dir / "episodes.json").is_file():
         print(f"building the default apartment in {scene_dir} ...")

@@ -6,12 +6,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from navigator.policies import ClipNavConfig
-from tools.cli.options import Options
-from tools.episodes.apartment import EpisodeGenConfig
-from tools.episodes.breakdown_report import build_report, format_report, read_instructions
-from tools.episodes.datasets import import_episodes
-from tools.episodes.scene import make_episodes
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.tools.cli.options import Options
+from clipnav.tools.episodes.apartment import EpisodeGenConfig
+from clipnav.tools.episodes.breakdown_report import build_report, format_report, read_instructions
+from clipnav.tools.episodes.datasets import import_episodes
+from clipnav.tools.episodes.scene import make_episodes
 
 EPISODE_GEN = Options(EpisodeGenConfig, ("count", "seed", "split", "generic_activities"))
 """`episodes make`: the generator's choices."""

@@ -10,8 +10,8 @@ import argparse
 import json
 from pathlib import Path
 
-from tools.cli.options import Options
-from tools.grounding.config import DEFAULT_APARTMENTS, DataConfig, TrainConfig
+from clipnav.tools.cli.options import Options
+from clipnav.tools.grounding.config import DEFAULT_APARTMENTS, DataConfig, TrainConfig
 
 DATA = Options(
     DataConfig,
@@ -38,7 +38,12 @@ TRAIN_MINUTES = TrainConfig().minutes
 
 
 def cmd_grounding_data(a: argparse.Namespace) -> int:
-    from tools.grounding.data import apartment_sources, benchmark_sources, build_data, scene_sources
+    from clipnav.tools.grounding.data import (
+        apartment_sources,
+        benchmark_sources,
+        build_data,
+        scene_sources,
+    )
 
     config = DATA.build(a)
     out = Path(a.out)
@@ -56,7 +61,7 @@ def cmd_grounding_data(a: argparse.Namespace) -> int:
 
 
 def cmd_grounding_train(a: argparse.Namespace) -> int:
-    from tools.grounding.train import train
+    from clipnav.tools.grounding.train import train
 
     # --steps alone replaces the default time budget; both given is an error.
     minutes = a.minutes if a.minutes is not None else (None if a.steps else TRAIN_MINUTES)
@@ -74,7 +79,7 @@ def cmd_grounding_train(a: argparse.Namespace) -> int:
 
 
 def cmd_grounding_eval(a: argparse.Namespace) -> int:
-    from tools.grounding.evaluate import evaluate_run, format_table
+    from clipnav.tools.grounding.evaluate import evaluate_run, format_table
 
     result = evaluate_run(Path(a.model), [Path(d) for d in a.data], Path(a.out))
     print(format_table(result))
@@ -83,7 +88,7 @@ def cmd_grounding_eval(a: argparse.Namespace) -> int:
 
 
 def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
-    from tools.grounding.calibrate import calibrate_run
+    from clipnav.tools.grounding.calibrate import calibrate_run
 
     result = calibrate_run(Path(a.model), Path(a.data))
     print(

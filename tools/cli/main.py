@@ -9,8 +9,8 @@ from __future__ import annotations
 import contextlib
 import sys
 
-from sim import gl
-from sim.errors import ClipNavError, RenderError
+from clipnav.sim import gl
+from clipnav.sim.errors import ClipNavError, RenderError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -18,7 +18,7 @@ def main(argv: list[str] | None = None) -> int:
     # install, when a renderer is first made.
     with contextlib.suppress(RenderError):
         gl.configure()
-    from tools.cli.commands import build_parser  # imports mujoco: after gl.configure()
+    from clipnav.tools.cli.commands import build_parser  # imports mujoco: after gl.configure()
 
     parser = build_parser()
     a = parser.parse_args(argv)

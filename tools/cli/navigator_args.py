@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import argparse
 
-from navigator.policies import ClipNavConfig
-from navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
-from navigator.spec import NavigatorSpec
-from sim.errors import ConfigError
-from tools.cli.options import Options
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
+from clipnav.navigator.spec import NavigatorSpec
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.cli.options import Options
 
 NAVIGATOR = Options(
     NavigatorSpec,

@@ -32,7 +32,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Generic, TypeVar, get_args, get_origin
 
-from sim.errors import ConfigError
+from clipnav.sim.errors import ConfigError
 
 T = TypeVar("T")
 

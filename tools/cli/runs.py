@@ -7,22 +7,22 @@ import argparse
 import sys
 from pathlib import Path
 
-from navigator.policies import ClipNav
-from navigator.spec import NavigatorFactory
-from tools.cli.console import print_result
-from tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
-from tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
-from tools.cli.options import Options
-from tools.episodes.episode import load_episodes, select_episodes
-from tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
-from tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
-from tools.evaluation.runner import run_episode
-from tools.evaluation.tasks import ParallelConfig, episode_seed
-from tools.evaluation.worker import open_env
-from tools.results.report import finish_run
-from tools.results.summary import compare
-from tools.viz.recording import RerunObserver, observer_factory
-from tools.viz.replay import replay
+from clipnav.navigator.policies import ClipNav
+from clipnav.navigator.spec import NavigatorFactory
+from clipnav.tools.cli.console import print_result
+from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
+from clipnav.tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
+from clipnav.tools.cli.options import Options
+from clipnav.tools.episodes.episode import load_episodes, select_episodes
+from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
+from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
+from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
+from clipnav.tools.evaluation.worker import open_env
+from clipnav.tools.results.report import finish_run
+from clipnav.tools.results.summary import compare
+from clipnav.tools.viz.recording import RerunObserver, observer_factory
+from clipnav.tools.viz.replay import replay
 
 PARALLEL = Options(
     ParallelConfig,

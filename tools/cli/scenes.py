@@ -9,22 +9,22 @@ import time
 import warnings
 from pathlib import Path
 
-from sim.env import EnvConfig, NavEnv
-from sim.errors import ConfigError
-from sim.geometry import Pose2D
-from sim.importer import ImportConfig, ScanImportWarning, import_scene
-from sim.robot import RobotConfig
-from sim.scene import load_scene
-from tools.cli.options import Options
-from tools.episodes.apartment import EpisodeGenConfig
-from tools.episodes.benchmark_set import (
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.importer import ImportConfig, ScanImportWarning, import_scene
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import load_scene
+from clipnav.tools.cli.options import Options
+from clipnav.tools.episodes.apartment import EpisodeGenConfig
+from clipnav.tools.episodes.benchmark_set import (
     BenchmarkConfig,
     build_benchmark,
     build_benchmark_from_scenes,
     build_scene,
 )
-from tools.evaluation.preflight import check_output_file, scene_directory
-from tools.viz.figures import compose, topdown_map, views_strip
+from clipnav.tools.evaluation.preflight import check_output_file, scene_directory
+from clipnav.tools.viz.figures import compose, topdown_map, views_strip
 
 IMAGE_SIZE = Options(RobotConfig, ("width", "height"))
 IMPORT = Options(

@@ -24,14 +24,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-
-from navigator.instructions.vocabulary import ORDINAL_WORDS
-from sim.errors import ConfigError
-from sim.geometry import Pose2D, distance_to_box, polyline_length, wrap_angle
-from sim.navmap import NavMap
-from sim.scene import Room, SceneMeta, SceneObject
-from tools.episodes.activities import ACTIVITIES, GENERIC_ACTIVITIES
-from tools.episodes.episode import DEFAULT_SUCCESS_RADIUS, Episode, Goal
+from clipnav.navigator.instructions.vocabulary import ORDINAL_WORDS
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.geometry import Pose2D, distance_to_box, polyline_length, wrap_angle
+from clipnav.sim.navmap import NavMap
+from clipnav.sim.scene import Room, SceneMeta, SceneObject
+from clipnav.tools.episodes.activities import ACTIVITIES, GENERIC_ACTIVITIES
+from clipnav.tools.episodes.episode import DEFAULT_SUCCESS_RADIUS, Episode, Goal
 
 NAV_VERBS: tuple[str, ...] = ("Go to", "Walk into", "Head to", "Go into", "Enter")
 ORDINALS: tuple[str, ...] = tuple(w for w in ORDINAL_WORDS if w.isalpha())

@@ -11,15 +11,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from clipnav.sim.apartment import ApartmentConfig, generate_apartment
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.sim.scene import SceneMeta
+from clipnav.tools.episodes.apartment import EpisodeGenConfig
+from clipnav.tools.episodes.episode import Episode
+from clipnav.tools.episodes.scene import EpisodeReport
+from clipnav.tools.episodes.scene import make_episodes as make_scene_episodes
 from tqdm import tqdm
-
-from sim.apartment import ApartmentConfig, generate_apartment
-from sim.errors import ClipNavError, ConfigError
-from sim.scene import SceneMeta
-from tools.episodes.apartment import EpisodeGenConfig
-from tools.episodes.episode import Episode
-from tools.episodes.scene import EpisodeReport
-from tools.episodes.scene import make_episodes as make_scene_episodes
 
 BENCHMARK_FORMAT = "clipnav-benchmark"
 SPLIT_OF_STYLE = {"A": "seen", "B": "unseen"}

@@ -16,15 +16,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from navigator.instructions import (
+from clipnav.navigator.instructions import (
     DEFAULT_MAX_WORDS,
     HINT_KINDS,
     BreakdownMethod,
     InstructionError,
     break_down,
 )
-from navigator.instructions.quality import ARTEFACTS, Assessment, assess
-from tools.episodes.datasets import DatasetError, read_json
+from clipnav.navigator.instructions.quality import ARTEFACTS, Assessment, assess
+from clipnav.tools.episodes.datasets import DatasetError, read_json
 
 DatasetKind = Literal["reverie", "r2rce"]
 DATASET_KINDS: tuple[str, ...] = ("reverie", "r2rce")

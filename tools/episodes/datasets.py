@@ -32,10 +32,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from sim.geometry import Pose2D, polyline_length, wrap_angle
-from sim.house import House, HouseError, load_house, object_id, room_id
-from tools.episodes.episode import Episode, EpisodeError, Goal, save_episodes
+from clipnav.sim.geometry import Pose2D, polyline_length, wrap_angle
+from clipnav.sim.house import House, HouseError, load_house, object_id, room_id
+from clipnav.tools.episodes.episode import Episode, EpisodeError, Goal, save_episodes
 
 REVERIE_RADIUS = 3.0
 """Metres: REVERIE success (the target is visible within 3 m)."""

@@ -16,9 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from sim.errors import ClipNavError
-from sim.geometry import Pose2D
+from clipnav.sim.errors import ClipNavError
+from clipnav.sim.geometry import Pose2D
 
 EPISODES_FORMAT = "clipnav-episodes"
 EPISODES_VERSION = 1

@@ -9,13 +9,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from sim.env import EnvConfig, NavEnv
-from sim.errors import ClipNavError
-from sim.scene import SceneMeta, SceneObject, load_scene
-from sim.visibility import geom_ids_by_label, object_visible
-from tools.episodes.apartment import ApartmentEpisodeGenerator, EpisodeGenConfig
-from tools.episodes.episode import Episode, save_episodes
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.errors import ClipNavError
+from clipnav.sim.scene import SceneMeta, SceneObject, load_scene
+from clipnav.sim.visibility import geom_ids_by_label, object_visible
+from clipnav.tools.episodes.apartment import ApartmentEpisodeGenerator, EpisodeGenConfig
+from clipnav.tools.episodes.episode import Episode, save_episodes
 
 SKIP_REASONS: dict[str, str] = {
     "no_room": "not inside any room of scene.json",

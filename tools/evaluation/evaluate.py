@@ -19,19 +19,18 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.episodes.benchmark_set import load_benchmark
+from clipnav.tools.episodes.episode import SceneJob, load_episodes, select_episodes
+from clipnav.tools.evaluation.backends.local import run_local
+from clipnav.tools.evaluation.backends.ray import run_ray
+from clipnav.tools.evaluation.preflight import Unnavigable, preflight, scene_directory
+from clipnav.tools.evaluation.runner import ObserverFor, RunnerConfig
+from clipnav.tools.evaluation.tasks import ParallelConfig, Record, pending_tasks
+from clipnav.tools.evaluation.worker import EpisodeWorker
+from clipnav.tools.results.store import ResultsStore
 from tqdm import tqdm
-
-from navigator.spec import NavigatorFactory, NavigatorSpec
-from sim.errors import ConfigError
-from tools.episodes.benchmark_set import load_benchmark
-from tools.episodes.episode import SceneJob, load_episodes, select_episodes
-from tools.evaluation.backends.local import run_local
-from tools.evaluation.backends.ray import run_ray
-from tools.evaluation.preflight import Unnavigable, preflight, scene_directory
-from tools.evaluation.runner import ObserverFor, RunnerConfig
-from tools.evaluation.tasks import ParallelConfig, Record, pending_tasks
-from tools.evaluation.worker import EpisodeWorker
-from tools.results.store import ResultsStore
 
 
 def jobs_from_scenes(

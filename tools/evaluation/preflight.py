@@ -15,14 +15,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, get_args
 
-from navigator.llm import LLMConfig, chat
-from navigator.spec import NavigatorFactory, NavigatorSpec
-from sim.env import EnvConfig, scene_navmap
-from sim.errors import ConfigError, SceneError
-from sim.robot import RobotConfig
-from sim.scene import load_scene
-from tools.episodes.episode import Episode, EpisodeError, SceneJob
-from tools.evaluation.tasks import ParallelConfig, Record, episode_failed, episode_seed
+from clipnav.navigator.llm import LLMConfig, chat
+from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.sim.env import EnvConfig, scene_navmap
+from clipnav.sim.errors import ConfigError, SceneError
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import load_scene
+from clipnav.tools.episodes.episode import Episode, EpisodeError, SceneJob
+from clipnav.tools.evaluation.tasks import ParallelConfig, Record, episode_failed, episode_seed
 
 Unnavigable = Literal["refuse", "fail"]
 UNNAVIGABLE: tuple[str, ...] = get_args(Unnavigable)
@@ -139,8 +139,8 @@ def preflight(
         if parallel.backend == "serial" and factory is not None:
             factory.clip_scorer()  # ClipWeightsError says how to provide weights
         elif spec.clip_pretrained is not None and _path_like(spec.clip_pretrained):
-            from navigator.scorers.clip import check_checkpoint_file  # open_clip: on demand
-            from navigator.scorers.learned import is_run_dir, load_run
+            from clipnav.navigator.scorers.clip import check_checkpoint_file  # open_clip: on demand
+            from clipnav.navigator.scorers.learned import is_run_dir, load_run
 
             path = spec.clip_pretrained
             if is_run_dir(path):  # a grounder run: its model.json and model.pt

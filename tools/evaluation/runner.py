@@ -8,14 +8,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
-from navigator.base import NavContext, Navigator, NavigatorMaps
-from sim.env import NavEnv, Stop
-from sim.errors import ConfigError, NavMapError
-from tools.episodes.episode import Episode
-from tools.evaluation.success import SuccessChecker
-from tools.results.metrics import episode_metrics
-from tools.results.taxonomy import stop_block
+from clipnav.navigator.base import NavContext, Navigator, NavigatorMaps
+from clipnav.sim.env import NavEnv, Stop
+from clipnav.sim.errors import ConfigError, NavMapError
+from clipnav.tools.episodes.episode import Episode
+from clipnav.tools.evaluation.success import SuccessChecker
+from clipnav.tools.results.metrics import episode_metrics
+from clipnav.tools.results.taxonomy import stop_block
 
 
 @dataclass(frozen=True)

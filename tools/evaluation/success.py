@@ -12,11 +12,10 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-
-from sim.geometry import distance_to_box
-from sim.scene import Scene
-from sim.visibility import geom_ids_by_label, object_visible
-from tools.episodes.episode import Goal
+from clipnav.sim.geometry import distance_to_box
+from clipnav.sim.scene import Scene
+from clipnav.sim.visibility import geom_ids_by_label, object_visible
+from clipnav.tools.episodes.episode import Goal
 
 
 class SuccessChecker:

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sim.errors import ConfigError
-from tools.episodes.episode import Episode, SceneJob
-from tools.results.store import failed_record
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.episodes.episode import Episode, SceneJob
+from clipnav.tools.results.store import failed_record
 
 START_METHODS = ("spawn", "forkserver")
 Record = dict[str, Any]

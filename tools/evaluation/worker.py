@@ -7,14 +7,14 @@ from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
 
-from navigator.base import Navigator
-from navigator.spec import NavigatorFactory
-from sim.env import EnvConfig, NavEnv
-from sim.robot import RobotConfig
-from sim.scene import Scene, load_scene
-from tools.evaluation.runner import ObserverFor, run_episode
-from tools.evaluation.success import SuccessChecker
-from tools.evaluation.tasks import EpisodeTask, Record
+from clipnav.navigator.base import Navigator
+from clipnav.navigator.spec import NavigatorFactory
+from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.robot import RobotConfig
+from clipnav.sim.scene import Scene, load_scene
+from clipnav.tools.evaluation.runner import ObserverFor, run_episode
+from clipnav.tools.evaluation.success import SuccessChecker
+from clipnav.tools.evaluation.tasks import EpisodeTask, Record
 
 
 def open_env(scene_dir: Path, factory: NavigatorFactory) -> tuple[Scene, NavEnv, SuccessChecker]:

@@ -28,13 +28,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from navigator.policies import ClipNavConfig
-from sim.apartment.generate import SUFFIXES
-from tools.episodes.apartment import ACTIVITIES, NAV_VERBS
-from tools.grounding.evaluate import clip_score_fn, phrases_for
-from tools.grounding.labels import Query, shows
-from tools.grounding.shards import DataError, GroundingData, load_data
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.sim.apartment.generate import SUFFIXES
+from clipnav.tools.episodes.apartment import ACTIVITIES, NAV_VERBS
+from clipnav.tools.grounding.evaluate import clip_score_fn, phrases_for
+from clipnav.tools.grounding.labels import Query, shows
+from clipnav.tools.grounding.shards import DataError, GroundingData, load_data
 
 DEFAULTS = ClipNavConfig()
 MIN_OBJECT_CASES = 20
@@ -163,8 +162,8 @@ def _trained_layouts(run: Path) -> set[str]:
 
 def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     """Calibrate a run directory's grounder on ``data_dir`` and write RUN/thresholds.json."""
-    from navigator.scorers.clip import ClipConfig
-    from navigator.scorers.learned import load_run_scorer
+    from clipnav.navigator.scorers.clip import ClipConfig
+    from clipnav.navigator.scorers.learned import load_run_scorer
 
     data = load_data(Path(data_dir))
     trained = _trained_layouts(run)

@@ -16,9 +16,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-
-from tools.episodes.apartment import ACTIVITIES
-from tools.grounding.labels import (
+from clipnav.tools.episodes.apartment import ACTIVITIES
+from clipnav.tools.grounding.labels import (
     MIN_OBJECT_SHARE,
     ROOM_OTHER_SHARE,
     Thing,

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from sim.errors import ConfigError
+from clipnav.sim.errors import ConfigError
 
 DEFAULT_MODEL = "clipnav-grounder-s"
 """The default architecture (:data:`tools.grounding.model.DEFAULT_CONFIG`)."""

@@ -24,11 +24,9 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.nn.functional as F
-from tqdm import tqdm
-
-from sim.errors import ConfigError
-from tools.grounding.config import DataConfig
-from tools.grounding.labels import (
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.grounding.config import DataConfig
+from clipnav.tools.grounding.labels import (
     ViewRecord,
     label_shares,
     room_at,
@@ -36,7 +34,7 @@ from tools.grounding.labels import (
     surface_of,
     things_of,
 )
-from tools.grounding.shards import (
+from clipnav.tools.grounding.shards import (
     DataError,
     SceneEntry,
     label_counts,
@@ -45,6 +43,7 @@ from tools.grounding.shards import (
     write_manifest,
     write_shard,
 )
+from tqdm import tqdm
 
 BENCHMARK_SEEDS: dict[str, frozenset[int]] = {
     "A": frozenset(range(10)),
@@ -96,7 +95,7 @@ class SceneSource:
 
 
 def apartment_sources(spec: str, out: Path, config: DataConfig) -> list[SceneSource]:
-    from sim.apartment import ApartmentConfig
+    from clipnav.sim.apartment import ApartmentConfig
 
     plan = parse_apartments(spec)
     n_val = min(config.val_scenes, max(0, len(plan) - 1))
@@ -165,7 +164,7 @@ def _episode_points(directory: Path) -> np.ndarray:
     path = directory / "episodes.json"
     if not path.is_file():
         return np.zeros((0, 2))
-    from tools.episodes.episode import load_episodes
+    from clipnav.tools.episodes.episode import load_episodes
 
     pts = []
     for ep in load_episodes(path):
@@ -203,11 +202,11 @@ def render_scene(
 ) -> tuple[SceneEntry, np.ndarray, list[ViewRecord], np.ndarray]:
     """Render one scene's views: (entry, images (N, S, S, 3) uint8, records, surfaces
     (N, S, S) uint8)."""
-    from sim.env import EnvConfig, NavEnv
-    from sim.geometry import Pose2D
-    from sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
-    from sim.robot import CAMERA_NAMES, RobotConfig
-    from sim.scene import load_scene
+    from clipnav.sim.env import EnvConfig, NavEnv
+    from clipnav.sim.geometry import Pose2D
+    from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
+    from clipnav.sim.robot import CAMERA_NAMES, RobotConfig
+    from clipnav.sim.scene import load_scene
 
     robot = RobotConfig(width=config.render_size, height=config.render_size, segmentation=True)
     scene = load_scene(source.directory, robot)
@@ -263,7 +262,7 @@ def render_scene(
 def _ensure_scene(source: SceneSource, config: DataConfig) -> None:
     if source.seed is None or (source.directory / "scene.json").is_file():
         return
-    from sim.apartment import ApartmentConfig, generate_apartment
+    from clipnav.sim.apartment import ApartmentConfig, generate_apartment
 
     generate_apartment(
         ApartmentConfig(seed=source.seed, style=source.style or "A", appearance=source.appearance),

@@ -20,12 +20,11 @@ from typing import Any
 
 import numpy as np
 import torch
-
-from navigator.scorers.semantic import GeomLabel, SemanticScorer
-from tools.episodes.apartment import ACTIVITIES
-from tools.grounding.labels import Query, shows
-from tools.grounding.metrics import four_view_top1, roc_auc
-from tools.grounding.shards import GroundingData, load_data
+from clipnav.navigator.scorers.semantic import GeomLabel, SemanticScorer
+from clipnav.tools.episodes.apartment import ACTIVITIES
+from clipnav.tools.grounding.labels import Query, shows
+from clipnav.tools.grounding.metrics import four_view_top1, roc_auc
+from clipnav.tools.grounding.shards import GroundingData, load_data
 
 PHRASE_TYPES: tuple[str, ...] = ("room", "object", "object+colour", "activity")
 MIN_CASES = 5
@@ -174,7 +173,7 @@ def validate(
     model: Any, tokenizer: Any, data: GroundingData, indices: np.ndarray
 ) -> dict[str, dict[str, Any]]:
     """Grounding metrics of a model in training on held-out views (the run card's numbers)."""
-    from navigator.scorers.clip import ClipScorer
+    from clipnav.navigator.scorers.clip import ClipScorer
 
     scorer = ClipScorer.from_model(model, None, tokenizer, "validation", image_cache_size=0)
     with torch.autocast("cpu", enabled=False):
@@ -186,8 +185,8 @@ def validate(
 def evaluate_run(run: Path, data_dirs: Sequence[Path], out: Path) -> dict[str, Any]:
     """Learned, untrained and oracle metrics on every split of every data directory;
     writes ``out/grounding.json`` and ``out/grounding.md``."""
-    from navigator.scorers.clip import ClipConfig, ClipScorer
-    from navigator.scorers.learned import load_run, load_run_scorer
+    from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
+    from clipnav.navigator.scorers.learned import load_run, load_run_scorer
 
     learned_run = load_run(run)
     learned = load_run_scorer(ClipConfig(pretrained=str(run), image_cache_size=0))

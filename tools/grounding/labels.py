@@ -17,10 +17,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from sim.errors import ClipNavError, ConfigError
-from sim.geometry import point_in_polygon
-from sim.scene import SceneMeta
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.sim.geometry import point_in_polygon
+from clipnav.sim.scene import SceneMeta
 
 MIN_OBJECT_SHARE = 0.03
 """An object counts as shown when its geoms cover at least this fraction of the view."""

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from clipnav.sim.errors import ConfigError
 from scipy.stats import rankdata
-
-from sim.errors import ConfigError
 
 
 def roc_auc(scores: np.ndarray, positive: np.ndarray) -> float:

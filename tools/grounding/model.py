@@ -9,9 +9,8 @@ from typing import Any
 
 import open_clip
 import torch
-
-from sim.errors import ConfigError
-from tools.grounding.config import DEFAULT_MODEL
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.grounding.config import DEFAULT_MODEL
 
 DEFAULT_CONFIG: dict[str, Any] = {
     "embed_dim": 128,

@@ -24,11 +24,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from sim.errors import ClipNavError
-from tools.grounding.captions import content_of
-from tools.grounding.config import DEFAULT_APARTMENTS
-from tools.grounding.labels import Thing, ViewRecord
+from clipnav.sim.errors import ClipNavError
+from clipnav.tools.grounding.captions import content_of
+from clipnav.tools.grounding.config import DEFAULT_APARTMENTS
+from clipnav.tools.grounding.labels import Thing, ViewRecord
 
 DATA_FORMAT = "clipnav-grounding-data"
 DATA_VERSION = 1

@@ -39,16 +39,15 @@ import numpy as np
 import open_clip
 import torch
 import torch.nn.functional as F
+from clipnav.navigator.scorers.precision import training_autocast
+from clipnav.sim.apartment.styles import COLOURS
+from clipnav.sim.errors import ClipNavError
+from clipnav.tools.grounding.captions import ViewContent, content_of, sample_caption
+from clipnav.tools.grounding.config import TrainConfig
+from clipnav.tools.grounding.labels import SURFACES
+from clipnav.tools.grounding.model import build_model, image_size, model_config
+from clipnav.tools.grounding.shards import GroundingData, load_data
 from tqdm import tqdm
-
-from navigator.scorers.precision import training_autocast
-from sim.apartment.styles import COLOURS
-from sim.errors import ClipNavError
-from tools.grounding.captions import ViewContent, content_of, sample_caption
-from tools.grounding.config import TrainConfig
-from tools.grounding.labels import SURFACES
-from tools.grounding.model import build_model, image_size, model_config
-from tools.grounding.shards import GroundingData, load_data
 
 RUN_FORMAT = "clipnav-grounder"
 COLOUR_WORDS: frozenset[str] = frozenset(w for c in COLOURS.values() for w in c.words)
@@ -358,7 +357,7 @@ def train(
     Resuming needs the same config and data as the run in ``out`` was started with.
     stop_at: leave off after that step, checkpointed, as a killed run would (a later call
     resumes there)."""
-    from tools.grounding.evaluate import validate
+    from clipnav.tools.grounding.evaluate import validate
 
     wall0 = time.perf_counter()
     if config.threads is not None:
@@ -432,7 +431,7 @@ def train(
     model.eval()
     _atomic_save(model.state_dict(), out / "model.pt")
     val = validate(model, tokenizer, data, val_idx) if len(val_idx) else {}
-    from tools.grounding.plots import plot_loss
+    from clipnav.tools.grounding.plots import plot_loss
 
     plot_loss(state["losses"], out / "loss.png", title=f"{name} on {Path(data_dir).name}")
     previous = _card_json(out / "card.json")

@@ -28,9 +28,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from navigator.scorers.precision import PRECISIONS, Precision
-from sim.errors import ConfigError
+from clipnav.navigator.scorers.precision import PRECISIONS, Precision
+from clipnav.sim.errors import ConfigError
 
 TARGETS = {"render": 1.2, "clip": 1.1, "decision": 0.15, "memory": 0.10}
 INSTRUCTION = "Go to the kitchen and clean the sink next to the window."
@@ -122,7 +121,7 @@ def _interleaved(
 
 def _poses(env: Any, n: int, seed: int) -> list[Any]:
     """n navigable poses with random yaw (distinct, so no two renders are alike)."""
-    from sim.geometry import Pose2D
+    from clipnav.sim.geometry import Pose2D
 
     rng = np.random.default_rng(seed)
     pts = env.navmap.free_points()
@@ -132,16 +131,16 @@ def _poses(env: Any, n: int, seed: int) -> list[Any]:
 
 
 def open_bench_env(scene_dir: Path, cfg: BenchConfig) -> Any:
-    from sim.env import EnvConfig, NavEnv
-    from sim.robot import RobotConfig
-    from sim.scene import load_scene
+    from clipnav.sim.env import EnvConfig, NavEnv
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import load_scene
 
     robot = RobotConfig(width=cfg.width, height=cfg.height)
     return NavEnv(load_scene(scene_dir, robot), EnvConfig(robot=robot))
 
 
 def load_scorer(cfg: BenchConfig) -> Any:
-    from navigator.scorers.clip import ClipConfig, ClipScorer
+    from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 
     return ClipScorer.load(
         ClipConfig(
@@ -156,9 +155,8 @@ def load_scorer(cfg: BenchConfig) -> Any:
 def bench_render(env: Any, cfg: BenchConfig) -> dict[str, Any]:
     """CameraRig.render vs a bare mujoco.Renderer loop; and whether re-renders repeat."""
     import mujoco
-
-    from navigator.waypoints import WaypointChooser
-    from sim.control import drive_to
+    from clipnav.navigator.waypoints import WaypointChooser
+    from clipnav.sim.control import drive_to
 
     model, data, rig = env.model, env.data, env.rig
     bare = mujoco.Renderer(model, cfg.height, cfg.width)
@@ -219,7 +217,7 @@ def bench_clip(scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
     batches = [rng.integers(0, 256, (4, h, w, 3), dtype=np.uint8) for _ in range(cfg.repeats + 1)]
     ready = [scorer.preprocess(b) for b in batches]  # [4, 3, h, w] each
     phrases = ["the kitchen sink", "clean the sink"]
-    from sim.render import Views
+    from clipnav.sim.render import Views
 
     def ours(i: int) -> None:
         scorer.score(Views(rgb=batches[i]), phrases)
@@ -250,10 +248,9 @@ def bench_clip(scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
 def bench_decision(env: Any, scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
     """A whole decision (render + ClipNav.act) vs render + encode_image of the views."""
     import torch
-
-    from navigator.base import NavContext
-    from navigator.policies import ClipNav, ClipNavConfig
-    from sim.env import Observation
+    from clipnav.navigator.base import NavContext
+    from clipnav.navigator.policies import ClipNav, ClipNavConfig
+    from clipnav.sim.env import Observation
 
     nav = ClipNav(scorer, ClipNavConfig(max_steps=10 * cfg.repeats + 10, sequence=True))
     nav.reset(INSTRUCTION, NavContext(env.navmap, np.random.default_rng(cfg.seed)))

@@ -20,9 +20,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-
-from sim.errors import ConfigError
-from tools.perf.floors import BenchConfig, _interleaved, _ms, _paired_ratio, _poses
+from clipnav.sim.errors import ConfigError
+from clipnav.tools.perf.floors import BenchConfig, _interleaved, _ms, _paired_ratio, _poses
 
 PRECISION_ROWS = ("fp32", "bf16", "int8")
 KEYPHRASES: tuple[str, ...] = (
@@ -79,7 +78,7 @@ def embedding_cosines(reference: np.ndarray, emb: np.ndarray) -> np.ndarray:
 def precision_scorers(fp32: Any, precisions: Sequence[str] = PRECISION_ROWS) -> dict[str, Any]:
     """One ClipScorer per precision over the same fp32 weights as ``fp32`` (a fp32
     ClipScorer): the others run converted copies of its model."""
-    from navigator.scorers.clip import ClipScorer
+    from clipnav.navigator.scorers.clip import ClipScorer
 
     if fp32.precision != "fp32":
         raise ConfigError(f"the reference scorer must run fp32, got {fp32.precision!r}")
@@ -107,7 +106,7 @@ def _fidelity(
     scorers: Mapping[str, Any], renders: Sequence[np.ndarray], phrases: Sequence[str]
 ) -> dict[str, dict[str, float]]:
     """Cosine to fp32 and chosen-view agreement with fp32 for each scorer."""
-    from sim.render import Views
+    from clipnav.sim.render import Views
 
     emb: dict[str, np.ndarray] = {}
     scores: dict[str, np.ndarray] = {}
@@ -141,8 +140,7 @@ def _timings(
 ) -> dict[str, dict[str, float]]:
     """Per precision: ms of score() on 4 unseen views and of the fp32 floor, paired."""
     import torch
-
-    from sim.render import Views
+    from clipnav.sim.render import Views
 
     h, w = image_size
     rng = np.random.default_rng(seed)
@@ -222,7 +220,7 @@ def bench_precision(
 def bench_precision_rows(env: Any, fp32: Any, cfg: BenchConfig) -> dict[str, Any]:
     """The rows for `clipnav bench`: ``cfg.precision_renders`` renders of ``env`` (seeded
     by ``cfg.seed``), timings on 1 and ``cfg.workers`` threads, ``cfg.repeats`` pairs."""
-    from navigator.scorers.precision import resolve_precision
+    from clipnav.navigator.scorers.precision import resolve_precision
 
     renders = render_fixed_views(env, cfg.precision_renders, cfg.seed + 2)
     threads = tuple(dict.fromkeys((1, cfg.workers)))

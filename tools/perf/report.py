@@ -10,7 +10,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from tools.perf.floors import (
+from clipnav.tools.perf.floors import (
     BenchConfig,
     bench_clip,
     bench_decision,
@@ -18,8 +18,8 @@ from tools.perf.floors import (
     load_scorer,
     open_bench_env,
 )
-from tools.perf.precision import bench_precision_rows, format_precision_rows, weights_label
-from tools.perf.throughput import bench_episodes, bench_episodes_by_precision, bench_memory
+from clipnav.tools.perf.precision import bench_precision_rows, format_precision_rows, weights_label
+from clipnav.tools.perf.throughput import bench_episodes, bench_episodes_by_precision, bench_memory
 
 
 def _machine() -> dict[str, Any]:
@@ -46,7 +46,7 @@ def run_bench(
     scorer = load_scorer(cfg)
     with tempfile.TemporaryDirectory() as tmp:
         if scene_dir is None:
-            from tools.episodes.benchmark_set import build_scene
+            from clipnav.tools.episodes.benchmark_set import build_scene
 
             log("building an apartment ...")
             scene_dir = Path(tmp) / "apartment"

@@ -12,14 +12,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from navigator.policies import ClipNavConfig
-from navigator.scorers.precision import Precision
-from navigator.spec import NavigatorFactory, NavigatorSpec
-from tools.episodes.episode import SceneJob, load_episodes
-from tools.evaluation.evaluate import evaluate, jobs_from_scenes
-from tools.evaluation.tasks import EpisodeTask, ParallelConfig, episode_seed
-from tools.evaluation.worker import EpisodeWorker
-from tools.perf.floors import TARGETS, BenchConfig
+from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.scorers.precision import Precision
+from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.tools.episodes.episode import SceneJob, load_episodes
+from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
+from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, episode_seed
+from clipnav.tools.evaluation.worker import EpisodeWorker
+from clipnav.tools.perf.floors import TARGETS, BenchConfig
 
 
 @dataclass(frozen=True)

@@ -25,9 +25,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-
-from sim.errors import ClipNavError
-from sim.geometry import polyline_length
+from clipnav.sim.errors import ClipNavError
+from clipnav.sim.geometry import polyline_length
 
 DTW_SPACING = 0.25
 """Metres between resampled points of trajectory and reference before DTW."""

@@ -11,9 +11,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-from sim.errors import ClipNavError
-from tools.results.summary import LABELS, OVERALL, Summary
+from clipnav.sim.errors import ClipNavError
+from clipnav.tools.results.summary import LABELS, OVERALL, Summary
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

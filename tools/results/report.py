@@ -5,12 +5,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from sim.navmap import NAVMAP_FILE, NavMap
-from sim.scene import load_meta
-from tools.episodes.episode import SceneJob
-from tools.results.plots import plot_metrics_per_split, plot_trajectories
-from tools.results.store import ResultsStore
-from tools.results.summary import clip_precision_of, summarize, write_summary
+from clipnav.sim.navmap import NAVMAP_FILE, NavMap
+from clipnav.sim.scene import load_meta
+from clipnav.tools.episodes.episode import SceneJob
+from clipnav.tools.results.plots import plot_metrics_per_split, plot_trajectories
+from clipnav.tools.results.store import ResultsStore
+from clipnav.tools.results.summary import clip_precision_of, summarize, write_summary
 
 
 def finish_run(store: ResultsStore, jobs: Sequence[SceneJob]) -> str:

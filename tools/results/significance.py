@@ -7,9 +7,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from clipnav.tools.results.store import EpisodeKey, episode_key
 from scipy.stats import binomtest
-
-from tools.results.store import EpisodeKey, episode_key
 
 
 def wilson_interval(successes: int, n: int) -> tuple[float, float] | None:

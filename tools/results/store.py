@@ -44,8 +44,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from sim.errors import ClipNavError
+from clipnav.sim.errors import ClipNavError
 
 logger = logging.getLogger(__name__)
 

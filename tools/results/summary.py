@@ -18,13 +18,13 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from sim.errors import ClipNavError
-from tools.results.metrics import aggregate, rcs
-from tools.results.significance import paired_lines, wilson_interval
-from tools.results.store import read_records, read_run
-from tools.results.taxonomy import LABELS as OUTCOME_LABELS
-from tools.results.taxonomy import OUTCOMES, Taxonomy, taxonomy_by_split
-from tools.results.taxonomy import rows as taxonomy_rows
+from clipnav.sim.errors import ClipNavError
+from clipnav.tools.results.metrics import aggregate, rcs
+from clipnav.tools.results.significance import paired_lines, wilson_interval
+from clipnav.tools.results.store import read_records, read_run
+from clipnav.tools.results.taxonomy import LABELS as OUTCOME_LABELS
+from clipnav.tools.results.taxonomy import OUTCOMES, Taxonomy, taxonomy_by_split
+from clipnav.tools.results.taxonomy import rows as taxonomy_rows
 
 METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ne", "pl", "ndtw", "sdtw")
 LABELS: dict[str, str] = {

@@ -24,8 +24,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-
-from sim.errors import ClipNavError
+from clipnav.sim.errors import ClipNavError
 
 OUTCOMES: tuple[str, ...] = (
     "success",

@@ -24,8 +24,7 @@ Entity paths (``<view>`` is front, left, back, right)::
 from __future__ import annotations
 
 import rerun.blueprint as rrb
-
-from sim.robot import CAMERA_NAMES
+from clipnav.sim.robot import CAMERA_NAMES
 
 APPLICATION_ID = "clipnav"
 STEP = "step"

@@ -8,13 +8,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from clipnav.navigator.base import NavigatorMaps
+from clipnav.sim.geometry import Pose2D
+from clipnav.sim.navmap import NavMap
+from clipnav.sim.robot import CAMERA_NAMES
+from clipnav.sim.scene import SceneMeta
 from PIL import Image, ImageDraw
-
-from navigator.base import NavigatorMaps
-from sim.geometry import Pose2D
-from sim.navmap import NavMap
-from sim.robot import CAMERA_NAMES
-from sim.scene import SceneMeta
 
 LABEL_H = 18
 

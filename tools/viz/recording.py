@@ -26,15 +26,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import rerun as rr
-
-from navigator.base import NavigatorMaps
-from sim.errors import ConfigError
-from sim.robot import CAMERA_NAMES
-from sim.scene import Scene
-from tools.episodes.episode import Episode, SceneJob
-from tools.evaluation.runner import EpisodeResult, StepObserver
-from tools.results.decisions import describe_decision
-from tools.viz.blueprint import (
+from clipnav.navigator.base import NavigatorMaps
+from clipnav.sim.errors import ConfigError
+from clipnav.sim.robot import CAMERA_NAMES
+from clipnav.sim.scene import Scene
+from clipnav.tools.episodes.episode import Episode, SceneJob
+from clipnav.tools.evaluation.runner import EpisodeResult, StepObserver
+from clipnav.tools.results.decisions import describe_decision
+from clipnav.tools.viz.blueprint import (
     APPLICATION_ID,
     FRONTIER,
     SIM_TIME,
@@ -44,10 +43,10 @@ from tools.viz.blueprint import (
     WAYPOINT,
     blueprint,
 )
-from tools.viz.scene_mesh import MapFrame, lift, log_map, log_robot, log_world, yaw_quat
+from clipnav.tools.viz.scene_mesh import MapFrame, lift, log_map, log_robot, log_world, yaw_quat
 
 if TYPE_CHECKING:
-    from sim.env import NavEnv
+    from clipnav.sim.env import NavEnv
 
 MIN_SPACING = 0.05
 """Logged trajectory polylines keep points at least this far apart, metres."""

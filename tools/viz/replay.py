@@ -21,9 +21,8 @@ import warnings
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from clipnav.sim.errors import ClipNavError
 from rerun.chunk import RrdReader
-
-from sim.errors import ClipNavError
 
 BIND = "127.0.0.1"
 RRD_MAGIC = b"RRF2"

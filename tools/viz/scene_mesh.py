@@ -12,13 +12,12 @@ from typing import Any
 import mujoco
 import numpy as np
 import rerun as rr
+from clipnav.sim.navmap import NavMap
+from clipnav.sim.robot import CAMERA_NAMES
+from clipnav.sim.scene import Scene
+from clipnav.tools.episodes.episode import Episode
+from clipnav.tools.viz.blueprint import GOAL, MAP_FREE, MAP_NAVIGABLE, MAP_OCCUPIED, REFERENCE
 from PIL import Image
-
-from sim.navmap import NavMap
-from sim.robot import CAMERA_NAMES
-from sim.scene import Scene
-from tools.episodes.episode import Episode
-from tools.viz.blueprint import GOAL, MAP_FREE, MAP_NAVIGABLE, MAP_OCCUPIED, REFERENCE
 
 GEOM_GROUPS = {0: "structure", 1: "furniture", 3: "decor"}
 """Geom group -> entity under ``world/scene`` (group 2 is the robot, logged apart)."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sim import gl
+from clipnav.sim import gl
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,14 +23,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--ac-threshold", type=float, default=0.1)
     a = p.parse_args(argv)
     gl.configure()
-    from navigator.policies import ClipNavConfig
-    from navigator.spec import NavigatorFactory, NavigatorSpec
-    from navigator.value_nav import ValueMapNavigator
-    from tools.episodes.episode import load_episodes
-    from tools.evaluation.runner import run_episode
-    from tools.evaluation.tasks import episode_seed
-    from tools.evaluation.worker import open_env
-    from tools.viz.figures import value_map_figure
+    from clipnav.navigator.policies import ClipNavConfig
+    from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+    from clipnav.navigator.value_nav import ValueMapNavigator
+    from clipnav.tools.episodes.episode import load_episodes
+    from clipnav.tools.evaluation.runner import run_episode
+    from clipnav.tools.evaluation.tasks import episode_seed
+    from clipnav.tools.evaluation.worker import open_env
+    from clipnav.tools.viz.figures import value_map_figure
 
     spec = NavigatorSpec(
         navigator="value-map",

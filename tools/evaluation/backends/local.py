@@ -24,8 +24,8 @@ from multiprocessing.context import SpawnProcess
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from sim.errors import ClipNavError
-from tools.evaluation.backends.queue import (
+from clipnav.sim.errors import ClipNavError
+from clipnav.tools.evaluation.backends.queue import (
     TaskQueue,
     WorkerInit,
     WorkerSetupError,
@@ -33,11 +33,11 @@ from tools.evaluation.backends.queue import (
     make_worker,
     worker_init,
 )
-from tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record
+from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record
 
 if TYPE_CHECKING:  # it imports mujoco, which must wait for sim.gl.configure()
-    from navigator.spec import NavigatorSpec
-    from tools.evaluation.runner import ObserverFor
+    from clipnav.navigator.spec import NavigatorSpec
+    from clipnav.tools.evaluation.runner import ObserverFor
 
 SHUTDOWN_TIMEOUT_S = 10.0
 

@@ -20,13 +20,13 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sim.errors import ClipNavError, ConfigError
-from tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record
 
 if TYPE_CHECKING:  # both import mujoco, which must wait for sim.gl.configure()
-    from navigator.spec import NavigatorSpec
-    from tools.evaluation.runner import ObserverFor
-    from tools.evaluation.worker import EpisodeWorker
+    from clipnav.navigator.spec import NavigatorSpec
+    from clipnav.tools.evaluation.runner import ObserverFor
+    from clipnav.tools.evaluation.worker import EpisodeWorker
 
 THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
 HOPELESS_AFTER = 3
@@ -159,11 +159,11 @@ def make_worker(init: WorkerInit) -> EpisodeWorker:
     """A worker's EpisodeWorker: threads limited and GL chosen before mujoco is imported
     (hence the imports inside)."""
     limit_threads(init.threads)
-    from sim import gl
+    from clipnav.sim import gl
 
     gl.configure()
-    from navigator.spec import NavigatorFactory
-    from tools.evaluation.worker import EpisodeWorker
+    from clipnav.navigator.spec import NavigatorFactory
+    from clipnav.tools.evaluation.worker import EpisodeWorker
 
     spec = init.spec
     if spec.uses_clip:

@@ -19,19 +19,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from sim.errors import ClipNavError, ConfigError
-from tools.evaluation.backends.queue import (
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.tools.evaluation.backends.queue import (
     TaskQueue,
     WorkerInit,
     WorkerSetupError,
     make_worker,
     worker_init,
 )
-from tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record
+from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record
 
 if TYPE_CHECKING:  # it imports mujoco, which must wait for sim.gl.configure()
-    from navigator.spec import NavigatorSpec
-    from tools.evaluation.runner import ObserverFor
+    from clipnav.navigator.spec import NavigatorSpec
+    from clipnav.tools.evaluation.runner import ObserverFor
 
 INSTALL_HINT = "Ray is an optional extra of clipnav: pip install 'clipnav[ray]'"
 LOCAL_OBJECT_STORE_BYTES = 256 * 1024 * 1024

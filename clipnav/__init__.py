@@ -1,0 +1,57 @@
+"""clipnav: CLIP-Nav (Dorbala et al.) in a continuous MuJoCo world.
+
+The public face: the few names a script needs. Everything else lives in
+``clipnav.sim`` (the world), ``clipnav.navigator`` (the agent) and ``clipnav.tools``
+(what a person runs). Names load on first use, so ``import clipnav`` imports neither
+mujoco nor torch (the offscreen GL backend is chosen when the first renderer is made).
+
+    from clipnav import EnvConfig, NavEnv, load_scene
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
+
+try:
+    __version__ = version("clipnav")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0+unknown"
+
+_PUBLIC = {
+    "NavEnv": "clipnav.sim.env",
+    "EnvConfig": "clipnav.sim.env",
+    "load_scene": "clipnav.sim.scene",
+    "Waypoint": "clipnav.sim.env",
+    "STOP": "clipnav.sim.env",
+    "NavigatorSpec": "clipnav.navigator.spec",
+    "make_navigator": "clipnav.navigator.spec",
+    "evaluate": "clipnav.tools.evaluation.evaluate",
+}
+
+__all__ = [
+    "STOP",
+    "EnvConfig",
+    "NavEnv",
+    "NavigatorSpec",
+    "Waypoint",
+    "__version__",
+    "evaluate",
+    "load_scene",
+    "make_navigator",
+]
+
+if TYPE_CHECKING:
+    from clipnav.navigator.spec import NavigatorSpec, make_navigator
+    from clipnav.sim.env import STOP, EnvConfig, NavEnv, Waypoint
+    from clipnav.sim.scene import load_scene
+    from clipnav.tools.evaluation.evaluate import evaluate
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _PUBLIC:
+        raise AttributeError(
+            f"module 'clipnav' has no attribute {name!r}; public names: {', '.join(__all__)}"
+        )
+    return getattr(import_module(_PUBLIC[name]), name)
