@@ -54,8 +54,8 @@ def configure() -> str:
         return chosen
     if "mujoco" in sys.modules:
         raise RenderError(
-            "mujoco was imported before sim.gl.configure(); set MUJOCO_GL=egl (or osmesa) "
-            "in the environment, or call sim.gl.configure() before importing mujoco"
+            "mujoco was imported before clipnav.sim.gl.configure(); set MUJOCO_GL=egl (or osmesa) "
+            "in the environment, or call clipnav.sim.gl.configure() before importing mujoco"
         )
     if _egl_works():
         chosen = "egl"
@@ -70,7 +70,7 @@ def configure() -> str:
 
 FIX_HINT = (
     "set MUJOCO_GL=egl (or osmesa) in the environment before Python starts, or call "
-    "sim.gl.configure() before anything imports mujoco"
+    "clipnav.sim.gl.configure() before anything imports mujoco"
 )
 
 

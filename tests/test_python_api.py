@@ -52,14 +52,14 @@ def test_readme_example_is_ten_lines_and_runs_without_mujoco_gl(tmp_path: Path) 
         ("glx", "RenderError: mujoco was imported without MUJOCO_GL and PyOpenGL is set to "
          "platform 'glx' (PYOPENGL_PLATFORM, or loaded already), so no offscreen context can "
          "be made: set MUJOCO_GL=egl (or osmesa) in the environment before Python starts, or "
-         "call sim.gl.configure() before anything imports mujoco"),
+         "call clipnav.sim.gl.configure() before anything imports mujoco"),
     ],
 )  # fmt: skip
 def test_backend_is_chosen_after_mujoco_was_imported(platform: str, expect: str) -> None:
     script = (
         "import os, mujoco\n"
-        "from sim import gl\n"
-        "from sim.errors import RenderError\n"
+        "from clipnav.sim import gl\n"
+        "from clipnav.sim.errors import RenderError\n"
         "try:\n"
         "    print(gl.ensure_offscreen(), os.environ['MUJOCO_GL'])\n"
         "except RenderError as exc:\n"
