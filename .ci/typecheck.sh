@@ -9,5 +9,5 @@ trap 'rm -rf "$tree"' EXIT
 mkdir "$tree/clipnav"
 ln -s "$root/clipnav/__init__.py" "$root/clipnav/py.typed" "$tree/clipnav/"
 for f in sim navigator tools assets; do ln -s "$root/$f" "$tree/clipnav/$f"; done
-MYPYPATH="$tree" .venv/bin/mypy -p clipnav
-MYPYPATH="$tree" .venv/bin/mypy benchmarks
+MYPYPATH="$tree" .venv/bin/python -m mypy -p clipnav
+MYPYPATH="$tree" .venv/bin/python -m mypy benchmarks
