@@ -1,6 +1,6 @@
 """Milliseconds per decision, split into rendering, scoring, waypoint choice and control.
 
-    .venv/bin/python benchmarks/bench_decision.py [--decisions 20] [--threads 2]
+    .venv/bin/python benchmarks/bench_decision.py [--decisions 20] [--threads N]
         [--clip-precision auto|fp32|bf16|int8]
 
 Scorers: CLIP at ViT-B-32 size with random weights (they time the same as trained ones;
@@ -22,7 +22,7 @@ from clipnav.sim import gl
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--decisions", type=int, default=20)
-    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--threads", type=int, default=None, help="default: auto (capability)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--clip-precision", default="auto", choices=PRECISIONS)
     a = p.parse_args()
@@ -85,7 +85,10 @@ def main() -> None:
             if isinstance(scorer, ClipScorer):
                 label = f"{label}, {scorer.precision}"
             rows.append((label, *(1e3 * t[k] / n for k in t), 1e3 * total / n))
-    print(f"ms per decision ({a.decisions} decisions, torch threads {a.threads}, 4 x 224x224)")
+    import torch  # loaded already, with open_clip
+
+    threads = torch.get_num_threads()
+    print(f"ms per decision ({a.decisions} decisions, torch threads {threads}, 4 x 224x224)")
     header = ("scorer", "render", "score", "waypoint", "control", "total")
     w = max(len(r[0]) for r in rows)
     print(f"  {header[0]:<{w}}" + "".join(f"{h:>10}" for h in header[1:]))

@@ -1,7 +1,7 @@
 """Milliseconds per decision (``act()``) of CLIP-Nav and the value-map navigator with the
 same scorer, on one generated apartment.
 
-    .venv/bin/python benchmarks/bench_navigators.py [--decisions 15] [--threads 2]
+    .venv/bin/python benchmarks/bench_navigators.py [--decisions 15] [--threads N]
 
 Scorers: CLIP at ViT-B-32 size with random weights (they time the same as trained ones;
 no weights can be downloaded here) and the semantic oracle. Each navigator drives its own
@@ -24,7 +24,7 @@ INSTRUCTION = "Go to the kitchen and clean the sink."
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--decisions", type=int, default=15)
-    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--threads", type=int, default=None, help="default: auto (capability)")
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
     gl.configure()
@@ -74,7 +74,10 @@ def main() -> None:
                 times.append(1e3 * spent / n)
             rows.append((label, times[0], times[1]))
         env.close()
-    print(f"ms per act() ({a.decisions} decisions, torch threads {a.threads}, 4 x 224x224)")
+    import torch  # loaded already, with open_clip
+
+    threads = torch.get_num_threads()
+    print(f"ms per act() ({a.decisions} decisions, torch threads {threads}, 4 x 224x224)")
     w = max(len(r[0]) for r in rows)
     print(f"  {'scorer':<{w}}{'clip-nav':>10}{'value-map':>11}{'ratio':>8}")
     for label, cn, vm in rows:

@@ -16,7 +16,8 @@ from typing import TYPE_CHECKING, Any, Literal, get_args
 from clipnav.navigator.base import Navigator
 from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
 from clipnav.navigator.scorers.base import GroundingScorer
-from clipnav.navigator.scorers.precision import Precision, resolve_precision
+from clipnav.navigator.scorers.capability import PrecisionChoice
+from clipnav.navigator.scorers.precision import Precision, precision_choice
 from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.scene import Scene
@@ -47,7 +48,8 @@ class NavigatorSpec:
     """open_clip pretrained tag, a local checkpoint file, or a grounder run directory
     (`clipnav grounding-train`: its model, weights and calibrated thresholds)"""
     clip_threads: int | None = None
-    """torch CPU threads for CLIP"""
+    """torch CPU threads for CLIP (default: the smaller of the physical cores and the CPUs
+    this process may use; 1 per worker with --workers / --ray)"""
     clip_precision: Precision = "auto"
     """CLIP inference precision; auto: bf16 where the CPU (AMX / AVX-512-BF16) or GPU runs
     it natively, else fp32. The precision that ran is recorded with the results"""
@@ -91,12 +93,17 @@ class NavigatorSpec:
         """Torch CPU threads a worker process gives this navigator (1 unless set)."""
         return self.clip_threads or 1
 
+    def precision_choice(self) -> PrecisionChoice | None:
+        """The CLIP precision this spec runs at on this machine and why (None: no CLIP)."""
+        return precision_choice(self.clip_precision) if self.uses_clip else None
+
     def resolved(self) -> NavigatorSpec:
         """This spec with ``clip_precision`` ``auto`` decided for this machine's CPU, so
         that every worker runs (and the results record) one precision."""
-        if not self.uses_clip or self.clip_precision != "auto":
+        choice = self.precision_choice()
+        if choice is None or self.clip_precision != "auto":
             return self
-        return replace(self, clip_precision=resolve_precision("auto"))  # type: ignore[arg-type]
+        return replace(self, clip_precision=choice.precision)  # type: ignore[arg-type]
 
     @property
     def policy_config(self) -> ClipNavConfig:

@@ -15,6 +15,7 @@ import ctypes.util
 import importlib
 import os
 import sys
+import time
 
 from clipnav.sim.errors import RenderError
 
@@ -115,3 +116,53 @@ def ensure_offscreen() -> str:
 def _opengl_loaded_for_other(name: str) -> bool:
     """PyOpenGL was imported already (its platform is fixed) and not for ``name``."""
     return "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM") != name
+
+
+BACKENDS: tuple[str, ...] = ("egl", "osmesa")
+_RENDER_PROBE = """
+import os, mujoco
+m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size="1"/></worldbody></mujoco>')
+d = mujoco.MjData(m)
+r = mujoco.Renderer(m, 8, 8)
+r.update_scene(d)
+r.render()
+try:
+    from OpenGL import GL
+    name = GL.glGetString(GL.GL_RENDERER).decode()
+except Exception:
+    name = "renderer name unknown"
+print("RENDERED " + name, flush=True)
+os._exit(0)
+"""
+
+
+def try_backends(names: tuple[str, ...] = BACKENDS, timeout: float = 8.0) -> dict[str, str | None]:
+    """Make an 8x8 MuJoCo renderer with each backend in its own Python subprocess (all at
+    once) and draw a frame: backend -> the GL renderer's name ("llvmpipe ...", a GPU's)
+    when it rendered, None when not. A probe still running ``timeout`` seconds after the
+    start counts as not rendering."""
+    import subprocess
+
+    procs = {}
+    for name in names:
+        env = {**os.environ, "MUJOCO_GL": name, "PYOPENGL_PLATFORM": name}
+        procs[name] = subprocess.Popen(
+            [sys.executable, "-c", _RENDER_PROBE],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+    out: dict[str, str | None] = {}
+    deadline = time.monotonic() + timeout
+    for name, proc in procs.items():
+        try:
+            stdout, _ = proc.communicate(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            out[name] = None
+            continue
+        line = next((s for s in stdout.splitlines() if s.startswith("RENDERED ")), None)
+        out[name] = line.removeprefix("RENDERED ") if proc.returncode == 0 and line else None
+    return out

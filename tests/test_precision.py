@@ -14,6 +14,7 @@ from clipnav.navigator.scorers.precision import (
     PRECISIONS,
     CpuCapabilities,
     InferencePrecision,
+    precision_choice,
     probe_cpu,
     resolve_precision,
 )
@@ -97,8 +98,18 @@ def test_int8_is_refused_on_a_gpu_and_the_probe_is_not_asked() -> None:
 def test_auto_on_a_gpu_follows_its_bf16_support(
     monkeypatch: pytest.MonkeyPatch, supported: bool, want: str
 ) -> None:
-    monkeypatch.setattr(torch.cuda, "is_bf16_supported", lambda *a, **k: supported)
+    """The CUDA path, on a CPU: the CUDA probe is replaced."""
+    from clipnav.navigator.scorers import capability
+
+    asked: list[str] = []
+    monkeypatch.setattr(capability, "cuda_bf16", lambda d: asked.append(d) or supported)
     assert resolve_precision("auto", "cuda:0", never_asked) == want
+    assert asked == ["cuda:0"]
+    choice = precision_choice("auto", "cuda:0", never_asked)
+    assert choice.reason == (
+        "auto: cuda:0 supports bf16 (autocast)" if supported else "auto: cuda:0 does not support bf16"
+    )
+    assert precision_choice("bf16", "cuda", never_asked).reason == "asked for"
 
 
 def test_bf16_on_a_gpu_is_autocast_over_the_fp32_model() -> None:
@@ -200,10 +211,10 @@ def test_reduced_precision_scores_are_deterministic() -> None:
 
 # -- the navigator spec -------------------------------------------------------------------
 def test_the_spec_records_the_resolved_precision(monkeypatch: pytest.MonkeyPatch) -> None:
-    import clipnav.navigator.spec as spec_mod
+    from clipnav.navigator.scorers import capability
     from clipnav.navigator.spec import NavigatorSpec
 
-    monkeypatch.setattr(spec_mod, "resolve_precision", lambda p, *a, **k: "bf16")
+    monkeypatch.setattr(capability, "probe_cpu", lambda: BF16_CPU)
     auto = NavigatorSpec(scorer="clip")
     assert auto.clip_precision == "auto"
     assert auto.resolved().clip_precision == "bf16"

@@ -216,9 +216,10 @@ def test_unknown_tag_lists_the_valid_ones() -> None:
 def test_known_tag_without_network_or_cache(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
+    """The cache (here ``cache_dir``) is read first; offline, a miss fails at once (the
+    message in full: tests/test_clip_weights.py)."""
     import huggingface_hub.constants
 
-    # Offline mode makes the hub fail at once, as no network does after its retries.
     monkeypatch.setattr(huggingface_hub.constants, "HF_HUB_OFFLINE", True)
     start = time.perf_counter()
     with pytest.raises(ClipWeightsError) as info:
@@ -227,11 +228,15 @@ def test_known_tag_without_network_or_cache(
                 model_name="ViT-B-32", pretrained="laion2b_s34b_b79k", cache_dir=str(tmp_path)
             )
         )
-    assert time.perf_counter() - start < 20
+    assert time.perf_counter() - start < 5
     message = str(info.value)
-    assert message.startswith("CLIP weights ViT-B-32/laion2b_s34b_b79k could not be loaded:")
-    for how in ("Hugging Face hub", "HF_HOME", "HF_HUB_OFFLINE=1", "--clip-pretrained PATH"):
+    assert message.startswith(
+        "CLIP weights ViT-B-32/laion2b_s34b_b79k are not cached and cannot be downloaded "
+        "(HF_HUB_OFFLINE is set)"
+    )
+    for how in (f"in {tmp_path}.", "--scorer semantic", "--clip-pretrained PATH", "HF_HOME"):
         assert how in message
+    assert "\n" not in message
 
 
 def test_unknown_model_name_lists_valid_ones() -> None:

@@ -32,6 +32,7 @@ import open_clip
 import torch
 import torch.nn.functional as F
 from clipnav.navigator.scorers.base import ScorerError, check_phrases, check_rgb, odds_to_score
+from clipnav.navigator.scorers.capability import thread_count
 from clipnav.navigator.scorers.clip_config import CHECKPOINT_SUFFIXES as CHECKPOINT_SUFFIXES
 from clipnav.navigator.scorers.clip_config import (
     DEFAULT_NEUTRAL_PROMPTS,
@@ -46,12 +47,8 @@ from clipnav.navigator.scorers.clip_config import (
 )
 from clipnav.navigator.scorers.clip_config import ClipModelError as ClipModelError
 from clipnav.navigator.scorers.clip_config import check_checkpoint_file as check_checkpoint_file
-from clipnav.navigator.scorers.precision import (
-    CpuCapabilities,
-    InferencePrecision,
-    probe_cpu,
-    resolve_precision,
-)
+from clipnav.navigator.scorers.clip_weights import weights_access
+from clipnav.navigator.scorers.precision import InferencePrecision, Probe, resolve_precision
 
 if TYPE_CHECKING:
     from clipnav.sim.render import Views
@@ -102,7 +99,7 @@ class ClipScorer:
         image_cache_size: int = 256,
         neutral_prompts: Sequence[str] = DEFAULT_NEUTRAL_PROMPTS,
         precision: str = "fp32",
-        probe: Callable[[], CpuCapabilities] = probe_cpu,
+        probe: Probe | None = None,
     ) -> None:
         if not hasattr(model, "logit_scale") or not hasattr(model, "encode_image"):
             raise ScorerError(
@@ -142,19 +139,24 @@ class ClipScorer:
         Raises :class:`ClipModelError` for an unknown architecture (listing the valid ones)
         and :class:`ClipWeightsError`, saying how to provide weights, when they cannot load.
         """
-        if config.threads is not None:
-            torch.set_num_threads(config.threads)
+        threads = thread_count(config.threads).threads
+        if config.threads is not None or torch.get_num_threads() > threads:
+            torch.set_num_threads(threads)  # auto only lowers it: cgroup quotas, SMT
         model_name = register_config_file(config.model_name)
         config = replace(config, model_name=model_name)
         check_model_name(config.model_name)
         pretrained, label = resolve_pretrained(config)
+        # cached: loaded offline; else downloaded, or ClipWeightsError at once (no network)
+        access = weights_access(config.model_name, config.pretrained, config.cache_dir)
         try:
-            model = open_clip.create_model(
-                config.model_name,
-                pretrained=pretrained,
-                device=config.device,
-                cache_dir=config.cache_dir,
-            )
+            with access:
+                model = open_clip.create_model(
+                    config.model_name,
+                    pretrained=pretrained,
+                    device=config.device,
+                    cache_dir=config.cache_dir,
+                )
+                tokenizer = open_clip.get_tokenizer(config.model_name, cache_dir=config.cache_dir)
         except Exception as exc:  # noqa: BLE001 - downloads and checkpoint readers raise many types
             if label == "random":
                 raise  # nothing was to be loaded: not a weights problem
@@ -170,7 +172,6 @@ class ClipScorer:
             else:
                 what = f"CLIP weights {config.model_name}/{config.pretrained} could not be loaded"
             raise ClipWeightsError(f"{what}: {reason}. {WEIGHTS_HOW_TO}") from exc
-        tokenizer = open_clip.get_tokenizer(config.model_name, cache_dir=config.cache_dir)
         return cls(
             model,
             open_clip.get_model_preprocess_cfg(model),
@@ -194,7 +195,7 @@ class ClipScorer:
         image_cache_size: int = 256,
         neutral_prompts: Sequence[str] = DEFAULT_NEUTRAL_PROMPTS,
         precision: str = "fp32",
-        probe: Callable[[], CpuCapabilities] = probe_cpu,
+        probe: Probe | None = None,
     ) -> ClipScorer:
         """Wrap an already built model (tests, benchmarks); preprocess_cfg None: the model's.
         ``model`` itself runs at fp32; other precisions run a converted copy."""

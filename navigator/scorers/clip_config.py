@@ -16,6 +16,7 @@ from pathlib import Path
 import open_clip
 import torch
 from clipnav.navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.clip_weights import ClipWeightsError as ClipWeightsError
 from clipnav.navigator.scorers.precision import PRECISIONS, Precision
 from clipnav.sim.errors import ConfigError
 
@@ -28,19 +29,16 @@ _SCHEMAS = ("hf-hub:", "local-dir:")
 CHECKPOINT_SUFFIXES = (".pt", ".pth", ".bin", ".safetensors", ".npz", ".ckpt")
 WEIGHTS_HOW_TO = (
     "Provide CLIP weights in one of three ways: (1) network access to the Hugging Face hub, "
-    "so open_clip downloads and caches them on first use; (2) an existing open_clip / "
-    "Hugging Face cache that holds them (set HF_HOME, or ClipConfig.cache_dir; "
-    "HF_HUB_OFFLINE=1 skips the network retries); (3) a local checkpoint file, passed with "
-    "--clip-pretrained PATH (ClipConfig(pretrained=PATH))."
+    "so open_clip downloads and caches them on first use; (2) a Hugging Face cache that "
+    "holds them (HF_HOME points at it; with HF_HUB_OFFLINE=1 the network is never tried); "
+    "(3) a local checkpoint file, passed with --clip-pretrained PATH. Or run with "
+    "--scorer semantic, or train a grounder here (`clipnav grounding-train`) and pass its "
+    "run directory with --clip-pretrained"
 )
 
 
 class ClipModelError(ScorerError):
     """The open_clip model name is unknown."""
-
-
-class ClipWeightsError(ScorerError):
-    """CLIP weights could not be found, downloaded or loaded."""
 
 
 @dataclass(frozen=True)
@@ -52,9 +50,11 @@ class ClipConfig:
     ``local-dir:`` name. pretrained: a tag of that architecture
     (``open_clip.list_pretrained_tags_by_model``), a local checkpoint file, or None for
     random weights (benchmarks only). device: torch device, e.g. "cpu" or "cuda".
-    threads: ``torch.set_num_threads`` at load (process-wide); None leaves it. image_cache_size:
-    image embeddings kept, least recently used dropped (0: no cache). cache_dir: download
-    cache for tags (default: open_clip's / Hugging Face's). precision: one of
+    threads: ``torch.set_num_threads`` at load (process-wide); None: at most
+    :func:`~navigator.scorers.capability.auto_threads` (lowered to it, never raised).
+    image_cache_size: image embeddings kept, least recently used dropped (0: no cache).
+    cache_dir: download cache for tags (default: Hugging Face's, ``HF_HUB_CACHE`` / ``HF_HOME``; see
+    :mod:`navigator.scorers.clip_weights`). precision: one of
     ``PRECISIONS`` (see :mod:`navigator.scorers.precision`; ``auto`` is resolved at load,
     and the scorer's ``precision`` says what runs).
     """

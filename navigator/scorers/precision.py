@@ -11,14 +11,16 @@ Precisions (``ClipConfig.precision``):
 - ``int8``: dynamic quantisation of the ``nn.Linear`` layers (int8 weights, activations
   quantised per batch), CPU only. The attention projections inside ``nn.MultiheadAttention``
   stay float32 (torch does not quantise them dynamically).
-- ``auto``: ``bf16`` on a CUDA device that supports it, ``bf16`` on a CPU with native bf16
-  matmul, else ``fp32``.
+- ``auto``: decided by :func:`navigator.scorers.capability.auto_inference_precision`:
+  ``bf16`` on a CUDA device that supports it and on a CPU with native bf16 matmul, else
+  ``fp32`` (``int8`` only once :func:`~navigator.scorers.capability.int8_is_auto` allows).
 
 Embeddings are normalised in float32 whatever the precision, and scores are computed from
 them in float64 (:mod:`navigator.scorers.clip`): a precision changes the embeddings only.
 
-The CPU capability is asked of torch in one place, :func:`probe_cpu`; everything else
-takes a :class:`CpuCapabilities` (or a function returning one), so tests inject a CPU.
+The machine is asked in one place, :mod:`navigator.scorers.capability` (its probes are
+re-exported here); every function takes a probe (a function returning a
+:class:`CpuCapabilities`), so tests inject a CPU.
 """
 
 from __future__ import annotations
@@ -26,10 +28,13 @@ from __future__ import annotations
 import contextlib
 import copy
 import warnings
-from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
+from clipnav.navigator.scorers import capability
+from clipnav.navigator.scorers.capability import CpuCapabilities as CpuCapabilities
+from clipnav.navigator.scorers.capability import PrecisionChoice
+from clipnav.navigator.scorers.capability import probe_cpu as probe_cpu
 from clipnav.sim.errors import ConfigError
 
 if TYPE_CHECKING:  # torch loads on first use: navigator.spec imports the names above
@@ -39,42 +44,10 @@ Precision = Literal["auto", "fp32", "bf16", "int8"]
 PRECISIONS: tuple[str, ...] = get_args(Precision)
 """Values of ``ClipConfig.precision``; every one but ``auto`` is a resolved precision."""
 RESOLVED = ("fp32", "bf16", "int8")
-
-
-@dataclass(frozen=True)
-class CpuCapabilities:
-    """What the CPU offers CLIP inference.
-
-    native_bf16_matmul: oneDNN can run bf16 matmuls in hardware (AMX-BF16 or AVX-512-BF16),
-    not by emulation. int8_quantized_linear: torch has a quantised-linear engine here
-    (fbgemm / onednn / x86). features: the instruction-set names that decided it (reports).
-    """
-
-    native_bf16_matmul: bool
-    int8_quantized_linear: bool
-    features: tuple[str, ...] = ()
-
-
-def probe_cpu() -> CpuCapabilities:
-    """Ask torch / oneDNN what this CPU offers (cheap; call it once and pass it on).
-
-    bf16 is native when oneDNN is built in and reports bf16 support, and the CPU has
-    AMX-BF16 or AVX-512-BF16 (``torch.cpu.get_capabilities``): oneDNN's own check also
-    accepts plain AVX-512, where it emulates bf16 at no gain.
-    """
-    import torch
-
-    caps: Mapping[str, Any] = torch.cpu.get_capabilities()
-    features = tuple(f for f in ("amx_bf16", "avx512_bf16") if caps.get(f))
-    onednn_bf16 = bool(
-        torch.backends.mkldnn.is_available() and torch.ops.mkldnn._is_mkldnn_bf16_supported()
-    )
-    engines = set(torch.backends.quantized.supported_engines) - {"none"}
-    return CpuCapabilities(
-        native_bf16_matmul=onednn_bf16 and bool(features),
-        int8_quantized_linear=bool(engines),
-        features=features,
-    )
+TrainPrecision = Literal["auto", "bf16", "fp32"]
+TRAIN_PRECISIONS: tuple[str, ...] = get_args(TrainPrecision)
+"""Precisions a grounder trains at (``auto``: :func:`training_precision`)."""
+Probe = Callable[[], CpuCapabilities]
 
 
 def _check_name(precision: str) -> None:
@@ -82,13 +55,17 @@ def _check_name(precision: str) -> None:
         raise ConfigError(f"unknown CLIP precision {precision!r}; choose from {PRECISIONS}")
 
 
-def resolve_precision(
-    precision: str,
-    device: str | torch.device = "cpu",
-    probe: Callable[[], CpuCapabilities] = probe_cpu,
-) -> str:
-    """The precision that runs: ``auto`` decided for ``device`` (see the module docstring),
-    any other value checked to be possible there. ``probe`` is asked only on a CPU.
+def _cpu(probe: Probe | None) -> CpuCapabilities:
+    return probe() if probe is not None else capability.probe_cpu()
+
+
+def precision_choice(
+    precision: str, device: str | torch.device = "cpu", probe: Probe | None = None
+) -> PrecisionChoice:
+    """The precision that runs and why: ``auto`` decided for ``device``
+    (:func:`~navigator.scorers.capability.auto_inference_precision`), any other value
+    checked to be possible there. ``probe`` (default: the capability probe) is asked only
+    on a CPU, and not for ``fp32``.
 
     Raises :class:`ConfigError` for an unknown name, ``int8`` on a GPU, or ``int8`` on a
     CPU build of torch without a quantised engine.
@@ -104,27 +81,36 @@ def resolve_precision(
                 f"device is {dev}; choose from ('auto', 'fp32', 'bf16') on a GPU"
             )
         if precision == "auto":
-            return "bf16" if torch.cuda.is_bf16_supported() else "fp32"
-        return precision
+            return capability.auto_inference_precision(str(dev))
+        return PrecisionChoice(precision, "asked for")
     if dev.type != "cpu":
         if precision in ("auto", "fp32"):
-            return "fp32"
+            return PrecisionChoice("fp32", f"fp32 is the only precision on {dev}")
         raise ConfigError(
             f"CLIP precision {precision!r} is supported on 'cpu' and 'cuda' devices; "
             f"device is {dev}; use 'fp32' (or 'auto') there"
         )
     if precision == "fp32":
-        return "fp32"
-    caps = probe()
+        return PrecisionChoice("fp32", "asked for")
+    caps = _cpu(probe)
     if precision == "auto":
-        return "bf16" if caps.native_bf16_matmul else "fp32"
+        return capability.auto_inference_precision("cpu", caps)
     if precision == "int8" and not caps.int8_quantized_linear:
         raise ConfigError(
             "CLIP precision 'int8' needs a quantised engine in torch "
             f"(torch.backends.quantized.supported_engines = "
             f"{torch.backends.quantized.supported_engines}); choose 'fp32' or 'bf16'"
         )
-    return precision
+    if precision == "bf16" and not caps.native_bf16_matmul:
+        return PrecisionChoice("bf16", f"asked for; {capability.EMULATED}")
+    return PrecisionChoice(precision, "asked for")
+
+
+def resolve_precision(
+    precision: str, device: str | torch.device = "cpu", probe: Probe | None = None
+) -> str:
+    """The precision that runs (:func:`precision_choice` without its reason)."""
+    return precision_choice(precision, device, probe).precision
 
 
 class InferencePrecision:
@@ -189,16 +175,37 @@ class InferencePrecision:
             return _unit(model.encode_text(tokens))
 
 
+def training_precision(
+    precision: str, device: str | torch.device = "cpu", probe: Probe | None = None
+) -> PrecisionChoice:
+    """The precision a training step runs at and why: ``auto`` is bf16 only where it is
+    native (:func:`~navigator.scorers.capability.auto_training_precision`), else fp32;
+    ``bf16`` and ``fp32`` as asked. ``int8`` does not train and is refused."""
+    import torch
+
+    if precision == "int8":
+        raise ConfigError(
+            f"precision 'int8' is for inference only; train at one of {TRAIN_PRECISIONS}"
+        )
+    if precision not in TRAIN_PRECISIONS:
+        raise ConfigError(
+            f"training precision must be one of {TRAIN_PRECISIONS}, got {precision!r}"
+        )
+    dev = torch.device(device)
+    if precision == "auto":
+        cpu = _cpu(probe) if dev.type == "cpu" else None
+        return capability.auto_training_precision(str(dev), cpu)
+    return precision_choice(precision, dev, probe)
+
+
 def training_autocast(precision: str, device: str | torch.device = "cpu") -> Any:
     """The context to run a training step's forward pass in: ``torch.autocast`` to
     bfloat16 on the device for ``bf16`` (the weights and the optimizer stay float32, as
-    training needs), a no-op for ``fp32``. ``auto`` is resolved first (with
-    :func:`probe_cpu` on a CPU); ``int8`` does not train and is refused."""
+    training needs), a no-op for ``fp32``. ``auto`` is resolved first
+    (:func:`training_precision`); ``int8`` does not train and is refused."""
     import torch
 
-    resolved = resolve_precision(precision, device)
-    if resolved == "int8":
-        raise ConfigError("precision 'int8' is for inference only; train at 'fp32' or 'bf16'")
+    resolved = training_precision(precision, device).precision
     if resolved == "fp32":
         return contextlib.nullcontext()
     return torch.autocast(torch.device(device).type, dtype=torch.bfloat16)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from importlib.metadata import PackageNotFoundError, version
 
-from clipnav.tools.cli.bench import add_bench
+from clipnav.tools.cli.bench import add_bench, add_doctor
 from clipnav.tools.cli.episodes import add_breakdown_report, add_episodes
 from clipnav.tools.cli.grounding import add_grounding_commands
 from clipnav.tools.cli.navigator_args import navigator_spec
@@ -43,6 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_run(sub)
     add_eval(sub)
     add_bench(sub)
+    add_doctor(sub)
     add_summarize(sub)
     add_benchmark_build(sub)
     add_replay(sub)

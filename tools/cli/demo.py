@@ -10,12 +10,11 @@ oracle it is, naming the commands that train a grounder. (`run` and `eval` with
 from __future__ import annotations
 
 import logging
-import os
-import socket
 from collections.abc import Collection
 from dataclasses import replace
 from pathlib import Path
 
+from clipnav.navigator.scorers.clip_weights import GROUNDER_RECIPE, ClipWeightsError
 from clipnav.navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.tools.cli.console import print_result
@@ -24,18 +23,13 @@ from clipnav.tools.episodes.episode import load_episodes, select_episodes
 from clipnav.tools.evaluation.runner import run_episode
 from clipnav.tools.evaluation.tasks import episode_seed
 from clipnav.tools.evaluation.worker import open_env
-from clipnav.tools.grounding.config import DEFAULT_APARTMENTS
 from clipnav.tools.viz.figures import compose, topdown_map, views_strip
 from clipnav.tools.viz.recording import RerunObserver
 
 DEFAULT_SCENE = Path("scenes/apartment_A_0000")
 DEFAULT_GROUNDER = Path("out/grounder")
 """Where `clipnav demo` looks for a trained grounder (the README's training commands)."""
-TRAIN_HINT = (
-    f"Train a grounder with `clipnav grounding-data --apartments {DEFAULT_APARTMENTS} --out "
-    "out/grounding-data && clipnav grounding-train --data out/grounding-data "
-    f"--out {DEFAULT_GROUNDER}`."
-)
+TRAIN_HINT = f"Train a grounder with `{GROUNDER_RECIPE}`."
 
 
 def run_demo(
@@ -49,14 +43,6 @@ def run_demo(
 ) -> int:
     """explicit: threshold fields the user set (a grounder's stored ones do not replace
     them); grounder: the run used when CLIP's weights do not load, if it exists."""
-    if spec.uses_clip and not _local_file(spec.clip_pretrained) and not hub_reachable():
-        # Only a local cache can help: skip the hub's minute of retries. Read by
-        # huggingface_hub at import, so set before open_clip is imported.
-        os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    from clipnav.navigator.scorers.clip import (
-        ClipWeightsError,  # imports open_clip: after the above
-    )
-
     if not (scene_dir / "episodes.json").is_file():
         print(f"building the default apartment in {scene_dir} ...")
         build_scene(0, "A", scene_dir, episodes=10)
@@ -126,16 +112,3 @@ def fallback(
         f"grounding, not CLIP. Give weights with --clip-pretrained PATH. {TRAIN_HINT}"
     )
     return replace(spec, scorer="semantic"), line
-
-
-def _local_file(pretrained: str | None) -> bool:
-    return pretrained is not None and Path(pretrained).is_file()
-
-
-def hub_reachable(host: str = "huggingface.co", timeout: float = 2.0) -> bool:
-    """Whether the model hub accepts a TCP connection within ``timeout`` seconds."""
-    try:
-        with socket.create_connection((host, 443), timeout=timeout):
-            return True
-    except OSError:
-        return False

@@ -13,6 +13,11 @@ from clipnav.tools.episodes.breakdown_report import build_report, format_report,
 from clipnav.tools.episodes.datasets import import_episodes
 from clipnav.tools.episodes.scene import make_episodes
 
+RUN_HINT = (
+    "--scorer semantic --out RESULTS (the segmentation oracle; --scorer clip needs CLIP "
+    "weights, or --clip-pretrained RUN for a grounder trained here)"
+)
+"""The end of the `run them with: clipnav eval ...` hints: a scorer that runs anywhere."""
 EPISODE_GEN = Options(EpisodeGenConfig, ("count", "seed", "split", "generic_activities"))
 """`episodes make`: the generator's choices."""
 
@@ -25,7 +30,7 @@ def cmd_episodes_make(a: argparse.Namespace) -> int:
     for e in episodes[:3]:
         print(f"  {e.id}: {e.instruction[:72]}  ({e.shortest_path_length:.1f} m)")
     given = "" if a.out is None else f" --episodes-file {out}"
-    print(f"run them with: clipnav eval --scene {a.scene}{given} --out RESULTS")
+    print(f"run them with: clipnav eval --scene {a.scene}{given} {RUN_HINT}")
     return 0
 
 
@@ -48,7 +53,7 @@ def cmd_episodes_import(a: argparse.Namespace) -> int:
     )
     for e in episodes[:3]:
         print(f"  {e.id}: {e.instruction[:72]}  ({e.shortest_path_length:.1f} m)")
-    print(f"run them with: clipnav eval --scene DIR --episodes-file {a.out} --out RESULTS")
+    print(f"run them with: clipnav eval --scene DIR --episodes-file {a.out} {RUN_HINT}")
     return 0
 
 

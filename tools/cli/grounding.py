@@ -1,8 +1,7 @@
 """`clipnav grounding-data`, `grounding-train`, `grounding-eval`, `grounding-calibrate`:
 the learned grounder's commands (:mod:`tools.grounding`), their parsers beside them.
 
-The commands import torch and open_clip when they run, not at parser build: `clipnav
-demo` must set ``HF_HUB_OFFLINE`` before huggingface_hub is imported."""
+The commands import torch and open_clip when they run, not at parser build."""
 
 from __future__ import annotations
 
@@ -74,7 +73,7 @@ def cmd_grounding_train(a: argparse.Namespace) -> int:
         f"{card['train_seconds']:.0f} s of training ({card['wall_seconds']:.0f} s wall); "
         f"validation: {aucs}"
     )
-    print(f"navigate with it: clipnav eval ... --clip-pretrained {a.out}")
+    print(f"navigate with it: clipnav eval ... --scorer clip --clip-pretrained {a.out}")
     return 0
 
 

@@ -19,6 +19,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from clipnav.navigator.scorers.capability import (
+    PrecisionChoice,
+    ThreadChoice,
+    probe_cpu,
+    thread_count,
+)
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.errors import ConfigError
 from clipnav.tools.episodes.benchmark_set import load_benchmark
@@ -50,16 +56,38 @@ def jobs_from_benchmark(benchmark: Path, selector: str | None = None) -> list[Sc
     return jobs_from_scenes(load_benchmark(benchmark), selector)
 
 
+def machine_record(
+    spec: NavigatorSpec, precision: PrecisionChoice | None, parallel: ParallelConfig
+) -> dict[str, Any]:
+    """This machine's CPU, and the CLIP precision and threads chosen on it and why."""
+    cpu = probe_cpu()
+    out: dict[str, Any] = {"cpu": cpu.model, "cpu_flags": list(cpu.flags), "bf16": cpu.bf16_note}
+    if precision is not None:
+        out["clip_precision"] = precision.precision
+        out["clip_precision_reason"] = precision.reason
+    if spec.uses_clip:
+        if parallel.backend == "serial":
+            threads = thread_count(spec.clip_threads)
+        else:
+            threads = ThreadChoice(parallel.threads(spec.threads), "per worker")
+        out["clip_threads"], out["clip_threads_reason"] = threads.threads, threads.reason
+    return out
+
+
 def run_config(
     spec: NavigatorSpec,
     seed: int,
     jobs: Sequence[SceneJob],
     parallel: ParallelConfig = ParallelConfig(),
+    precision: PrecisionChoice | None = None,
 ) -> dict[str, Any]:
     """What identifies a run: navigator settings and seed (episode choice may grow).
-    ``workers`` is recorded but ignored by the fingerprint (it does not change results)."""
+    ``workers`` and ``machine`` (what the CPU is, and why ``precision`` was chosen: give
+    the choice of the spec before it was resolved) are recorded but ignored by the
+    fingerprint (they do not change results)."""
     serial = parallel.backend == "serial"
     return {
+        "machine": machine_record(spec, precision or spec.precision_choice(), parallel),
         "navigator": {"name": spec.navigator, **spec.to_json()},
         "seed": seed,
         "runner": dict(RunnerConfig().__dict__),
@@ -117,6 +145,7 @@ def evaluate(
             f"a prebuilt factory cannot be shared with {backend} workers; "
             "leave factory=None (each worker loads the model once)"
         )
+    precision = spec.precision_choice()  # why auto chose it, before it is resolved
     spec = spec.resolved()  # workers run, and run.json records, this machine's precision
     if backend == "serial":
         factory = factory or NavigatorFactory(spec)
@@ -124,7 +153,7 @@ def evaluate(
         jobs, spec, out, seed=seed, parallel=parallel, factory=factory, unnavigable=unnavigable
     )
     store = ResultsStore(
-        Path(out), run_config(spec, seed, jobs, parallel), retry_failed=retry_failed
+        Path(out), run_config(spec, seed, jobs, parallel, precision), retry_failed=retry_failed
     )
     skip = store.done_ids()
     if log is not None:

@@ -146,6 +146,10 @@ def preflight(
             if is_run_dir(path):  # a grounder run: its model.json and model.pt
                 path = str(load_run(path).checkpoint)
             check_checkpoint_file(path)  # workers load the model itself
+        else:  # a tag: cached, or the hub answers (ClipWeightsError at once otherwise)
+            from clipnav.navigator.scorers.clip_weights import weights_access
+
+            weights_access(spec.clip_model, spec.clip_pretrained)
     offmap = offmap_episodes(jobs, spec)
     if offmap and unnavigable == "refuse":
         shown = "; ".join(o.reason for o in offmap[:MAX_LISTED])

@@ -74,8 +74,10 @@ class TrainConfig:
     """train this many steps instead of for --minutes"""
     batch: int = 128
     """image-caption pairs per step"""
-    precision: Literal["bf16", "fp32"] = "bf16"
-    """bf16: CPU autocast (1.8x faster here); fp32"""
+    precision: Literal["auto", "bf16", "fp32"] = "auto"
+    """auto: bf16 where this CPU runs it natively (AMX-BF16 / AVX512-BF16), else fp32
+    (emulated bf16 is slower than fp32); bf16: CPU autocast; fp32. The run card records
+    what ran and why"""
     lr: float = 1e-3
     """AdamW peak learning rate"""
     weight_decay: float = 0.1
@@ -85,8 +87,8 @@ class TrainConfig:
     checkpoint_every: int = 50
     """steps between checkpoints (a killed run resumes from the last one)"""
     threads: int | None = None
-    """torch CPU threads (default: torch's, all cores; two ran 1.5x faster than one on a
-    quiet 2-core machine, 3x slower on a loaded one)"""
+    """torch CPU threads (default: the smaller of the physical cores and the CPUs this
+    process may use; fewer when other work shares the machine)"""
     seed: int = 0
     """seed of batches, augmentation and initialisation"""
     augment: bool = True
@@ -115,8 +117,10 @@ class TrainConfig:
             raise ConfigError(f"steps must be >= 1, got {self.steps}")
         if self.batch < 2:
             raise ConfigError(f"batch must be >= 2 (contrastive pairs), got {self.batch}")
-        if self.precision not in ("bf16", "fp32"):
-            raise ConfigError(f"precision must be 'bf16' or 'fp32', got {self.precision!r}")
+        if self.precision not in ("auto", "bf16", "fp32"):
+            raise ConfigError(f"precision must be 'auto', 'bf16' or 'fp32', got {self.precision!r}")
+        if self.threads is not None and self.threads < 1:
+            raise ConfigError(f"threads must be None or >= 1, got {self.threads}")
         if not 0.0 <= self.warmup < 1.0:
             raise ConfigError(f"warmup must be a fraction in [0, 1), got {self.warmup}")
         if not 0.0 <= self.repaint <= 1.0:

@@ -9,6 +9,7 @@ from typing import Any
 
 import open_clip
 import torch
+from clipnav.navigator.scorers.clip_weights import weights_access
 from clipnav.sim.errors import ConfigError
 from clipnav.tools.grounding.config import DEFAULT_MODEL
 
@@ -49,7 +50,8 @@ def build_model(config_file: Path, arch: str, init: str | None) -> torch.nn.Modu
     open_clip.add_model_config(config_file)
     try:
         if init is not None and not Path(init).is_file():
-            return open_clip.create_model(arch, pretrained=init)
+            with weights_access(arch, init):  # cached, or downloadable, or one-line error
+                return open_clip.create_model(arch, pretrained=init)
         return open_clip.create_model(config_file.stem, pretrained=init)
     except (RuntimeError, ValueError, OSError) as exc:
         raise ConfigError(

@@ -29,7 +29,6 @@ import contextlib
 import json
 import math
 import os
-import platform
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -39,7 +38,13 @@ import numpy as np
 import open_clip
 import torch
 import torch.nn.functional as F
-from clipnav.navigator.scorers.precision import training_autocast
+from clipnav.navigator.scorers.capability import (
+    ThreadChoice,
+    probe_cpu,
+    thread_count,
+    usable_cpus,
+)
+from clipnav.navigator.scorers.precision import training_autocast, training_precision
 from clipnav.sim.apartment.styles import COLOURS
 from clipnav.sim.errors import ClipNavError
 from clipnav.tools.grounding.captions import ViewContent, content_of, sample_caption
@@ -341,6 +346,20 @@ def tokenizer_for(cfg_file: Path, arch: str, init: str | None) -> Any:
     return open_clip.get_tokenizer(name)
 
 
+def machine_card(threads: ThreadChoice) -> dict[str, Any]:
+    """The card's machine: CPU, usable CPUs, torch threads and why, torch version."""
+    cpu = probe_cpu()
+    return {
+        "cpu": cpu.model,
+        "cpu_flags": list(cpu.flags),
+        "bf16": cpu.bf16_note,
+        "cpus": usable_cpus()[0],
+        "threads": threads.threads,
+        "threads_reason": threads.reason,
+        "torch": torch.__version__,
+    }
+
+
 def _card_json(path: Path) -> dict[str, Any]:
     return dict(json.loads(path.read_text())) if path.is_file() else {}
 
@@ -360,8 +379,9 @@ def train(
     from clipnav.tools.grounding.evaluate import validate
 
     wall0 = time.perf_counter()
-    if config.threads is not None:
-        torch.set_num_threads(config.threads)
+    threads = thread_count(config.threads)
+    torch.set_num_threads(threads.threads)
+    precision = training_precision(config.precision)  # recorded in the card, with why
     torch.manual_seed(config.seed)
     data = load_data(Path(data_dir))
     train_idx = data.split_indices("train")
@@ -452,11 +472,9 @@ def train(
         "validation": val,
         "config": asdict(config),
         "parameters": sum(p.numel() for p in model.parameters()),
-        "machine": {
-            "cpus": os.cpu_count(),
-            "torch": torch.__version__,
-            "cpu": platform.processor(),
-        },
+        "precision": precision.precision,
+        "precision_reason": precision.reason,
+        "machine": machine_card(threads),
     }
     if "thresholds" in previous:
         card["thresholds"] = previous["thresholds"]

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from clipnav.navigator.scorers.capability import usable_cpus
 from clipnav.navigator.scorers.precision import PRECISIONS, Precision
 from clipnav.sim.errors import ConfigError
 
@@ -44,7 +45,8 @@ class BenchConfig:
     repeats: timed pairs per row (times are medians, ratios medians of paired ratios).
     episodes, episode_steps: Seq CLIP-Nav episodes and their decision budget for the
     episodes-per-hour rows, run serially (1 and ``workers`` threads) and on ``workers``
-    processes (1 thread each).
+    processes (1 thread each); ``workers`` None: the CPUs this process may use
+    (:func:`~navigator.scorers.capability.usable_cpus`, :attr:`worker_count`).
     precision_episodes: Seq CLIP-Nav episodes of the per-precision rows (serial, ``workers``
     threads): enough that loading the model (~2 s) is not most of the wall time.
     memory_episodes: (N1, N2) episodes after which resident memory is read.
@@ -65,7 +67,7 @@ class BenchConfig:
     episodes: int = 4
     episode_steps: int = 8
     precision_episodes: int = 16
-    workers: int = 2
+    workers: int | None = None
     memory_episodes: tuple[int, int] = (20, 200)
     seed: int = 0
     precisions: tuple[Precision, ...] = ("fp32", "bf16", "int8")
@@ -82,15 +84,21 @@ class BenchConfig:
             raise ConfigError(f"precision_renders must be >= 1, got {self.precision_renders}")
         if min(self.width, self.height, self.threads, self.repeats) < 1:
             raise ConfigError("width, height, threads and repeats must be >= 1")
-        if min(self.episodes, self.episode_steps, self.workers, self.precision_episodes) < 1:
+        if self.workers is not None and self.workers < 1:
+            raise ConfigError(f"workers must be None or >= 1, got {self.workers}")
+        if min(self.episodes, self.episode_steps, self.precision_episodes) < 1:
             raise ConfigError(
-                "episodes, episode_steps, precision_episodes and workers must be >= 1, got "
-                f"{self.episodes}, {self.episode_steps}, {self.precision_episodes}, "
-                f"{self.workers}"
+                "episodes, episode_steps and precision_episodes must be >= 1, got "
+                f"{self.episodes}, {self.episode_steps}, {self.precision_episodes}"
             )
         n1, n2 = self.memory_episodes
         if not 1 <= n1 < n2:
             raise ConfigError(f"memory_episodes must be (N1, N2) with 1 <= N1 < N2, got {n1, n2}")
+
+    @property
+    def worker_count(self) -> int:
+        """``workers``, or this machine's usable CPUs when it is None."""
+        return self.workers if self.workers is not None else usable_cpus()[0]
 
 
 def _ms(samples: list[float]) -> float:

@@ -219,20 +219,37 @@ def bench_precision(
 
 def bench_precision_rows(env: Any, fp32: Any, cfg: BenchConfig) -> dict[str, Any]:
     """The rows for `clipnav bench`: ``cfg.precision_renders`` renders of ``env`` (seeded
-    by ``cfg.seed``), timings on 1 and ``cfg.workers`` threads, ``cfg.repeats`` pairs."""
-    from clipnav.navigator.scorers.precision import resolve_precision
+    by ``cfg.seed``), timings on 1 and ``cfg.worker_count`` threads, ``cfg.repeats`` pairs."""
+    from clipnav.navigator.scorers.precision import precision_choice
 
     renders = render_fixed_views(env, cfg.precision_renders, cfg.seed + 2)
-    threads = tuple(dict.fromkeys((1, cfg.workers)))
-    return bench_precision(
+    threads = tuple(dict.fromkeys((1, cfg.worker_count)))
+    auto = precision_choice("auto", fp32.device)
+    rows = bench_precision(
         fp32,
         renders,
         threads=threads,
         repeats=cfg.repeats,
         seed=cfg.seed,
         precisions=cfg.precisions,
-        auto=resolve_precision("auto", fp32.device),
+        auto=auto.precision,
     )
+    return {**rows, "auto_reason": auto.reason, "emulated": emulated_rows(cfg.precisions, fp32)}
+
+
+def emulated_rows(precisions: Sequence[str], fp32: Any) -> list[str]:
+    """The precisions of ``precisions`` that run emulated here: bf16 on a CPU without
+    native bf16 matmul (``auto`` never picks those)."""
+    from clipnav.navigator.scorers.capability import probe_cpu
+
+    if fp32.device.type != "cpu" or probe_cpu().native_bf16_matmul:
+        return []
+    return [p for p in precisions if p == "bf16"]
+
+
+def row_label(precision: str, emulated: Sequence[str]) -> str:
+    """``"bf16 (emulated)"`` for an emulated precision, else the precision."""
+    return f"{precision} (emulated)" if precision in emulated else precision
 
 
 def weights_label(scorer_name: str) -> str:
@@ -243,12 +260,13 @@ def weights_label(scorer_name: str) -> str:
 
 def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
     """Printed lines: one per precision and thread count, then the targets of bf16."""
+    emulated = r.get("emulated", [])
     lines = [
         f"CLIP precision ({r['weights']}, {weights_label(r['weights'])}; auto = {r['auto']} "
-        f"here): score of 4 unseen views vs the fp32 eager floor (bare encode_image) in "
-        f"pairs; cosine and chosen-view agreement with fp32 on {r['renders']} renders x "
-        f"{len(r['phrases'])} keyphrases",
-        f"  {'precision':<10}{'threads':>8}{'ms':>9}{'floor':>9}{'ratio':>8}"
+        f"here, {r.get('auto_reason', '')}): score of 4 unseen views vs the fp32 eager floor "
+        f"(bare encode_image) in pairs; cosine and chosen-view agreement with fp32 on "
+        f"{r['renders']} renders x {len(r['phrases'])} keyphrases",
+        f"  {'precision':<16}{'threads':>8}{'ms':>9}{'floor':>9}{'ratio':>8}"
         f"{'cos min':>10}{'agree':>8}",
     ]
     for label, rows in r["timings"].items():
@@ -256,8 +274,9 @@ def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
         for p, row in rows.items():
             fid = r["fidelity"][p]
             lines.append(
-                f"  {p:<10}{n:>8}{row['score_ms']:>9.1f}{row['floor_ms']:>9.1f}"
-                f"{row['ratio']:>8.3f}{fid['cosine_min']:>10.5f}{100 * fid['agreement']:>7.1f}%"
+                f"  {row_label(p, emulated):<16}{n:>8}{row['score_ms']:>9.1f}"
+                f"{row['floor_ms']:>9.1f}{row['ratio']:>8.3f}{fid['cosine_min']:>10.5f}"
+                f"{100 * fid['agreement']:>7.1f}%"
             )
     t, fid, one = r["targets"], r["fidelity"], r["timings"].get("1_thread", {})
     if "bf16" in fid and "bf16" in one:
@@ -269,8 +288,12 @@ def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
              b["agreement"] >= t["agreement"]),
             (f"cosine {b['cosine_min']:.5f} >= {t['cosine']}", b["cosine_min"] >= t["cosine"]),
         )  # fmt: skip
+        where = (
+            f" (bf16 is emulated on this CPU: auto runs {r['auto']})" if "bf16" in emulated else ""
+        )
         lines.append(
-            "  bf16 targets: " + "; ".join(f"{c} {'yes' if ok else 'NO'}" for c, ok in checks)
+            f"  bf16 targets{where}: "
+            + "; ".join(f"{c} {'yes' if ok else 'NO'}" for c, ok in checks)
         )
     for p, f in fid.items():
         if p != "fp32" and f["agreement"] < 1.0:

@@ -18,7 +18,12 @@ from clipnav.tools.perf.floors import (
     load_scorer,
     open_bench_env,
 )
-from clipnav.tools.perf.precision import bench_precision_rows, format_precision_rows, weights_label
+from clipnav.tools.perf.precision import (
+    bench_precision_rows,
+    format_precision_rows,
+    row_label,
+    weights_label,
+)
 from clipnav.tools.perf.throughput import bench_episodes, bench_episodes_by_precision, bench_memory
 
 
@@ -27,9 +32,16 @@ def _machine() -> dict[str, Any]:
 
     import mujoco
     import torch
+    from clipnav.navigator.scorers.capability import physical_cores, probe_cpu, usable_cpus
 
+    cpu = probe_cpu()
     return {
         "cpus": os.cpu_count(),
+        "usable_cpus": usable_cpus()[0],
+        "physical_cores": physical_cores(),
+        "cpu": cpu.model,
+        "cpu_flags": list(cpu.flags),
+        "bf16": cpu.bf16_note,
         "python": platform.python_version(),
         "torch": torch.__version__,
         "mujoco": mujoco.__version__,
@@ -53,7 +65,8 @@ def run_bench(
             build_scene(
                 cfg.seed, "A", scene_dir, episodes=max(cfg.episodes, cfg.precision_episodes)
             )
-        out: dict[str, Any] = {"config": asdict(cfg), "machine": _machine()}
+        config = {**asdict(cfg), "workers": cfg.worker_count}  # None: resolved here
+        out: dict[str, Any] = {"config": config, "machine": _machine()}
         env = open_bench_env(scene_dir, cfg)
         try:
             log("render ...")
@@ -86,27 +99,35 @@ def format_report(r: dict[str, Any]) -> str:
     ren, clip, dec, mem = r["render"], r["clip"], r["decision"], r["memory"]
     weights = weights_label(r["precision"]["weights"])
     rows = (
-        ("render 4 cameras (ms)", ren["clipnav_ms"], ren["bare_ms"], ren["ratio"], "<= 1.2",
-         ren["ratio"] <= ren["target"]),
-        ("CLIP score 4 views (ms)", clip["score_ms"], clip["encode_ms"], clip["ratio"], "<= 1.1",
-         clip["ratio"] <= clip["target"]),
-        ("decision: render + act (ms)", dec["decision_ms"], dec["floor_ms"],
+        ("render 4 cameras (ms)", "-", ren["clipnav_ms"], ren["bare_ms"], ren["ratio"],
+         "<= 1.2", ren["ratio"] <= ren["target"]),
+        ("CLIP score 4 views (ms)", "fp32", clip["score_ms"], clip["encode_ms"], clip["ratio"],
+         "<= 1.1", clip["ratio"] <= clip["target"]),
+        ("decision: render + act (ms)", "fp32", dec["decision_ms"], dec["floor_ms"],
          1 + dec["overhead"], "< 1.15", dec["overhead"] < dec["target"]),
     )  # fmt: skip
+    emulated = r["precision"].get("emulated", [])
     lines = [
         f"clipnav bench: {c['clip_model']} ({weights}), {c['width']}x{c['height']} x 4 "
-        f"cameras, {c['threads']} torch thread(s), fp32, medians of {c['repeats']}; "
-        f"{m['cpus']} CPUs, torch {m['torch']}, mujoco {m['mujoco']}",
-        f"{'row':<30}{'clipnav':>10}{'floor':>10}{'ratio':>8}{'target':>9}{'met':>5}",
-        *(f"{a:<30}{b:>10.2f}{f:>10.2f}{q:>8.3f}{t:>9}{met(ok):>5}" for a, b, f, q, t, ok in rows),
+        f"cameras, {c['threads']} torch thread(s), medians of {c['repeats']}; "
+        f"torch {m['torch']}, mujoco {m['mujoco']}",
+        f"CPU: {m['cpu']}; flags {', '.join(m['cpu_flags']) or 'none of note'}; bf16 "
+        f"{m['bf16']}; {m['usable_cpus']} usable CPUs of {m['cpus']}, "
+        f"{m['physical_cores']} physical cores",
+        f"{'row':<30}{'precision':>10}{'clipnav':>10}{'floor':>10}{'ratio':>8}{'target':>9}"
+        f"{'met':>5}",
+        *(
+            f"{a:<30}{p:>10}{b:>10.2f}{f:>10.2f}{q:>8.3f}{t:>9}{met(ok):>5}"
+            for a, p, b, f, q, t, ok in rows
+        ),
         f"  preprocess 4 views: {clip['preprocess_ms']:.2f} ms (in the CLIP row, not its floor)",
         f"  same pose re-rendered: bit-identical={ren['revisit_bit_identical']}; driven away "
         f"and back: bit-identical={ren['driven_return_bit_identical']} (off by "
         f"{ren['driven_return_offset_m']:.3f} m, {ren['driven_return_yaw_deg']:.1f} deg)",
         *format_precision_rows(r["precision"]),
         f"Seq CLIP-Nav, {c['episodes']} episodes x max {c['episode_steps']} decisions, CLIP "
-        f"precision auto = {r['precision']['auto']} (wall: model load and worker start "
-        "included; steady: workers / s per episode)",
+        f"precision auto = {r['precision']['auto']}, never an emulated one (wall: model load "
+        "and worker start included; steady: workers / s per episode)",
         f"  {'episodes/hour':<16}{'wall':>10}{'steady':>10}",
     ]
     for label, row in r["episodes"].items():
@@ -126,7 +147,8 @@ def format_report(r: dict[str, Any]) -> str:
     )
     for p, row in r["episodes_by_precision"].items():
         lines.append(
-            f"  {p:<31}{row['episodes_per_hour']:>7.0f}{row['steady_episodes_per_hour']:>10.0f}"
+            f"  {row_label(p, emulated):<31}{row['episodes_per_hour']:>7.0f}"
+            f"{row['steady_episodes_per_hour']:>10.0f}"
             f"{row['wall_vs_fp32']:>14.2f}x   {row['ok']}/{row['episodes']} ok, "
             f"{row['wall_s']:.1f} s wall, {row['episode_s_mean']:.2f} s per episode"
         )

@@ -86,15 +86,16 @@ def bench_episodes(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
     and on ``workers`` processes (1 thread each). Wall time includes model loading and
     worker start; "steady" is workers / mean seconds per episode (start-up excluded)."""
     jobs = jobs_from_scenes([scene_dir], str(cfg.episodes))
-    runs = [(f"serial_{t}_thread{'s' * (t > 1)}", t, ParallelConfig()) for t in {1, cfg.workers}]
-    if cfg.workers > 1:
-        runs.append((f"{cfg.workers}_workers", 1, ParallelConfig(workers=cfg.workers)))
+    n = cfg.worker_count
+    runs = [(f"serial_{t}_thread{'s' * (t > 1)}", t, ParallelConfig()) for t in {1, n}]
+    if n > 1:
+        runs.append((f"{n}_workers", 1, ParallelConfig(workers=n)))
     rows: dict[str, Any] = {}
     for label, threads, parallel in sorted(runs, key=lambda r: (r[2].backend != "serial", r[1])):
         rate = time_evaluation(jobs, _clip_spec(cfg, threads), parallel)
         rows[label] = _row(rate, threads, parallel.workers or 1)
-    if cfg.workers > 1:
-        par = rows[f"{cfg.workers}_workers"]
+    if n > 1:
+        par = rows[f"{n}_workers"]
         serial = [r for k, r in rows.items() if k.startswith("serial")]
         rows["speedup"] = {
             "wall": par["episodes_per_hour"] / max(r["episodes_per_hour"] for r in serial),
@@ -110,9 +111,10 @@ def bench_episodes_by_precision(scene_dir: Path, cfg: BenchConfig) -> dict[str, 
     run: ratios to fp32."""
     jobs = jobs_from_scenes([scene_dir], str(cfg.precision_episodes))
     rows: dict[str, Any] = {}
+    n = cfg.worker_count
     for p in cfg.precisions:
-        rate = time_evaluation(jobs, _clip_spec(cfg, cfg.workers, p))
-        rows[p] = _row(rate, cfg.workers, 1)
+        rate = time_evaluation(jobs, _clip_spec(cfg, n, p))
+        rows[p] = _row(rate, n, 1)
     fp32 = rows["fp32"]
     for row in rows.values():
         row["wall_vs_fp32"] = row["episodes_per_hour"] / fp32["episodes_per_hour"]

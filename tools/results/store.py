@@ -52,8 +52,10 @@ RUN_FORMAT = "clipnav-run"
 RUN_VERSION = 1
 RUN_FILE = "run.json"
 EPISODES_FILE = "episodes.jsonl"
-DEFAULT_IGNORED_KEYS: tuple[str, ...] = ("progress", "workers", "out", "trace")
-"""Config keys (dotted paths) that do not affect results and may change on resume."""
+DEFAULT_IGNORED_KEYS: tuple[str, ...] = ("progress", "workers", "out", "trace", "machine")
+"""Config keys (dotted paths) that do not affect results and may change on resume
+(``machine``: the CPU and why a precision was chosen; the precision itself is in
+``navigator``)."""
 
 REQUIRED_KEYS: tuple[str, ...] = (
     "scene",

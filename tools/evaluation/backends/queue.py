@@ -144,7 +144,8 @@ class TaskQueue:
             raise WorkerDiedError(
                 f"worker processes died on every attempt of the first {self._exhausted} "
                 f"episodes and finished none (last: {last}); stopping, as this looks "
-                "systematic. `clipnav run` on one episode shows the crash in the foreground"
+                "systematic. `clipnav run --scene DIR --episode ID` with the same navigator and "
+                "scorer flags shows the crash in the foreground"
             )
 
 
