@@ -26,8 +26,12 @@ def house(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_bench_runs_every_row_and_writes_json(
-    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    from clipnav.navigator.scorers import capability
+
+    plain = capability.CpuCapabilities(False, True, (), "CPU without bf16", ("avx2",))
+    monkeypatch.setattr(capability, "probe_cpu", lambda: plain)  # this process's rows
     model = tmp_path / "clipnav-tiny-bench.json"
     model.write_text(json.dumps(TINY_CLIP_CONFIG))
     cfg = BenchConfig(
@@ -75,7 +79,20 @@ def test_bench_runs_every_row_and_writes_json(
     assert set(by_p) == {"fp32", "bf16", "int8"}
     assert all(row["ok"] == row["episodes"] == 2 for row in by_p.values())
     assert by_p["fp32"]["wall_vs_fp32"] == 1.0
-    assert "bf16 targets: ratio" in printed
+    assert prec["auto"] == "fp32" and prec["emulated"] == ["bf16"]  # auto never picks it
+    assert prec["auto_reason"] == "auto: bf16 is emulated on this CPU (no AMX-BF16 / AVX512-BF16)"
+    assert "bf16 targets (bf16 is emulated on this CPU: auto runs fp32): ratio" in printed
+    assert "  bf16 (emulated)        1" in printed and "  bf16 (emulated)   " in printed
+    m = r["machine"]
+    assert (m["cpu"], m["cpu_flags"], m["bf16"]) == (
+        "CPU without bf16",
+        ["avx2"],
+        "emulated (no AMX-BF16 / AVX512-BF16)",
+    )
+    assert "CPU: CPU without bf16; flags avx2; bf16 emulated (no AMX-BF16 / AVX512-BF16)" in (
+        printed
+    )
+    assert "CLIP score 4 views (ms)             fp32" in printed  # the precision it ran at
     assert "per precision, 2 episodes, serial, 2 threads" in printed
     mem = r["memory"]
     assert mem["episodes"] == [1, 3] and len(mem["rss_mb"]) == 2 and mem["statuses"]["ok"] == 3
@@ -89,10 +106,14 @@ def test_bench_runs_every_row_and_writes_json(
 def test_bench_config_is_validated() -> None:
     with pytest.raises(ConfigError, match=r"memory_episodes must be \(N1, N2\)"):
         BenchConfig(memory_episodes=(5, 5))
-    with pytest.raises(ConfigError, match="workers must be >= 1"):
+    with pytest.raises(ConfigError, match=r"workers must be None or >= 1, got 0"):
         BenchConfig(workers=0)
-    with pytest.raises(ConfigError, match="precision_episodes and workers must be >= 1"):
+    with pytest.raises(ConfigError, match="episode_steps and precision_episodes must be >= 1"):
         BenchConfig(precision_episodes=0)
+    from clipnav.navigator.scorers import capability
+
+    assert BenchConfig().worker_count == capability.usable_cpus()[0]  # no core count assumed
+    assert BenchConfig(workers=3).worker_count == 3
     with pytest.raises(ConfigError, match="precisions must include 'fp32'"):
         BenchConfig(precisions=("bf16",))
     with pytest.raises(ConfigError, match="precisions must include 'fp32'"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import open_clip
@@ -13,6 +14,7 @@ from clipnav.sim.scene import load_scene
 from clipnav.tools.cli.main import main
 from PIL import Image
 
+from tests.offline import no_network
 from tests.scenes import house_episodes, write_house
 from tests.tiny_clip import TINY_CLIP_CONFIG
 
@@ -136,6 +138,14 @@ def test_auto_precision_is_recorded_as_what_ran(
     ]) == 0  # fmt: skip
     run = json.loads((tmp_path / "r" / "run.json").read_text())
     assert run["config"]["navigator"]["clip_precision"] == resolve_precision("auto")
+    from clipnav.navigator.scorers import capability
+
+    machine = run["config"]["machine"]  # what was chosen and why; not in the fingerprint
+    assert machine["cpu"] == capability.probe_cpu().model
+    assert machine["clip_precision"] == resolve_precision("auto")
+    assert machine["clip_precision_reason"] == capability.auto_inference_precision().reason
+    assert (machine["clip_threads"], machine["clip_threads_reason"]) == (1, "asked for")
+    assert "machine" in run["ignored_keys"]
 
 
 def test_semantic_runs_record_no_clip_precision(house: Path, tmp_path: Path) -> None:
@@ -144,3 +154,47 @@ def test_semantic_runs_record_no_clip_precision(house: Path, tmp_path: Path) -> 
     run = json.loads((tmp_path / "s" / "run.json").read_text())
     assert "clip_precision" not in run["config"]["navigator"]
     assert json.loads((tmp_path / "s" / "summary.json").read_text())["clip_precision"] is None
+
+
+# -- a first run without network or cached weights ----------------------------------------
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["run", "--episode", "house_000"],
+        ["eval", "--out", "{out}"],
+        ["eval", "--out", "{out}", "--workers", "2"],
+        ["eval", "--out", "{out}", "--navigator", "value-map"],
+    ],
+)
+def test_offline_clip_commands_fail_at_once_in_one_line(
+    house: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    command: list[str],
+) -> None:
+    """The default scorer (CLIP, ViT-B-32 laion2b_s34b_b79k), no network, an empty cache:
+    exit 2 within 5 s, one line on stderr, no traceback, no results directory; and no
+    socket is opened (HF_HUB_OFFLINE, as a machine without network is told)."""
+    import huggingface_hub.constants
+
+    tried = no_network(monkeypatch)
+    monkeypatch.setattr(huggingface_hub.constants, "HF_HUB_OFFLINE", True)
+    monkeypatch.setattr(huggingface_hub.constants, "HF_HUB_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "results"
+    argv = [a.format(out=out) for a in command] + ["--scene", str(house)]
+    start = time.perf_counter()
+    rc = main(argv)
+    elapsed = time.perf_counter() - start
+    captured = capsys.readouterr()
+    assert rc == 2 and elapsed < 5 and tried == []
+    [line] = captured.err.splitlines()
+    assert line.startswith(
+        f"clipnav {command[0]}: error: CLIP weights ViT-B-32/laion2b_s34b_b79k are not "
+        "cached and cannot be downloaded (HF_HUB_OFFLINE is set): looked for hub repo "
+        "laion/CLIP-ViT-B-32-laion2B-s34B-b79K"
+    )
+    for way in ("--scorer semantic", "--clip-pretrained PATH", "clipnav grounding-train"):
+        assert way in line
+    assert "Traceback" not in captured.err + captured.out
+    assert not out.exists()

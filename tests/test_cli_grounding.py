@@ -112,3 +112,61 @@ def test_through_doors_is_on_by_default_and_can_be_turned_off():
     argv = ["grounding-train", "--data", "d", "--out", "o", "--steps", "1"]
     assert TRAIN.build(parser.parse_args(argv)).through_doors is True
     assert TRAIN.build(parser.parse_args([*argv, "--no-through-doors"])).through_doors is False
+
+
+@pytest.mark.parametrize(
+    ("native", "want", "autocast"),
+    [
+        (True, "bf16", "autocast"),
+        (False, "fp32", "nullcontext"),
+    ],
+)
+def test_grounding_train_defaults_to_bf16_only_where_it_is_native(
+    tmp_path, monkeypatch, capsys, native, want, autocast
+):
+    from clipnav.navigator.scorers import capability
+    from clipnav.tools.grounding import train as train_mod
+
+    cpu = capability.CpuCapabilities(native, True, ("amx_bf16",) if native else (), "CPU X")
+    monkeypatch.setattr(capability, "probe_cpu", lambda: cpu)
+    contexts = []
+
+    def recording(precision, device="cpu"):
+        ctx = real(precision, device)
+        contexts.append((precision, type(ctx).__name__))
+        return ctx
+
+    real = train_mod.training_autocast
+    monkeypatch.setattr(train_mod, "training_autocast", recording)
+    data = write_tiny_data(tmp_path / "data")
+    cfg = write_tiny_config(tmp_path / "tiny.json")
+    run = tmp_path / "run"
+    argv = ["grounding-train", "--data", str(data), "--out", str(run), "--model", str(cfg)]
+    assert main([*argv, "--steps", "1", "--batch", "8", "--threads", "1", "--no-progress"]) == 0
+    assert contexts == [("auto", autocast)]  # the one step ran at the chosen precision
+    card = json.loads((run / "card.json").read_text())
+    assert card["config"]["precision"] == "auto" and card["precision"] == want
+    assert card["precision_reason"] == (
+        "auto: bf16 is native on this CPU (amx_bf16)"
+        if native
+        else "auto: bf16 is emulated on this CPU (no AMX-BF16 / AVX512-BF16)"
+    )
+    machine = card["machine"]
+    assert machine["cpu"] == "CPU X" and machine["threads"] == 1
+    assert machine["threads_reason"] == "asked for"
+    assert "--scorer clip --clip-pretrained" in capsys.readouterr().out
+
+
+def test_grounding_train_precision_flag_and_help():
+    parser = build_parser()
+    argv = ["grounding-train", "--data", "d", "--out", "o", "--steps", "1"]
+    from clipnav.tools.cli.grounding import TRAIN
+
+    assert TRAIN.build(parser.parse_args(argv)).precision == "auto"
+    assert TRAIN.build(parser.parse_args([*argv, "--precision", "fp32"])).precision == "fp32"
+    text = parser._subparsers._group_actions[0].choices["grounding-train"].format_help()
+    assert "{auto,bf16,fp32}" in text and "faster" not in text and "slower than one" not in text
+    with pytest.raises(ConfigError, match="precision must be 'auto', 'bf16' or 'fp32'"):
+        from clipnav.tools.grounding.config import TrainConfig
+
+        TrainConfig(precision="int8")  # type: ignore[arg-type]

@@ -107,7 +107,9 @@ def test_auto_on_a_gpu_follows_its_bf16_support(
     assert asked == ["cuda:0"]
     choice = precision_choice("auto", "cuda:0", never_asked)
     assert choice.reason == (
-        "auto: cuda:0 supports bf16 (autocast)" if supported else "auto: cuda:0 does not support bf16"
+        "auto: cuda:0 supports bf16 (autocast)"
+        if supported
+        else "auto: cuda:0 does not support bf16"
     )
     assert precision_choice("bf16", "cuda", never_asked).reason == "asked for"
 

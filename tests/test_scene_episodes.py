@@ -99,8 +99,11 @@ def test_hm3d_scan_gets_episodes_and_runs_eval_with_the_oracle(
     assert len(episodes) == 3
     _check_true_reachable_visible(hm3d, episodes)
     results = tmp_path / "results"
-    args = ["eval", "--scene", str(hm3d), "--navigator", "seq-clip-nav", "--scorer", "semantic"]
-    assert main([*args, "--out", str(results), "--no-progress"]) == 0
+    [hint] = [s for s in capsys.readouterr().out.splitlines() if s.startswith("run them with")]
+    command = hint.removeprefix("run them with: clipnav ").split(" (")[0]
+    assert command == f"eval --scene {hm3d} --scorer semantic --out RESULTS"  # names a scorer
+    args = command.replace("RESULTS", str(results)).split()
+    assert main([*args, "--no-progress"]) == 0  # the hint runs as printed
     lines = (results / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 3
     summary = json.loads((results / "summary.json").read_text())

@@ -19,12 +19,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from clipnav.navigator.scorers.capability import (
-    PrecisionChoice,
-    ThreadChoice,
-    probe_cpu,
-    thread_count,
-)
+from clipnav.navigator.scorers import capability
+from clipnav.navigator.scorers.capability import PrecisionChoice, ThreadChoice
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.errors import ConfigError
 from clipnav.tools.episodes.benchmark_set import load_benchmark
@@ -60,14 +56,14 @@ def machine_record(
     spec: NavigatorSpec, precision: PrecisionChoice | None, parallel: ParallelConfig
 ) -> dict[str, Any]:
     """This machine's CPU, and the CLIP precision and threads chosen on it and why."""
-    cpu = probe_cpu()
+    cpu = capability.probe_cpu()
     out: dict[str, Any] = {"cpu": cpu.model, "cpu_flags": list(cpu.flags), "bf16": cpu.bf16_note}
     if precision is not None:
         out["clip_precision"] = precision.precision
         out["clip_precision_reason"] = precision.reason
     if spec.uses_clip:
         if parallel.backend == "serial":
-            threads = thread_count(spec.clip_threads)
+            threads = capability.thread_count(spec.clip_threads)
         else:
             threads = ThreadChoice(parallel.threads(spec.threads), "per worker")
         out["clip_threads"], out["clip_threads_reason"] = threads.threads, threads.reason

@@ -38,12 +38,7 @@ import numpy as np
 import open_clip
 import torch
 import torch.nn.functional as F
-from clipnav.navigator.scorers.capability import (
-    ThreadChoice,
-    probe_cpu,
-    thread_count,
-    usable_cpus,
-)
+from clipnav.navigator.scorers import capability
 from clipnav.navigator.scorers.precision import training_autocast, training_precision
 from clipnav.sim.apartment.styles import COLOURS
 from clipnav.sim.errors import ClipNavError
@@ -346,14 +341,14 @@ def tokenizer_for(cfg_file: Path, arch: str, init: str | None) -> Any:
     return open_clip.get_tokenizer(name)
 
 
-def machine_card(threads: ThreadChoice) -> dict[str, Any]:
+def machine_card(threads: capability.ThreadChoice) -> dict[str, Any]:
     """The card's machine: CPU, usable CPUs, torch threads and why, torch version."""
-    cpu = probe_cpu()
+    cpu = capability.probe_cpu()
     return {
         "cpu": cpu.model,
         "cpu_flags": list(cpu.flags),
         "bf16": cpu.bf16_note,
-        "cpus": usable_cpus()[0],
+        "cpus": capability.usable_cpus()[0],
         "threads": threads.threads,
         "threads_reason": threads.reason,
         "torch": torch.__version__,
@@ -379,7 +374,7 @@ def train(
     from clipnav.tools.grounding.evaluate import validate
 
     wall0 = time.perf_counter()
-    threads = thread_count(config.threads)
+    threads = capability.thread_count(config.threads)
     torch.set_num_threads(threads.threads)
     precision = training_precision(config.precision)  # recorded in the card, with why
     torch.manual_seed(config.seed)
