@@ -13,6 +13,7 @@ Every node must have clipnav installed and see the scene directories at the same
 from __future__ import annotations
 
 import os
+import pickle
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,8 +23,8 @@ from typing import TYPE_CHECKING, Any
 from clipnav.sim.errors import ClipNavError, ConfigError
 from clipnav.tools.evaluation.backends.queue import (
     TaskQueue,
-    WorkerInit,
     WorkerSetupError,
+    limit_threads,
     make_worker,
     worker_init,
 )
@@ -48,10 +49,19 @@ def import_ray() -> Any:
 
 
 class EpisodeActor:
-    """A Ray actor around one EpisodeWorker (the class is wrapped by ``ray.remote`` at run)."""
+    """A Ray actor around one EpisodeWorker (the class is wrapped by ``ray.remote`` at run).
 
-    def __init__(self, init: WorkerInit) -> None:
-        self.worker = make_worker(init)
+    It gets its :class:`WorkerInit` pickled: the navigator spec in it imports mujoco when
+    it is unpickled, which must wait until threads are limited and GL is chosen here (the
+    workers of a cluster started with ``ray start`` do not inherit this process's
+    ``MUJOCO_GL``, nor the GL library a node has)."""
+
+    def __init__(self, threads: int, init: bytes) -> None:
+        limit_threads(threads)
+        from clipnav.sim import gl
+
+        gl.configure()
+        self.worker = make_worker(pickle.loads(init))  # bytes this run pickled
 
     def pid(self) -> int:
         return os.getpid()
@@ -78,9 +88,13 @@ def describe_actor_death(exc: BaseException) -> str:
 
 @dataclass
 class _Slot:
+    """One actor: ``ready`` once its first call (``pid``) returned, so that an actor Ray
+    cannot place (its node died, no CPU is free) never holds an episode."""
+
     actor: Any
     scene: Path | None = None
     task: EpisodeTask | None = None
+    ready: bool = False
 
 
 def _connect(ray: Any, address: str) -> bool:
@@ -116,8 +130,9 @@ def run_ray(
     observer_for: ObserverFor | None = None,
 ) -> None:
     """Run ``tasks`` on Ray actors at ``parallel.ray_address``; ``on_record`` gets each
-    record here as its episode finishes. Actors are killed at the end; a cluster this
-    call started is shut down."""
+    record here as its episode finishes. An actor gets episodes once it is up; one that
+    dies (or whose node dies) has its episode retried on another. Actors are killed at the
+    end; a cluster this call started is shut down."""
     if not tasks:
         return
     ray = import_ray()
@@ -129,40 +144,59 @@ def run_ray(
     cpus = int(ray.cluster_resources().get("CPU", 1))
     size = min(parallel.workers or max(1, cpus // init.threads), len(tasks))
     queue = TaskQueue(list(tasks), parallel.max_attempts, spec.navigator)
+    payload = pickle.dumps(init)
     slots: list[_Slot] = []
-    in_flight: dict[Any, _Slot] = {}
+    waiting: dict[Any, _Slot] = {}  # object ref -> its actor: a first call or an episode
     try:
-        while queue.pending or in_flight:
-            while len(slots) < min(size, len(in_flight) + queue.pending):
-                slots.append(_Slot(actor_cls.remote(init)))
+        while queue.pending or any(s.task is not None for s in slots):
+            busy = sum(s.task is not None for s in slots)
+            while len(slots) < min(size, busy + queue.pending):
+                slot = _Slot(actor_cls.remote(init.threads, payload))
+                slots.append(slot)
+                waiting[slot.actor.pid.remote()] = slot
             for slot in slots:
-                if slot.task is None and queue.pending:
+                if slot.ready and slot.task is None and queue.pending:
                     task = queue.take(slot.scene)
                     if task is not None:
                         slot.task, slot.scene = task, Path(task.scene_dir)
-                        in_flight[slot.actor.run.remote(task)] = slot
-            ready, _ = ray.wait(list(in_flight), num_returns=1)
-            for ref in ready:
-                slot = in_flight.pop(ref)
-                task, slot.task = slot.task, None
-                assert task is not None
-                try:
-                    record = ray.get(ref)
-                except ray.exceptions.RayActorError as exc:
-                    if getattr(exc, "actor_init_failed", False):
-                        _raise_setup_error(exc)
-                    slots.remove(slot)
-                    ray.kill(slot.actor, no_restart=True)
-                    failed = queue.worker_died(task, describe_actor_death(exc))
-                    if failed is not None:
-                        on_record(failed)
-                        queue.check_hopeless()
-                except ray.exceptions.RayTaskError as exc:
-                    _raise_setup_error(exc)
-                else:
-                    on_record(queue.finished(task, record))
+                        waiting[slot.actor.run.remote(task)] = slot
+            [ref], _ = ray.wait(list(waiting), num_returns=1)
+            _collect(ray, ref, waiting.pop(ref), slots, queue, on_record)
     finally:
         for slot in slots:
             ray.kill(slot.actor, no_restart=True)
         if started:
             ray.shutdown()
+
+
+def _collect(
+    ray: Any,
+    ref: Any,
+    slot: _Slot,
+    slots: list[_Slot],
+    queue: TaskQueue,
+    on_record: Callable[[Record], None],
+) -> None:
+    """The outcome of one finished call of ``slot``'s actor: it is up (its first call), an
+    episode's record, or the actor's death (its episode, if any, retried or failed)."""
+    task, slot.task = slot.task, None
+    try:
+        value = ray.get(ref)
+    except ray.exceptions.RayActorError as exc:
+        if getattr(exc, "actor_init_failed", False):
+            _raise_setup_error(exc)
+        slots.remove(slot)
+        ray.kill(slot.actor, no_restart=True)
+        if task is None:
+            return  # died before its first episode
+        failed = queue.worker_died(task, describe_actor_death(exc))
+        if failed is not None:
+            on_record(failed)
+            queue.check_hopeless()
+    except ray.exceptions.RayTaskError as exc:
+        _raise_setup_error(exc)
+    else:
+        if task is None:
+            slot.ready = True
+        else:
+            on_record(queue.finished(task, value))
