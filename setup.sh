@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One-command set-up: Debian packages for offscreen rendering, a venv in .venv, clipnav + dev tools.
-#   ./setup.sh            (VENV=path to use another venv; TORCH_SPEC to pin another torch)
+#   ./setup.sh            (VENV=path to use another venv; TORCH_SPEC to pin another torch;
+#                          WITH_RAY=0 to leave out the [ray] extra, whose tests then skip)
 set -euo pipefail
 cd "$(dirname "$0")"
 VENV=${VENV:-.venv}
@@ -26,7 +27,10 @@ echo "==> creating $VENV"
 echo "==> installing $TORCH_SPEC"
 # shellcheck disable=SC2086
 "$VENV/bin/python" -m pip install -q $TORCH_SPEC
-echo "==> installing clipnav with dev tools"
-"$VENV/bin/python" -m pip install -q -e ".[dev]"
+# the [ray] extra by default, so that the Ray backend's tests run (WITH_RAY=0: without it)
+EXTRAS="dev,ray"
+if [ "${WITH_RAY:-1}" = "0" ]; then EXTRAS="dev"; fi
+echo "==> installing clipnav with [$EXTRAS]"
+"$VENV/bin/python" -m pip install -q -e ".[$EXTRAS]"
 "$VENV/bin/clipnav" --version
 echo "==> done. Activate with: source $VENV/bin/activate"

@@ -32,6 +32,7 @@ from clipnav.tools.evaluation.backends.ray import describe_actor_death, import_r
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
 from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, pending_tasks
 
+from tests.optional import require_ray
 from tests.scenes import house_episodes, write_house
 from tests.worker_kill import EXIT_CODE, KillWorkers
 
@@ -278,7 +279,7 @@ def test_ray_missing_names_the_extra(
 def test_ray_run_with_a_dying_actor_equals_serial(
     house: tuple[Path, NavEnv], tmp_path: Path
 ) -> None:
-    pytest.importorskip("ray")
+    require_ray()
     jobs = jobs_from_scenes([house[0]], "3")
     serial = comparable(evaluate(jobs, RANDOM, tmp_path / "s", progress=False).records())
     kill = KillWorkers(tmp_path / "attempts", {"house_001": 1})

@@ -3,11 +3,12 @@
 a serial run's, with the second node killed while its actor runs an episode.
 
 Ray is an optional extra: the test skips without it, except where ``CLIPNAV_REQUIRE_RAY``
-is set (CI), where a missing ray fails it. Each node has one CPU, so the two actors of
-``--workers 2`` run one on each node. Ray gives nodes this machine's own address (it
-refuses loopback ones), on free ports, with a temporary directory. Teardown ends the
-processes of the two nodes by their process groups (``ray stop`` would end every Ray
-process on the machine, not only this test's)."""
+is set (CI, :func:`tests.optional.require_ray`), where a missing ray fails it. Each node
+has one CPU, so the two actors of ``--workers 2`` run one on each node. Ray gives nodes
+this machine's own address (it refuses loopback ones), on free ports, with a temporary
+directory; the nodes start without this process's ``MUJOCO_GL``, as from a shell.
+Teardown ends the processes of the two nodes by their ids (``ray stop`` would end every
+Ray process on the machine, not only this test's)."""
 
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ from clipnav.tools.cli.main import main
 from clipnav.tools.episodes.episode import save_episodes
 from clipnav.tools.results.store import read_records
 
+from tests.optional import require_ray
 from tests.scenes import house_episodes, write_house
 from tests.test_parallel import comparable
 
@@ -42,14 +44,6 @@ READY = "block forever"
 START_TIMEOUT_S = 90.0
 RUN_TIMEOUT_S = 150.0
 EPISODES = 12
-
-
-def require_ray() -> None:
-    """Skip without ray, or fail where CI requires it (``CLIPNAV_REQUIRE_RAY``)."""
-    if os.environ.get("CLIPNAV_REQUIRE_RAY"):
-        import ray  # noqa: F401 - CI installs the [ray] extra: a missing ray is an error
-    else:
-        pytest.importorskip("ray")
 
 
 def ray_command(*args: str) -> list[str]:

@@ -123,7 +123,7 @@ def _cpuinfo() -> tuple[str, tuple[str, ...]]:
         text = CPUINFO.read_text()
     except OSError:
         return "", ()
-    model, flags = "", set()
+    model, flags = "", set[str]()
     for line in text.splitlines():
         key, _, value = line.partition(":")
         key = key.strip().lower()
