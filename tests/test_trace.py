@@ -513,10 +513,26 @@ def test_replay_without_display(
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert replay_mod.replay(path) == 1
     err = capsys.readouterr().err
+    viewer = replay_mod.viewer_executable()
+    assert os.path.isabs(viewer) and os.access(viewer, os.X_OK)
     assert "no display" in err and f"rerun {path}" in err
-    assert f"rerun --serve-web --bind 127.0.0.1 {path}" in err
+    assert f"  viewer here: {viewer}\n" in err
+    assert f"here, in a browser:  {viewer} --serve-web --bind 127.0.0.1 {path}" in err
     assert replay_mod.replay(path, spawn=False) == 0
-    assert f"rerun {path}" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert f"rerun {path}" in out and f"viewer here: {viewer}" in out
+
+
+def test_how_to_open_without_a_viewer_says_how_to_install_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def missing() -> str:
+        raise replay_mod.ReplayError("not installed")
+
+    monkeypatch.setattr(replay_mod, "viewer_executable", missing)
+    text = replay_mod.how_to_open(tmp_path / "a.rrd")
+    assert f"  no viewer installed here: {replay_mod.install_hint()}\n" in text
+    assert f"here, in a browser:  rerun --serve-web --bind 127.0.0.1 {tmp_path / 'a.rrd'}" in text
 
 
 @pytest.mark.skipif(sys.platform.startswith("win"), reason="shell script viewer stand-in")
@@ -536,6 +552,7 @@ def test_replay_runs_the_viewer_bound_to_localhost(
     monkeypatch.setenv("DISPLAY", ":0")
     assert replay_mod.replay(path) == 0
     assert args.read_text().split() == ["--bind", "127.0.0.1", str(path)]
+    assert capsys.readouterr().out == f"clipnav replay: running {fake} --bind 127.0.0.1 {path}\n"
     monkeypatch.setenv("FAIL", "1")
     assert replay_mod.replay(path) == 1
     err = capsys.readouterr().err

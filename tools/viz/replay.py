@@ -87,11 +87,20 @@ def check_recording(path: Path) -> Path:
 
 
 def how_to_open(path: Path) -> str:
-    """Where and how to watch ``path`` when this machine cannot show the viewer."""
+    """Where and how to watch ``path`` when this machine cannot show the viewer; the
+    commands for this machine name the viewer binary by its full path (it is on PATH only
+    while the venv is activated)."""
+    try:
+        viewer = viewer_executable()
+        here = f"  viewer here: {viewer}\n"
+    except ReplayError:
+        viewer = "rerun"
+        here = f"  no viewer installed here: {install_hint()}\n"
     return (
         f"To watch {path}:\n"
+        f"{here}"
         f"  on a machine with a display ({install_hint()}):  rerun {path}\n"
-        f"  or here, in a browser:  rerun --serve-web --bind {BIND} {path}\n"
+        f"  or here, in a browser:  {viewer} --serve-web --bind {BIND} {path}\n"
         f"    then open {WEB_URL}\n"
         f"    (from another machine, forward the ports first: "
         f"ssh -L 9090:{BIND}:9090 -L 9876:{BIND}:9876 HOST)"
@@ -125,10 +134,11 @@ def viewer_executable() -> str:
 def replay(path: Path, *, spawn: bool = True) -> int:
     """Open ``path`` in the Rerun viewer (bound to 127.0.0.1) and wait until it closes.
 
-    Returns the exit status: 0 when the viewer ran and closed normally; 1 when it could
-    not start (the reason and :func:`how_to_open` go to stderr). With ``spawn=False`` it
-    only checks the file and prints how to open it (0). Raises :class:`ReplayError` for
-    a missing or non-.rrd file.
+    Prints the command it runs, the viewer binary by its full path. Returns the exit
+    status: 0 when the viewer ran and closed normally; 1 when it could not start (the
+    reason and :func:`how_to_open` go to stderr). With ``spawn=False`` it only checks the
+    file and prints how to open it (0). Raises :class:`ReplayError` for a missing or
+    non-.rrd file.
     """
     path = check_recording(path)
     if not is_complete(path):
@@ -146,6 +156,7 @@ def replay(path: Path, *, spawn: bool = True) -> int:
         print(how_to_open(path), file=sys.stderr)
         return 1
     command = [viewer_executable(), "--bind", BIND, str(path)]
+    print(f"clipnav replay: running {' '.join(command)}", flush=True)
     with tempfile.TemporaryFile() as errors:
         try:
             proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=errors)
