@@ -41,7 +41,7 @@ def test_readme_example_is_ten_lines_and_runs_without_mujoco_gl(tmp_path: Path) 
     )  # fmt: skip
     assert run.returncode == 0, run.stderr[-2000:]
     lines = run.stdout.splitlines()
-    assert re.match(r"(reached|blocked|timeout) Pose2D\(", lines[0])
+    assert re.match(r"reached Pose2D\(", lines[0]), lines[0]  # the path's first corner
     assert lines[1:] == [f"{n} (224, 224, 3)" for n in ("front", "left", "back", "right")]
 
 
