@@ -26,7 +26,7 @@ echo "==> creating $VENV"
 echo "==> installing $TORCH_SPEC"
 # shellcheck disable=SC2086
 "$VENV/bin/python" -m pip install -q $TORCH_SPEC
-echo "==> installing clipnav with dev tools"
-"$VENV/bin/python" -m pip install -q -e ".[dev]"
+echo "==> installing clipnav with dev tools and the Gymnasium extra"
+"$VENV/bin/python" -m pip install -q -e ".[dev,gym]"
 "$VENV/bin/clipnav" --version
 echo "==> done. Activate with: source $VENV/bin/activate"

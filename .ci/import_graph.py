@@ -4,7 +4,8 @@
   also those inside functions and under TYPE_CHECKING), nor among the folders of tools/
   (cli, episodes, evaluation, results, viz, perf: each folder only imports those below);
 - sim/ imports neither navigator/ nor tools/; navigator/ does not import tools/;
-- only tools/viz/ imports rerun; only tools/evaluation/backends/ray.py imports ray.
+- only tools/viz/ imports rerun; only tools/evaluation/backends/ray.py imports ray; only
+  sim/gym_env.py imports gymnasium (the optional ``gym`` extra).
 
 Prints the module graph's size and any violation; exits 1 on a violation.
 """
@@ -61,6 +62,8 @@ def main() -> int:
                 problems.append(f"{name} imports rerun (only tools/viz/ may)")
             if top == "ray" and name != "tools.evaluation.backends.ray":
                 problems.append(f"{name} imports ray (only tools/evaluation/backends/ray.py may)")
+            if top == "gymnasium" and name != "sim.gym_env":
+                problems.append(f"{name} imports gymnasium (only sim/gym_env.py may)")
             if target in modules and target != name:
                 graph.add_edge(name, target)
     for a, b in graph.edges:

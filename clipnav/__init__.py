@@ -6,6 +6,9 @@ The public face: the few names a script needs. Everything else lives in
 mujoco nor torch (the offscreen GL backend is chosen when the first renderer is made).
 
     from clipnav import EnvConfig, NavEnv, load_scene
+
+``clipnav.register_envs()`` registers the Gymnasium environments ``clipnav/Apartment-v0``
+and ``clipnav/Scene-v0`` (needs the ``gym`` extra; see :mod:`clipnav.sim.gym_env`).
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ __all__ = [
     "evaluate",
     "load_scene",
     "make_navigator",
+    "register_envs",
 ]
 
 if TYPE_CHECKING:
@@ -47,6 +51,12 @@ if TYPE_CHECKING:
     from clipnav.sim.env import STOP, EnvConfig, NavEnv, Waypoint
     from clipnav.sim.scene import load_scene
     from clipnav.tools.evaluation.evaluate import evaluate
+
+
+def register_envs() -> tuple[str, ...]:
+    """Register clipnav's Gymnasium environments and return their ids; raises
+    MissingDependencyError (an ImportError) when gymnasium is not installed."""
+    return import_module("clipnav.sim.gym_env").register_envs()  # type: ignore[no-any-return]
 
 
 def __getattr__(name: str) -> Any:

@@ -25,3 +25,7 @@ class NavMapError(ClipNavError):
 
 class ControlError(ClipNavError):
     """The controller was asked for something it cannot do."""
+
+
+class MissingDependencyError(ClipNavError, ImportError):
+    """An optional dependency is not installed; the message says what to install."""

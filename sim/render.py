@@ -80,6 +80,11 @@ class CameraRig:
         self._seg_buf = np.empty(shape, dtype=np.int32)
         self._far = float(model.stat.extent * model.vis.map.zfar)
 
+    @property
+    def far(self) -> float:
+        """Depth is clipped to this distance, metres (the model's extent times zfar)."""
+        return self._far
+
     def render(self, data: mujoco.MjData, *, segmentation: bool | None = None) -> Views:
         """Render all four cameras at the state in ``data`` (call ``mj_forward`` first).
 
