@@ -1,6 +1,8 @@
-"""Compressed glTF -> plain glTF: Draco and meshopt geometry, KTX2 / Basis textures.
+"""Compressed glTF -> plain glTF: Draco and meshopt geometry, quantized attributes, KTX2 /
+Basis and WebP textures.
 
-trimesh reads plain glTF only, and habitat / HM3D files use three extensions:
+trimesh reads plain glTF only. Habitat / HM3D files use the first three extensions, files
+written by gltfpack or ``gltf-transform meshopt`` the meshopt and quantization ones:
 
 - ``KHR_draco_mesh_compression``: a primitive's attributes and indices live in one Draco
   blob (a bufferView); its accessors have no bufferView. Decoded with DracoPy, attributes
@@ -11,6 +13,11 @@ trimesh reads plain glTF only, and habitat / HM3D files use three extensions:
 - ``KHR_texture_basisu``: a texture's ``extensions.KHR_texture_basisu.source`` names an
   ``image/ktx2`` image (Basis Universal ETC1S / UASTC). Transcoded to RGBA8 PNG with
   alktx2 (a binding of Binomial's basisu).
+- ``KHR_mesh_quantization`` and ``KHR_texture_transform``: integer attributes rewritten
+  as floats, base colour texture transforms baked into the texcoords
+  (:mod:`sim.importer.gltf_attributes`).
+- ``EXT_texture_webp``: a texture's ``extensions.EXT_texture_webp.source`` names an
+  ``image/webp`` image, preferred over any fallback ``source``. Converted to PNG with Pillow.
 
 :func:`decode_glb` rewrites the file as one GLB with a single buffer, every view plain
 and those extensions removed. A file that *requires* any other extension is refused
@@ -20,6 +27,7 @@ with the list of supported ones.
 from __future__ import annotations
 
 import base64
+import io
 import json
 import struct
 from dataclasses import dataclass
@@ -28,16 +36,26 @@ from typing import Any
 
 import numpy as np
 from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.gltf_attributes import (
+    COMPONENT,
+    QUANTIZATION,
+    TEXTURE_TRANSFORM,
+    WIDTH,
+    BufferViews,
+    bake_texture_transforms,
+    dequantize_attributes,
+)
+from PIL import Image, UnidentifiedImageError
 
 DRACO = "KHR_draco_mesh_compression"
 MESHOPT = "EXT_meshopt_compression"
 MESHOPT_KHR = "KHR_meshopt_compression"
 BASISU = "KHR_texture_basisu"
-HANDLED = (DRACO, MESHOPT, MESHOPT_KHR, BASISU)
+WEBP = "EXT_texture_webp"
+HANDLED = (DRACO, MESHOPT, MESHOPT_KHR, BASISU, QUANTIZATION, TEXTURE_TRANSFORM, WEBP)
 """Extensions decoded here (and removed from the output)."""
 PLAIN_OK = (
     "KHR_materials_unlit",
-    "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "KHR_materials_specular",
     "KHR_materials_ior",
@@ -47,35 +65,40 @@ PLAIN_OK = (
 _GLB_MAGIC = 0x46546C67  # b"glTF"
 _JSON = 0x4E4F534A  # b"JSON"
 _BIN = 0x004E4942  # b"BIN\0"
-_COMPONENT = {
-    5120: np.int8,
-    5121: np.uint8,
-    5122: np.int16,
-    5123: np.uint16,
-    5125: np.uint32,
-    5126: np.float32,
-}
-_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
 
 
 @dataclass(frozen=True)
 class Decoded:
-    """What :func:`decode_glb` decoded: Draco primitives, meshopt views, KTX2 images."""
+    """What :func:`decode_glb` decoded: Draco primitives, meshopt views, KTX2 images,
+    dequantized accessors, baked texture transforms (primitives), WebP images."""
 
     draco_primitives: int = 0
     meshopt_views: int = 0
     ktx2_images: int = 0
+    quantized_accessors: int = 0
+    texture_transforms: int = 0
+    webp_images: int = 0
 
     @property
     def any(self) -> bool:
-        return bool(self.draco_primitives or self.meshopt_views or self.ktx2_images)
+        return any(getattr(self, f) for f in self.__dataclass_fields__)
 
     def note(self) -> str:
-        return (
+        text = (
             f"decoded compressed glTF: {self.draco_primitives} Draco primitive(s), "
             f"{self.meshopt_views} meshopt buffer view(s), {self.ktx2_images} KTX2/Basis "
             "texture(s) (converted to PNG)"
         )
+        extra = [
+            f"{n} {what}"
+            for n, what in (
+                (self.quantized_accessors, "quantized accessor(s) as float"),
+                (self.texture_transforms, "texture transform(s) baked into texcoords"),
+                (self.webp_images, "WebP texture(s) converted to PNG"),
+            )
+            if n
+        ]
+        return text + "".join(f", {e}" for e in extra)
 
 
 def read_gltf(path: Path) -> tuple[dict[str, Any], list[bytes]]:
@@ -130,28 +153,6 @@ def check_extensions(header: dict[str, Any], source: str) -> None:
         )
 
 
-class _Views:
-    """The output's buffer views: bytes each, written one after another (4-aligned)."""
-
-    def __init__(self) -> None:
-        self.data: list[bytes] = []
-        self.meta: list[dict[str, Any]] = []
-
-    def add(self, data: bytes, **meta: Any) -> int:
-        self.data.append(data)
-        self.meta.append(meta)
-        return len(self.data) - 1
-
-    def pack(self) -> tuple[list[dict[str, Any]], bytes]:
-        out, chunks, offset = [], [], 0
-        for data, meta in zip(self.data, self.meta, strict=True):
-            out.append({"buffer": 0, "byteOffset": offset, "byteLength": len(data), **meta})
-            pad = -len(data) % 4
-            chunks.append(data + b"\0" * pad)
-            offset += len(data) + pad
-        return out, b"".join(chunks)
-
-
 def _view_bytes(view: dict[str, Any], buffers: list[bytes]) -> tuple[bytes, bool]:
     """(plain bytes of a bufferView, whether it was meshopt-decoded)."""
     ext = view.get("extensions", {})
@@ -178,7 +179,7 @@ def _view_bytes(view: dict[str, Any], buffers: list[bytes]) -> tuple[bytes, bool
 
 
 def _decode_draco(
-    prim: dict[str, Any], accessors: list[dict[str, Any]], views: _Views, plain: list[bytes]
+    prim: dict[str, Any], accessors: list[dict[str, Any]], views: BufferViews, plain: list[bytes]
 ) -> None:
     """Replace a Draco primitive's accessors by plain ones (new views in ``views``)."""
     import DracoPy
@@ -195,8 +196,8 @@ def _decode_draco(
         if attr is None:
             raise ScanImportError(f"Draco blob has no attribute {unique_id} for {name}")
         acc = accessors[prim["attributes"][name]]
-        dtype = _COMPONENT[int(acc["componentType"])]
-        data = np.asarray(attr["data"]).astype(dtype).reshape(-1, _WIDTH[acc["type"]])
+        dtype = COMPONENT[int(acc["componentType"])]
+        data = np.asarray(attr["data"]).astype(dtype).reshape(-1, WIDTH[acc["type"]])
         acc.update(bufferView=views.add(data.tobytes()), byteOffset=0, count=len(data))
         if name == "POSITION":
             acc.update(min=data.min(axis=0).tolist(), max=data.max(axis=0).tolist())
@@ -229,11 +230,63 @@ def _ktx2_to_png(data: bytes, what: str) -> bytes:
     return bytes(png)
 
 
+def _webp_to_png(data: bytes, what: str) -> bytes:
+    try:
+        with Image.open(io.BytesIO(data)) as image:
+            out = io.BytesIO()
+            image.save(out, format="PNG")
+    except (OSError, UnidentifiedImageError) as exc:
+        raise ScanImportError(f"{what}: WebP texture cannot be decoded: {exc}") from exc
+    return out.getvalue()
+
+
+def _image_bytes(image: dict[str, Any], plain: list[bytes], path: Path, i: int) -> bytes:
+    uri = str(image.get("uri", ""))
+    if "bufferView" in image:
+        return plain[int(image["bufferView"])]
+    if uri.startswith("data:"):
+        return base64.b64decode(uri.split(",", 1)[1])
+    try:  # a file next to a .gltf: embedded, as the output is one GLB
+        return (path.parent / uri).read_bytes()
+    except OSError as exc:
+        raise ScanImportError(f"{path.name} image {i}: cannot read {uri!r}: {exc}") from exc
+
+
+def _decode_images(
+    header: dict[str, Any], views: BufferViews, plain: list[bytes], path: Path
+) -> tuple[int, int]:
+    """Textures point at their KTX2 / WebP source; every image becomes an embedded PNG
+    (from KTX2 or WebP) or stays JPEG / PNG. Returns (KTX2 images, WebP images)."""
+    for tex in header.get("textures", []):
+        for name in (BASISU, WEBP):
+            ext = tex.get("extensions", {}).pop(name, None)
+            if ext is not None:
+                tex["source"] = ext["source"]
+        if "extensions" in tex and not tex["extensions"]:
+            del tex["extensions"]
+    n_ktx2 = n_webp = 0
+    for i, image in enumerate(header.get("images", [])):
+        uri = str(image.get("uri", "")).lower()
+        mime = image.get("mimeType")
+        data = _image_bytes(image, plain, path, i)
+        image.pop("uri", None)
+        if mime == "image/ktx2" or uri.endswith(".ktx2"):
+            data, n_ktx2 = _ktx2_to_png(data, f"{path.name} image {i}"), n_ktx2 + 1
+            image["mimeType"] = "image/png"
+        elif mime == "image/webp" or uri.endswith(".webp"):
+            data, n_webp = _webp_to_png(data, f"{path.name} image {i}"), n_webp + 1
+            image["mimeType"] = "image/png"
+        elif mime is None:
+            image["mimeType"] = "image/png" if uri.endswith(".png") else "image/jpeg"
+        image["bufferView"] = views.add(data)
+    return n_ktx2, n_webp
+
+
 def decode_glb(path: Path) -> tuple[bytes, Decoded]:
     """The file at ``path`` as plain GLB bytes (module docstring) and what was decoded."""
     header, buffers = read_gltf(path)
     check_extensions(header, path.name)
-    views = _Views()
+    views = BufferViews()
     plain: list[bytes] = []
     n_meshopt = 0
     for view in header.get("bufferViews", []):
@@ -249,32 +302,9 @@ def decode_glb(path: Path) -> tuple[bytes, Decoded]:
             if DRACO in prim.get("extensions", {}):
                 _decode_draco(prim, accessors, views, plain)
                 n_draco += 1
-    n_ktx2 = 0
-    for tex in header.get("textures", []):
-        ext = tex.get("extensions", {}).pop(BASISU, None)
-        if ext is not None:
-            tex["source"] = ext["source"]
-        if "extensions" in tex and not tex["extensions"]:
-            del tex["extensions"]
-    for i, image in enumerate(header.get("images", [])):
-        uri = str(image.get("uri", ""))
-        is_ktx2 = image.get("mimeType") == "image/ktx2" or uri.endswith(".ktx2")
-        if "bufferView" in image:
-            data = plain[int(image["bufferView"])]
-        elif uri.startswith("data:"):
-            data = base64.b64decode(uri.split(",", 1)[1])
-        else:  # a file next to a .gltf: embedded, as the output is one GLB
-            try:
-                data = (path.parent / uri).read_bytes()
-            except OSError as exc:
-                raise ScanImportError(f"{path.name} image {i}: cannot read {uri!r}: {exc}") from exc
-        image.pop("uri", None)
-        if is_ktx2:
-            data, n_ktx2 = _ktx2_to_png(data, f"{path.name} image {i}"), n_ktx2 + 1
-            image["mimeType"] = "image/png"
-        elif "mimeType" not in image:
-            image["mimeType"] = "image/png" if uri.lower().endswith(".png") else "image/jpeg"
-        image["bufferView"] = views.add(data)
+    n_quantized = dequantize_attributes(header, views)
+    n_transforms = bake_texture_transforms(header, views)
+    n_ktx2, n_webp = _decode_images(header, views, plain, path)
     for buf in header.get("buffers", []):
         buf.pop("extensions", None)
     meta, binary = views.pack()
@@ -286,7 +316,8 @@ def decode_glb(path: Path) -> tuple[bytes, Decoded]:
             header[key] = left
         else:
             header.pop(key, None)
-    return write_glb(header, binary), Decoded(n_draco, n_meshopt, n_ktx2)
+    decoded = Decoded(n_draco, n_meshopt, n_ktx2, n_quantized, n_transforms, n_webp)
+    return write_glb(header, binary), decoded
 
 
 def write_glb(header: dict[str, Any], binary: bytes) -> bytes:
