@@ -27,9 +27,10 @@ echo "==> creating $VENV"
 echo "==> installing $TORCH_SPEC"
 # shellcheck disable=SC2086
 "$VENV/bin/python" -m pip install -q $TORCH_SPEC
-# the [ray] extra by default, so that the Ray backend's tests run (WITH_RAY=0: without it)
-EXTRAS="dev,ray"
-if [ "${WITH_RAY:-1}" = "0" ]; then EXTRAS="dev"; fi
+# the Gymnasium extra, and the [ray] extra by default so that the Ray backend's tests run
+# (WITH_RAY=0: without it)
+EXTRAS="dev,gym,ray"
+if [ "${WITH_RAY:-1}" = "0" ]; then EXTRAS="dev,gym"; fi
 echo "==> installing clipnav with [$EXTRAS]"
 "$VENV/bin/python" -m pip install -q -e ".[$EXTRAS]"
 "$VENV/bin/clipnav" --version
