@@ -167,7 +167,11 @@ def test_a_reachable_hub_downloads_as_open_clip_does(
 
 def test_a_hanging_connection_is_given_up_on_time(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(huggingface_hub.constants, "HF_HUB_OFFLINE", False)
-    monkeypatch.setattr(socket, "create_connection", lambda *a, **k: time.sleep(5))
+
+    class Hanging:
+        def close(self) -> None: ...
+
+    monkeypatch.setattr(socket, "create_connection", lambda *a, **k: time.sleep(3) or Hanging())
     for name in ("HTTPS_PROXY", "https_proxy"):
         monkeypatch.delenv(name, raising=False)
     start = time.perf_counter()
