@@ -34,7 +34,7 @@ def main() -> None:
     a = p.parse_args()
     gl.configure()
     if a.scorer == "clip":
-        import open_clip  # noqa: F401 - before any GL context (see tools.evaluation.worker.open_env)
+        import open_clip  # noqa: F401 - before any GL context (see tools.evaluation.prepare.prepare_episode)
     from clipnav.navigator.policies import ClipNavConfig
     from clipnav.navigator.spec import NavigatorSpec
     from clipnav.tools.evaluation.evaluate import jobs_from_benchmark, jobs_from_scenes

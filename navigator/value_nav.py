@@ -156,6 +156,7 @@ class ValueMapNavigator:
         bd = break_down(
             instruction, method=self.policy.breakdown, max_words=self.policy.max_words, llm=self.llm
         )
+        self.breakdown = bd
         self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
         self.activity: str = bd.stop_phrase
         self.ac_threshold = self.policy.activity_threshold(self.activity)

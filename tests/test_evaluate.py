@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import clipnav.tools.evaluation.worker as worker_mod
+import clipnav.tools.evaluation.prepare as prepare_mod
 import pytest
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.env import EnvConfig, NavEnv
@@ -68,13 +68,13 @@ def test_resume_after_kill_skips_finished_and_loses_none(
             raise KeyboardInterrupt  # the process is killed mid-episode
         return real_run_episode(env, navigator, episode, checker, **kw)
 
-    monkeypatch.setattr(worker_mod, "run_episode", killed_on_second)
+    monkeypatch.setattr(prepare_mod, "run_episode", killed_on_second)
     jobs = jobs_from_scenes([house])
     with pytest.raises(KeyboardInterrupt):
         evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
     first = (tmp_path / "r" / "episodes.jsonl").read_text().splitlines()
     assert [json.loads(x)["episode_id"] for x in first] == ["house_000"]
-    monkeypatch.setattr(worker_mod, "run_episode", real_run_episode)
+    monkeypatch.setattr(prepare_mod, "run_episode", real_run_episode)
     calls.clear()
     store = evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
     assert sorted(r["episode_id"] for r in store.records()) == ["house_000", "house_001"]
@@ -89,7 +89,7 @@ def test_failing_episode_is_recorded_and_run_goes_on(
             raise RuntimeError("simulated controller crash")
         return real_run_episode(env, navigator, episode, checker, **kw)
 
-    monkeypatch.setattr(worker_mod, "run_episode", fail_first)
+    monkeypatch.setattr(prepare_mod, "run_episode", fail_first)
     store = evaluate(jobs_from_scenes([house]), RANDOM, tmp_path / "r", progress=False)
     by_id = {r["episode_id"]: r for r in store.records()}
     assert by_id["house_000"]["status"] == "failed"

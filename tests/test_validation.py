@@ -258,6 +258,19 @@ def test_worker_runs_read_the_checkpoint_before_writing(house: Path, tmp_path: P
     assert not out.exists()
 
 
+def test_worker_runs_check_a_run_directory_named_without_a_slash(
+    house: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from clipnav.navigator.scorers.learned import LearnedRunError
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "grounder").mkdir()  # a run directory, but an empty one
+    spec = NavigatorSpec(scorer="clip", clip_pretrained="grounder")
+    with pytest.raises(LearnedRunError, match=r"grounder is not a grounder run: it lacks"):
+        evaluate(jobs_from_scenes([house]), spec, tmp_path / "r", parallel=ParallelConfig(2))
+    assert not (tmp_path / "r").exists()
+
+
 # ------------------------------------------------------------------ LLM configuration
 def test_llm_breakdown_without_a_model_stops_eval_before_the_first_episode(
     house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch

@@ -9,7 +9,6 @@ the model with them.
 from __future__ import annotations
 
 import difflib
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +16,8 @@ import open_clip
 import torch
 from clipnav.navigator.scorers.base import ScorerError
 from clipnav.navigator.scorers.precision import PRECISIONS, Precision
+from clipnav.navigator.scorers.weights import CHECKPOINT_SUFFIXES as CHECKPOINT_SUFFIXES
+from clipnav.navigator.scorers.weights import is_local_weights
 from clipnav.sim.errors import ConfigError
 
 DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
@@ -25,7 +26,6 @@ DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
     "a photo of a floor",
 )
 _SCHEMAS = ("hf-hub:", "local-dir:")
-CHECKPOINT_SUFFIXES = (".pt", ".pth", ".bin", ".safetensors", ".npz", ".ckpt")
 WEIGHTS_HOW_TO = (
     "Provide CLIP weights in one of three ways: (1) network access to the Hugging Face hub, "
     "so open_clip downloads and caches them on first use; (2) an existing open_clip / "
@@ -88,13 +88,9 @@ class ClipConfig:
 
     @property
     def pretrained_is_path(self) -> bool:
-        """Whether ``pretrained`` names a file rather than a tag (tags have no slashes)."""
-        p = self.pretrained
-        if p is None:
-            return False
-        return (
-            os.path.isfile(p) or "/" in p or os.sep in p or p.lower().endswith(CHECKPOINT_SUFFIXES)
-        )
+        """Whether ``pretrained`` names a file or directory rather than a tag
+        (:func:`~.weights.weights_kind`)."""
+        return is_local_weights(self.pretrained)
 
 
 def register_config_file(model_name: str) -> str:
@@ -130,6 +126,12 @@ def resolve_pretrained(config: ClipConfig) -> tuple[str | None, str]:
         return None, "random"
     if config.pretrained_is_path:
         path = Path(p).expanduser()
+        if path.is_dir():
+            raise ClipWeightsError(
+                f"{str(path)!r} is a directory, not a CLIP checkpoint file; a grounder run "
+                "directory loads through the navigator factory (--clip-pretrained RUN) or "
+                "navigator.scorers.learned.load_run_scorer"
+            )
         if not path.is_file():
             raise ClipWeightsError(
                 f"CLIP checkpoint file {str(path)!r} does not exist. {WEIGHTS_HOW_TO}"

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from clipnav.navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.weights import weights_kind
 
 if TYPE_CHECKING:
     from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
@@ -62,7 +63,8 @@ class LearnedRun:
 
 
 def is_run_dir(path: str | Path) -> bool:
-    return Path(path).expanduser().is_dir()
+    """Whether ``path`` names a grounder run directory (:func:`~.weights.weights_kind`)."""
+    return weights_kind(path) == "run"
 
 
 def _read_json(path: Path) -> dict[str, Any]:

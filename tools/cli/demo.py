@@ -1,4 +1,5 @@
-"""`clipnav demo`: build the default apartment if missing, run one Seq CLIP-Nav episode.
+"""`clipnav demo`: build the default apartment if missing, run one episode with the
+navigator of ``--navigator`` (Seq CLIP-Nav by default).
 
 It uses CLIP when CLIP's weights load; otherwise it says so in one line and runs the
 grounder trained here (`clipnav grounding-train`) when one is at ``DEFAULT_GROUNDER``
@@ -16,14 +17,15 @@ from collections.abc import Collection
 from dataclasses import replace
 from pathlib import Path
 
+from clipnav.navigator.instructions.breakdown import Breakdown
 from clipnav.navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
+from clipnav.navigator.scorers.weights import is_local_weights
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
-from clipnav.tools.cli.console import print_result
+from clipnav.tools.cli.console import navigator_line, print_result
 from clipnav.tools.episodes.benchmark_set import build_scene
 from clipnav.tools.episodes.episode import load_episodes, select_episodes
-from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.prepare import prepare_episode
 from clipnav.tools.evaluation.tasks import episode_seed
-from clipnav.tools.evaluation.worker import open_env
 from clipnav.tools.grounding.config import DEFAULT_APARTMENTS
 from clipnav.tools.viz.figures import compose, topdown_map, views_strip
 from clipnav.tools.viz.recording import RerunObserver
@@ -47,62 +49,64 @@ def run_demo(
     explicit: Collection[str] = (),
     grounder: Path = DEFAULT_GROUNDER,
 ) -> int:
-    """explicit: threshold fields the user set (a grounder's stored ones do not replace
+    """Run one episode of ``scene_dir`` (built first if missing) with the navigator of
+    ``spec``; write its Rerun recording and a PNG (views and top-down map) into ``out``.
+
+    explicit: threshold fields the user set (a grounder's stored ones do not replace
     them); grounder: the run used when CLIP's weights do not load, if it exists."""
-    if spec.uses_clip and not _local_file(spec.clip_pretrained) and not hub_reachable():
+    if spec.uses_clip and not is_local_weights(spec.clip_pretrained) and not hub_reachable():
         # Only a local cache can help: skip the hub's minute of retries. Read by
         # huggingface_hub at import, so set before open_clip is imported.
         os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    from clipnav.navigator.scorers.clip import (
-        ClipWeightsError,  # imports open_clip: after the above
-    )
-
     if not (scene_dir / "episodes.json").is_file():
         print(f"building the default apartment in {scene_dir} ...")
         build_scene(0, "A", scene_dir, episodes=10)
     episodes = load_episodes(scene_dir / "episodes.json")
     [episode] = select_episodes(episodes, episode_id) if episode_id else episodes[:1]
-    factory = NavigatorFactory(spec)
-    if spec.uses_clip:
-        quiet = logging.getLogger("open_clip")  # the message below says it in one line
-        level = quiet.level
-        quiet.setLevel(logging.CRITICAL)
-        try:
-            factory.clip_scorer()
-        except ClipWeightsError:
-            spec, line = fallback(spec, grounder, explicit)
-            print(line)
-            factory = NavigatorFactory(spec)
-        finally:
-            quiet.setLevel(level)
-    scene, env, checker = open_env(scene_dir, factory)
+    factory = loadable(spec, grounder, explicit)
     out.mkdir(parents=True, exist_ok=True)
-    rrd = out / f"{episode.id}.rrd"
-    png = out / f"{episode.id}.png"
-    try:
-        navigator = factory.clip_nav(scene)
-        print(f"navigator {navigator.name}, scorer {navigator.scorer.name}")
-        observer = RerunObserver(rrd, scene)
-        result = run_episode(
-            env,
-            navigator,
-            episode,
-            checker,
-            seed=episode_seed(seed, episode.scene, episode.id),
-            observer=observer,
-        )
-        bd = navigator.breakdown
+    rrd, png = out / f"{episode.id}.rrd", out / f"{episode.id}.png"
+    with prepare_episode(factory, scene_dir) as prepared:
+        print(navigator_line(prepared.navigator))
+        observer = RerunObserver(rrd, prepared.scene)
+        seed = episode_seed(seed, episode.scene, episode.id)
+        result = prepared.run(episode, seed=seed, observer=observer)
+        env = prepared.env
         obs = env.teleport(env.pose)
         trajectory_map = topdown_map(
-            env.navmap, scene.meta, env.pose, result.trajectory, episode.goal.point
+            env.navmap, prepared.scene.meta, env.pose, result.trajectory, episode.goal.point
         )
         compose(views_strip(obs.views.rgb), trajectory_map).save(png)
-    finally:
-        env.close()
-    print(f"NC: {bd.nc!r}  AC: {bd.ac!r}  keyphrases: {list(bd.keyphrases)}")
+    bd = getattr(prepared.navigator, "breakdown", None)  # the random walk reads none
+    if isinstance(bd, Breakdown):
+        print(f"NC: {bd.nc!r}  AC: {bd.ac!r}  keyphrases: {list(bd.keyphrases)}")
     print_result(result)
     print(f"wrote {rrd} (open it with `clipnav replay {rrd}`) and {png}")
     return 0
+
+
+def loadable(
+    spec: NavigatorSpec, grounder: Path, explicit: Collection[str] = ()
+) -> NavigatorFactory:
+    """The factory of ``spec``, or of its :func:`fallback` (saying so in one line) when
+    the spec's CLIP weights do not load."""
+    factory = NavigatorFactory(spec)
+    if not spec.uses_clip:
+        return factory
+    from clipnav.navigator.scorers.clip import ClipWeightsError  # imports open_clip
+
+    quiet = logging.getLogger("open_clip")  # the message below says it in one line
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
+    try:
+        factory.clip_scorer()
+    except ClipWeightsError:
+        spec, line = fallback(spec, grounder, explicit)
+        print(line)
+        factory = NavigatorFactory(spec)
+    finally:
+        quiet.setLevel(level)
+    return factory
 
 
 def fallback(
@@ -126,10 +130,6 @@ def fallback(
         f"grounding, not CLIP. Give weights with --clip-pretrained PATH. {TRAIN_HINT}"
     )
     return replace(spec, scorer="semantic"), line
-
-
-def _local_file(pretrained: str | None) -> bool:
-    return pretrained is not None and Path(pretrained).is_file()
 
 
 def hub_reachable(host: str = "huggingface.co", timeout: float = 2.0) -> bool:

@@ -7,18 +7,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from clipnav.navigator.policies import ClipNav
-from clipnav.navigator.spec import NavigatorFactory
-from clipnav.tools.cli.console import print_result
+from clipnav.tools.cli.console import navigator_line, print_result
 from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
 from clipnav.tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
 from clipnav.tools.cli.options import Options
 from clipnav.tools.episodes.episode import load_episodes, select_episodes
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
 from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
-from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.prepare import prepare_episode
 from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
-from clipnav.tools.evaluation.worker import open_env
 from clipnav.tools.results.report import finish_run
 from clipnav.tools.results.summary import compare
 from clipnav.tools.viz.recording import RerunObserver, observer_factory
@@ -33,25 +30,14 @@ PARALLEL = Options(
 
 
 def cmd_run(a: argparse.Namespace) -> int:
-    factory = NavigatorFactory(navigator_spec(a))
+    spec = navigator_spec(a)
     path = Path(a.episodes_file) if a.episodes_file else Path(a.scene) / "episodes.json"
     [episode] = select_episodes(load_episodes(path), a.episode)
-    scene, env, checker = open_env(Path(a.scene), factory)
-    try:
-        navigator = factory.for_scene(scene)
-        observer = RerunObserver(Path(a.rerun), scene) if a.rerun else None
-        result = run_episode(
-            env,
-            navigator,
-            episode,
-            checker,
-            seed=episode_seed(a.seed, episode.scene, episode.id),
-            observer=observer,
-        )
-    finally:
-        env.close()
-    scorer = navigator.scorer.name if isinstance(navigator, ClipNav) else None
-    print(f"navigator {navigator.name}" + (f", scorer {scorer}" if scorer else ""))
+    with prepare_episode(spec, Path(a.scene)) as prepared:
+        observer = RerunObserver(Path(a.rerun), prepared.scene) if a.rerun else None
+        seed = episode_seed(a.seed, episode.scene, episode.id)
+        result = prepared.run(episode, seed=seed, observer=observer)
+    print(navigator_line(prepared.navigator))
     print_result(result)
     if a.rerun:
         print(f"wrote {a.rerun}; open it with `clipnav replay {a.rerun}`")

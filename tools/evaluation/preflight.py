@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Literal, get_args
 
 from clipnav.navigator.llm import LLMConfig, chat
+from clipnav.navigator.scorers.weights import is_local_weights, weights_kind
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.env import EnvConfig, scene_navmap
 from clipnav.sim.errors import ConfigError, SceneError
@@ -138,12 +139,12 @@ def preflight(
     if spec.uses_clip:
         if parallel.backend == "serial" and factory is not None:
             factory.clip_scorer()  # ClipWeightsError says how to provide weights
-        elif spec.clip_pretrained is not None and _path_like(spec.clip_pretrained):
+        elif is_local_weights(spec.clip_pretrained):
             from clipnav.navigator.scorers.clip import check_checkpoint_file  # open_clip: on demand
-            from clipnav.navigator.scorers.learned import is_run_dir, load_run
+            from clipnav.navigator.scorers.learned import load_run
 
-            path = spec.clip_pretrained
-            if is_run_dir(path):  # a grounder run: its model.json and model.pt
+            path = str(spec.clip_pretrained)
+            if weights_kind(path) == "run":  # a grounder run: its model.json and model.pt
                 path = str(load_run(path).checkpoint)
             check_checkpoint_file(path)  # workers load the model itself
     offmap = offmap_episodes(jobs, spec)
@@ -156,9 +157,3 @@ def preflight(
             "--episodes ID,ID,..., or pass --unnavigable fail to record them as failed"
         )
     return [o.record(spec.navigator, seed) for o in offmap]
-
-
-def _path_like(pretrained: str) -> bool:
-    """Whether ``--clip-pretrained`` names a file rather than an open_clip tag."""
-    suffixes = (".pt", ".pth", ".bin", ".safetensors")
-    return Path(pretrained).is_file() or "/" in pretrained or pretrained.endswith(suffixes)

@@ -4,48 +4,21 @@ results records, keeping scenes and the model open across episodes."""
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
 from pathlib import Path
 
-from clipnav.navigator.base import Navigator
 from clipnav.navigator.spec import NavigatorFactory
-from clipnav.sim.env import EnvConfig, NavEnv
-from clipnav.sim.robot import RobotConfig
-from clipnav.sim.scene import Scene, load_scene
-from clipnav.tools.evaluation.runner import ObserverFor, run_episode
-from clipnav.tools.evaluation.success import SuccessChecker
+from clipnav.tools.evaluation.prepare import PreparedEpisode, prepare_episode
+from clipnav.tools.evaluation.runner import ObserverFor
 from clipnav.tools.evaluation.tasks import EpisodeTask, Record
-
-
-def open_env(scene_dir: Path, factory: NavigatorFactory) -> tuple[Scene, NavEnv, SuccessChecker]:
-    """The scene's environment and success checker, for ``factory``'s navigator.
-
-    A CLIP model is loaded first: importing open_clip (torchvision -> triton) after a Mesa
-    GL context exists crashes the process (SIGSEGV, seen with EGL and OSMesa alike)."""
-    if factory.spec.uses_clip:
-        factory.clip_scorer()
-    robot = RobotConfig(
-        segmentation=factory.spec.needs_segmentation, depth=factory.spec.needs_depth
-    )
-    env = NavEnv(load_scene(scene_dir, robot), EnvConfig(robot=robot))
-    checker = SuccessChecker(env.scene, env.data)
-    return env.scene, env, checker
-
-
-@dataclass
-class _OpenScene:
-    scene: Scene
-    env: NavEnv
-    checker: SuccessChecker
-    navigator: Navigator
 
 
 class EpisodeWorker:
     """Runs :class:`EpisodeTask` s and returns their records; what every backend runs.
 
-    Keeps the environment and navigator of the last ``max_open_scenes`` scenes open, and
-    the factory's model loaded, across episodes. An episode that raises becomes a failed
-    record; failing to open a scene or build its navigator raises (the run cannot go on).
+    Keeps the scenes of the last ``max_open_scenes`` scene directories open (environment
+    and navigator, :func:`prepare_episode`), and the factory's model loaded, across
+    episodes. An episode that raises becomes a failed record; failing to open a scene or
+    build its navigator raises (the run cannot go on).
     """
 
     def __init__(
@@ -58,9 +31,9 @@ class EpisodeWorker:
         self.factory = factory
         self.observer_for = observer_for
         self.max_open_scenes = max_open_scenes
-        self._open: OrderedDict[Path, _OpenScene] = OrderedDict()
+        self._open: OrderedDict[Path, PreparedEpisode] = OrderedDict()
 
-    def _scene(self, scene_dir: Path) -> _OpenScene:
+    def _scene(self, scene_dir: Path) -> PreparedEpisode:
         """The open scene of ``scene_dir``, opened (and the oldest closed) if needed."""
         key = Path(scene_dir)
         if key in self._open:
@@ -68,14 +41,8 @@ class EpisodeWorker:
             return self._open[key]
         while len(self._open) >= self.max_open_scenes:
             _, old = self._open.popitem(last=False)
-            old.env.close()
-        scene, env, checker = open_env(key, self.factory)
-        try:
-            navigator = self.factory.for_scene(scene)
-        except BaseException:
-            env.close()
-            raise
-        self._open[key] = _OpenScene(scene, env, checker, navigator)
+            old.close()
+        self._open[key] = prepare_episode(self.factory, key)
         return self._open[key]
 
     def run(self, task: EpisodeTask) -> Record:
@@ -84,12 +51,11 @@ class EpisodeWorker:
         e = task.episode
         try:
             obs = self.observer_for(e) if self.observer_for else None
-            result = run_episode(s.env, s.navigator, e, s.checker, seed=task.seed, observer=obs)
-            return result.record()
+            return s.run(e, seed=task.seed, observer=obs).record()
         except Exception as exc:  # noqa: BLE001 - recorded, and the run goes on
             return task.failed(self.factory.spec.navigator, exc)
 
     def close(self) -> None:
         while self._open:
             _, s = self._open.popitem(last=False)
-            s.env.close()
+            s.close()

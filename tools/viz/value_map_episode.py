@@ -24,12 +24,11 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     gl.configure()
     from clipnav.navigator.policies import ClipNavConfig
-    from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+    from clipnav.navigator.spec import NavigatorSpec
     from clipnav.navigator.value_nav import ValueMapNavigator
     from clipnav.tools.episodes.episode import load_episodes
-    from clipnav.tools.evaluation.runner import run_episode
+    from clipnav.tools.evaluation.prepare import prepare_episode
     from clipnav.tools.evaluation.tasks import episode_seed
-    from clipnav.tools.evaluation.worker import open_env
     from clipnav.tools.viz.figures import value_map_figure
 
     spec = NavigatorSpec(
@@ -41,21 +40,17 @@ def main(argv: list[str] | None = None) -> int:
     if a.episode not in episodes:
         p.error(f"no episode {a.episode!r} in {a.scene / 'episodes.json'}")
     ep = episodes[a.episode]
-    factory = NavigatorFactory(spec)
-    _, env, checker = open_env(a.scene, factory)
-    try:
-        nav = factory.for_scene(env.scene)
+    with prepare_episode(spec, a.scene) as prepared:
+        nav = prepared.navigator
         assert isinstance(nav, ValueMapNavigator)
-        r = run_episode(env, nav, ep, checker, seed=episode_seed(0, ep.scene, ep.id))
+        r = prepared.run(ep, seed=episode_seed(0, ep.scene, ep.id))
         title = (
             f'{ep.id}: "{ep.instruction}"  (value-map --ac-threshold {a.ac_threshold}, '
             f"semantic oracle; SR {int(r.metrics['success'])}, SPL {r.metrics['spl']:.2f})"
         )
         value_map_figure(
-            env.navmap, nav.maps(), r.trajectory, ep.goal.position[:2], a.out, title=title
+            prepared.env.navmap, nav.maps(), r.trajectory, ep.goal.position[:2], a.out, title=title
         )
-    finally:
-        env.close()
     print(f"{r.stop_reason}, {len(r.decisions)} decisions; wrote {a.out}")
     return 0
 
