@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 import pytest
 from clipnav.tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
-from clipnav.tools.results.store import ResultsStore, failed_record
-from clipnav.tools.results.summary import SummaryError, compare, summarize, write_summary
+from clipnav.tools.results.store import failed_record
+from clipnav.tools.results.summary import SummaryError, summarize, write_summary
 from PIL import Image
 
 
@@ -113,50 +113,6 @@ def test_to_json_and_write_summary(tmp_path: Path) -> None:
     assert data["rcs"]["osr"] == pytest.approx(50.0)
     assert data["splits"]["seen"]["sr_ci95"] == pytest.approx([0.0945312, 0.9054688])
     assert md_path.read_text() == s.to_markdown()
-
-
-def _write_run(directory: Path, navigator: str, records: list[dict[str, Any]]) -> None:
-    store = ResultsStore(directory, {"navigator": {"name": navigator, "config": {}}, "seed": 0})
-    for r in records:
-        store.append(r)
-
-
-def test_compare_two_runs(tmp_path: Path) -> None:
-    _write_run(tmp_path / "clip", "clip-nav", RECORDS)
-    rand = [rec("a", "seen", False, True, 0.0, 5.0, 9.0, 0.2, "random"),
-            rec("c", "unseen", True, True, 0.5, 1.0, 4.0, 0.6, "random")]  # fmt: skip
-    _write_run(tmp_path / "rand", "random", rand)
-    text = compare([tmp_path / "clip", tmp_path / "rand"])
-    lines = text.splitlines()
-    assert "clip-nav (clip)" in lines[0] and "random (rand)" in lines[0]
-    assert lines[0].index("clip-nav") < lines[0].index("random")
-    assert lines[1].split() == ["Metric"] + ["seen", "unseen", "all", "RCS"] * 2
-    table = [line for line in lines[3:] if not line.startswith(("SR 95% CI", "random"))]
-    by_name = {line.split()[0]: line.split()[1:] for line in table}
-    # clip-nav: SR 50 / 50 / 50, RCS 0; random: SR 0 / 100 / 50, RCS |0 - 1| / 1 = 100
-    assert by_name["SR"] == ["50.0", "50.0", "50.0", "0.0", "0.0", "100.0", "50.0", "100.0"]
-    ci = next(line.split()[3:] for line in lines if line.startswith("SR 95% CI"))
-    # 0 of 1: 0-79.3; 1 of 1: 20.7-100; 1 of 2: 9.5-90.5
-    assert ci == ["9.5-90.5", "9.5-90.5", "15.0-85.0", "0.0-79.3", "20.7-100.0", "9.5-90.5"]
-    # random against clip-nav on the shared episodes a (seen) and c (unseen)
-    assert lines[-3:] == [
-        "random (rand) vs clip-nav (clip), seen: SR -100.0 points on 1 shared episodes "
-        "(0 won, 1 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), unseen: SR +100.0 points on 1 shared episodes "
-        "(1 won, 0 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), all: SR +0.0 points on 2 shared episodes "
-        "(1 won, 1 lost), exact McNemar p = 1.000",
-    ]
-    assert by_name["N"] == ["2", "2", "4", "1", "1", "2"]  # RCS cells are blank here
-    assert by_name["Failed"] == ["0", "1", "1", "0", "0", "0"]
-    assert by_name["NE"][1:] == ["1.75", "2.50", "2.12", "30.0", "5.00", "1.00", "3.00", "80.0"]
-    md = compare([tmp_path / "clip", tmp_path / "rand"], markdown=True).splitlines()
-    assert md[0].startswith("| Metric | clip-nav (clip): seen | clip-nav (clip): unseen |")
-
-
-def test_compare_needs_a_results_directory(tmp_path: Path) -> None:
-    with pytest.raises(Exception, match="run.json does not exist"):
-        compare([tmp_path])
 
 
 # --- plots ----------------------------------------------------------------------------

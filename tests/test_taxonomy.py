@@ -6,9 +6,12 @@ from typing import Any
 
 import pytest
 from clipnav.tools.results.taxonomy import (
+    LABELS,
     OUTCOMES,
     TaxonomyError,
+    gap_rows,
     outcome,
+    outcome_gap,
     rows,
     stop_block,
     taxonomy,
@@ -46,6 +49,11 @@ FAILED = {"episode_id": "f", "split": "unseen", "status": "failed", "error": "bo
         (rec(reason="activity_grounded", distance=2.0, visible=False), "wrong_place"),
         (rec(reason="budget", distance=2.5, visible=True), "near_short"),
         (rec(reason="budget", oracle=True), "passed_goal"),
+        # passed the goal, then stopped elsewhere: no stop decision at the goal
+        (rec(reason="activity_grounded", oracle=True, distance=4.0), "passed_goal"),
+        (rec(reason="no_waypoint", oracle=True), "passed_goal"),
+        # stopped near after passing the goal: a stop decision near it, short
+        (rec(reason="activity_grounded", oracle=True, distance=2.0, visible=True), "near_short"),
         (rec(reason="max_decisions"), "never_reached"),
         (rec(reason="no_waypoint"), "no_waypoint"),
         (FAILED, "failed"),
@@ -100,3 +108,41 @@ def test_old_records_without_stop_block() -> None:
     assert taxonomy_by_split([old, FAILED]) is None
     with pytest.raises(TaxonomyError, match=r"has no stop\.\['distance_to_target'"):
         outcome(old)
+
+
+def test_labels_name_the_three_ways_to_miss() -> None:
+    assert LABELS["passed_goal"] == "Passed goal, no stop"
+    assert LABELS["wrong_place"] == "Stopped, wrong place"
+    assert LABELS["never_reached"] == "Never near"
+
+
+def test_outcome_gap_in_points_by_hand() -> None:
+    oracle = taxonomy(
+        [
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(reason="max_decisions"),
+        ]
+    )  # success 3/4, never near 1/4
+    learned = taxonomy(
+        [
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(reason="budget", oracle=True),
+            rec(reason="activity_grounded", distance=6.0),
+            rec(reason="activity_grounded", distance=6.0),
+            rec(reason="max_decisions"),
+        ]
+    )  # success 1/5, passed goal 1/5, wrong place 2/5, never near 1/5
+    gap = outcome_gap(oracle, learned)
+    assert gap["success"] == pytest.approx(100 * (1 / 5 - 3 / 4))  # -55.0
+    assert gap["passed_goal"] == pytest.approx(20.0)
+    assert gap["wrong_place"] == pytest.approx(40.0)
+    assert gap["never_reached"] == pytest.approx(100 * (1 / 5 - 1 / 4))  # -5.0
+    assert gap["failed"] == 0.0
+    assert outcome_gap(oracle, taxonomy([]))["success"] is None
+    table = gap_rows({"seen": oracle, "all": oracle}, {"seen": learned, "all": learned})
+    assert table[0] == ["Outcome", "seen", "all"]
+    assert table[1] == ["Success", "-55.0", "-55.0"]
+    assert table[OUTCOMES.index("wrong_place") + 1] == ["Stopped, wrong place", "+40.0", "+40.0"]
+    assert table[OUTCOMES.index("never_reached") + 1] == ["Never near", "-5.0", "-5.0"]

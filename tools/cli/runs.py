@@ -16,8 +16,8 @@ from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_benchmark, job
 from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
 from clipnav.tools.evaluation.prepare import prepare_episode
 from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
+from clipnav.tools.results.comparison import compare
 from clipnav.tools.results.report import finish_run
-from clipnav.tools.results.summary import compare
 from clipnav.tools.viz.recording import RerunObserver, observer_factory
 from clipnav.tools.viz.replay import replay
 

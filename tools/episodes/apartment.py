@@ -313,25 +313,11 @@ class ApartmentEpisodeGenerator:
         self, obj: SceneObject, region: np.ndarray, rng: np.random.Generator, index: int
     ) -> Episode | str:
         """An episode for ``obj``, or why there is none (a SKIP_REASONS key)."""
-        cfg = self.config
         nm = self.navmap
         target_room = self.meta.room(obj.room_id) if obj.room_id else None
-        anchor = region[
-            int(np.argmin([np.linalg.norm(p - np.asarray(obj.position[:2])) for p in region]))
-        ]
-        goal_field = nm.distance_field(anchor)
-        d = goal_field[self.cand_cells[:, 0], self.cand_cells[:, 1]]
-        outside = np.ones(len(d), dtype=bool)
-        if target_room is not None:
-            outside = self.cand_room != target_room.id
-        ok = np.isfinite(d) & (d >= cfg.min_path) & (d <= cfg.max_path) & outside
-        if not ok.any():
-            ok = np.isfinite(d) & (d >= 2.0) & outside
-        if not ok.any():
-            return "no_start"
-        choice = np.flatnonzero(ok)[int(rng.integers(int(ok.sum())))]
-        sx, sy = self.candidates[choice]
-        start = Pose2D(float(sx), float(sy), float(rng.uniform(-math.pi, math.pi)))
+        start = self._start_for(obj, region, target_room, rng)
+        if isinstance(start, str):
+            return start
         start_field = nm.distance_field(start.xy)
         region_cells = nm.world_to_cell(region).reshape(-1, 2)
         rd = start_field[region_cells[:, 0], region_cells[:, 1]]
@@ -345,13 +331,6 @@ class ApartmentEpisodeGenerator:
             return "ambiguous"
         if room_ref is None:
             return "room_unnamed"
-        verbs = self.activities(obj)
-        activity = verbs[int(rng.integers(len(verbs)))].format(o=obj_ref)
-        nav = NAV_VERBS[int(rng.integers(len(NAV_VERBS)))]
-        if nav == "Walk into" and room_ref.startswith("the hallway"):
-            nav = "Walk down"
-        joiner = JOINERS[int(rng.integers(len(JOINERS)))]
-        instruction = f"{nav} {room_ref}{joiner}{activity}."
         path = nm.shortest_path(start.xy, goal_point)
         goal = Goal(
             object_id=obj.id,
@@ -360,20 +339,55 @@ class ApartmentEpisodeGenerator:
             position=obj.position,
             size=obj.size,
             yaw=obj.yaw,
-            radius=cfg.success_radius,
+            radius=self.config.success_radius,
             point=(float(goal_point[0]), float(goal_point[1])),
         )
         return Episode(
             id=f"{self.meta.name}_{index:03d}",
             scene=self.meta.name,
-            split=cfg.split,
-            instruction=instruction,
+            split=self.config.split,
+            instruction=self._instruction(obj, obj_ref, room_ref, rng),
             start=start,
             goal=goal,
             reference_path=tuple((float(x), float(y)) for x, y in path),
             shortest_path_length=polyline_length(path),
             extra=(("object_reference", obj_ref), ("room_reference", room_ref)),
         )
+
+    def _start_for(
+        self, obj: SceneObject, region: np.ndarray, target: Room | None, rng: np.random.Generator
+    ) -> Pose2D | str:
+        """A start pose outside the target room, ``min_path`` to ``max_path`` metres of
+        path from the region's cell nearest the object (else at least 2 m), or "no_start"."""
+        cfg = self.config
+        anchor = region[
+            int(np.argmin([np.linalg.norm(p - np.asarray(obj.position[:2])) for p in region]))
+        ]
+        goal_field = self.navmap.distance_field(anchor)
+        d = goal_field[self.cand_cells[:, 0], self.cand_cells[:, 1]]
+        outside = np.ones(len(d), dtype=bool)
+        if target is not None:
+            outside = self.cand_room != target.id
+        ok = np.isfinite(d) & (d >= cfg.min_path) & (d <= cfg.max_path) & outside
+        if not ok.any():
+            ok = np.isfinite(d) & (d >= 2.0) & outside
+        if not ok.any():
+            return "no_start"
+        choice = np.flatnonzero(ok)[int(rng.integers(int(ok.sum())))]
+        sx, sy = self.candidates[choice]
+        return Pose2D(float(sx), float(sy), float(rng.uniform(-math.pi, math.pi)))
+
+    def _instruction(
+        self, obj: SceneObject, obj_ref: str, room_ref: str, rng: np.random.Generator
+    ) -> str:
+        """ "<nav verb> <room reference><joiner><activity on the object reference>." """
+        verbs = self.activities(obj)
+        activity = verbs[int(rng.integers(len(verbs)))].format(o=obj_ref)
+        nav = NAV_VERBS[int(rng.integers(len(NAV_VERBS)))]
+        if nav == "Walk into" and room_ref.startswith("the hallway"):
+            nav = "Walk down"
+        joiner = JOINERS[int(rng.integers(len(JOINERS)))]
+        return f"{nav} {room_ref}{joiner}{activity}."
 
 
 def _thin(points: np.ndarray, spacing: float) -> np.ndarray:

@@ -279,51 +279,53 @@ def r2rce_episodes(
     mine = [e for e in items if isinstance(e, dict) and _scan_of(str(e.get("scene_id"))) == scan]
     if not mine:
         raise _unknown_scan(scan, present, source)
-    episodes = []
-    for item in mine:
-        where = f"{source}: episode {item.get('episode_id', '?')!r}"
-        try:
-            start_h = [float(v) for v in _field(item, "start_position", where)]
-            sx, sy, floor = habitat_to_scene(start_h)
-            yaw = habitat_rotation_to_yaw(_field(item, "start_rotation", where))
-            goals = _field(item, "goals", where)
-            gx, gy, gz = habitat_to_scene([float(v) for v in _field(goals[0], "position", where)])
-            radius = float(goals[0].get("radius", REVERIE_RADIUS))
-            ref = tuple(habitat_to_scene(p)[:2] for p in item.get("reference_path") or [start_h])
-            text = str(_field(_field(item, "instruction", where), "instruction_text", where))
-            length = float(
-                (item.get("info") or {}).get("geodesic_distance", polyline_length(np.asarray(ref)))
-            )
-        except (TypeError, ValueError, IndexError) as exc:
-            raise DatasetError(f"{where} is malformed: {exc}") from exc
-        goal = Goal(
-            object_id=None,
-            category=None,
-            room_id=_room_at(house, gx, gy, gz) if house is not None else None,
-            position=(gx, gy, round(gz - floor, 4)),
-            size=(0.0, 0.0, 0.0),
-            yaw=0.0,
-            radius=radius,
-            point=(gx, gy),
+    return [_r2rce_episode(item, scan, house, split, scene or scan, source) for item in mine]
+
+
+def _r2rce_episode(
+    item: dict[str, Any], scan: str, house: House | None, split: str, scene: str, source: Path
+) -> Episode:
+    """One R2R-CE episode of ``scan`` (DatasetError names it when malformed)."""
+    where = f"{source}: episode {item.get('episode_id', '?')!r}"
+    try:
+        start_h = [float(v) for v in _field(item, "start_position", where)]
+        sx, sy, floor = habitat_to_scene(start_h)
+        yaw = habitat_rotation_to_yaw(_field(item, "start_rotation", where))
+        goals = _field(item, "goals", where)
+        gx, gy, gz = habitat_to_scene([float(v) for v in _field(goals[0], "position", where)])
+        radius = float(goals[0].get("radius", REVERIE_RADIUS))
+        ref = tuple(habitat_to_scene(p)[:2] for p in item.get("reference_path") or [start_h])
+        text = str(_field(_field(item, "instruction", where), "instruction_text", where))
+        length = float(
+            (item.get("info") or {}).get("geodesic_distance", polyline_length(np.asarray(ref)))
         )
-        episodes.append(
-            Episode(
-                id=str(item.get("episode_id")),
-                scene=scene or scan,
-                split=split,
-                instruction=text.strip(),
-                start=Pose2D(sx, sy, yaw),
-                goal=goal,
-                reference_path=ref,
-                shortest_path_length=length,
-                extra=(
-                    ("dataset", "r2r-ce"),
-                    ("scan", scan),
-                    ("trajectory_id", str(item.get("trajectory_id"))),
-                ),
-            )
-        )
-    return episodes
+    except (TypeError, ValueError, IndexError) as exc:
+        raise DatasetError(f"{where} is malformed: {exc}") from exc
+    goal = Goal(
+        object_id=None,
+        category=None,
+        room_id=_room_at(house, gx, gy, gz) if house is not None else None,
+        position=(gx, gy, round(gz - floor, 4)),
+        size=(0.0, 0.0, 0.0),
+        yaw=0.0,
+        radius=radius,
+        point=(gx, gy),
+    )
+    return Episode(
+        id=str(item.get("episode_id")),
+        scene=scene,
+        split=split,
+        instruction=text.strip(),
+        start=Pose2D(sx, sy, yaw),
+        goal=goal,
+        reference_path=ref,
+        shortest_path_length=length,
+        extra=(
+            ("dataset", "r2r-ce"),
+            ("scan", scan),
+            ("trajectory_id", str(item.get("trajectory_id"))),
+        ),
+    )
 
 
 def _room_at(house: House, x: float, y: float, z: float) -> str | None:

@@ -27,7 +27,7 @@ from clipnav.tools.evaluation.backends.local import run_local
 from clipnav.tools.evaluation.backends.ray import run_ray
 from clipnav.tools.evaluation.preflight import Unnavigable, preflight, scene_directory
 from clipnav.tools.evaluation.runner import ObserverFor, RunnerConfig
-from clipnav.tools.evaluation.tasks import ParallelConfig, Record, pending_tasks
+from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record, pending_tasks
 from clipnav.tools.evaluation.worker import EpisodeWorker
 from clipnav.tools.results.store import ResultsStore
 from tqdm import tqdm
@@ -135,27 +135,37 @@ def evaluate(
             store.append(r)
     tasks = pending_tasks(jobs, seed, skip | {(r["scene"], r["episode_id"]) for r in offmap})
     bar = tqdm(total=len(tasks), disable=not progress, unit="ep", desc=f"eval {spec.navigator}")
-    record = _Recorder(store, bar)
     try:
-        if backend == "serial":
-            assert factory is not None
-            worker = EpisodeWorker(
-                factory,
-                observer_for,
-                max_open_scenes=parallel.max_open_scenes,
-            )
-            try:
-                for task in tasks:
-                    record(worker.run(task))
-            finally:
-                worker.close()
-        elif backend == "local":
-            run_local(tasks, spec, parallel, record, observer_for=observer_for)
-        else:
-            run_ray(tasks, spec, parallel, record, observer_for=observer_for)
+        _run_tasks(tasks, spec, parallel, _Recorder(store, bar), factory, observer_for)
     finally:
         bar.close()
     return store
+
+
+def _run_tasks(
+    tasks: list[EpisodeTask],
+    spec: NavigatorSpec,
+    parallel: ParallelConfig,
+    record: Callable[[Record], None],
+    factory: NavigatorFactory | None,
+    observer_for: ObserverFor | None,
+) -> None:
+    """Run ``tasks`` on ``parallel``'s backend, handing each record to ``record``;
+    the serial backend runs them here, with ``factory``."""
+    if parallel.backend == "local":
+        run_local(tasks, spec, parallel, record, observer_for=observer_for)
+        return
+    if parallel.backend == "ray":
+        run_ray(tasks, spec, parallel, record, observer_for=observer_for)
+        return
+    worker = EpisodeWorker(
+        factory or NavigatorFactory(spec), observer_for, max_open_scenes=parallel.max_open_scenes
+    )
+    try:
+        for task in tasks:
+            record(worker.run(task))
+    finally:
+        worker.close()
 
 
 def _report_resume(

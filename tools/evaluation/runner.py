@@ -132,33 +132,74 @@ def _run(
     seed: int,
     t0: float,
 ) -> EpisodeResult:
-    decisions: list[dict[str, Any]] = []
-    t_nav = t_env = 0.0
-    stop_reason = "max_decisions"
+    loop = _act_until_stop(env, navigator, obs, observer, config)
+    trajectory = np.asarray(env.trajectory, dtype=np.float64).reshape(-1, 2)
+    metrics, stop = score_episode(env, episode, checker, trajectory)
+    timings = {
+        "total_s": time.perf_counter() - t0,
+        "navigator_s": loop.navigator_s,
+        "env_s": loop.env_s,
+        "decisions": float(len(loop.decisions)),
+    }
+    return EpisodeResult(
+        episode=episode,
+        navigator=navigator.name,
+        seed=seed,
+        trajectory=trajectory,
+        decisions=loop.decisions,
+        metrics=metrics,
+        timings=timings,
+        stop_reason=loop.stop_reason,
+        stop=stop,
+    )
+
+
+@dataclass
+class _Loop:
+    """What the decision loop produced: records, why it ended, seconds spent in each."""
+
+    decisions: list[dict[str, Any]]
+    stop_reason: str = "max_decisions"
+    navigator_s: float = 0.0
+    env_s: float = 0.0
+
+
+def _act_until_stop(
+    env: NavEnv, navigator: Navigator, obs: Any, observer: StepObserver, config: RunnerConfig
+) -> _Loop:
+    """Let the navigator act until STOP, the environment ends or the decision cap."""
+    loop = _Loop(decisions=[])
     for _ in range(config.max_decisions):
         ta = time.perf_counter()
         action, decision = navigator.act(obs)
-        t_nav += time.perf_counter() - ta
+        loop.navigator_s += time.perf_counter() - ta
         record = decision.to_json()
         maps = navigator_maps(navigator) if observer.wants_maps else None
         info: dict[str, Any] = {} if maps is None else {"maps": maps}
         if isinstance(action, Stop):
-            stop_reason = decision.stop_reason or "stop"
-            decisions.append(record)
+            loop.stop_reason = decision.stop_reason or "stop"
+            loop.decisions.append(record)
             observer.on_decision(env, record, obs, info)
             break
         te = time.perf_counter()
         obs, _, terminated, truncated, info = env.step(action)
         if maps is not None:
             info["maps"] = maps
-        t_env += time.perf_counter() - te
+        loop.env_s += time.perf_counter() - te
         record["control"] = str(info.get("status", ""))
-        decisions.append(record)
+        loop.decisions.append(record)
         observer.on_decision(env, record, obs, info)
         if truncated or terminated:
-            stop_reason = "env_truncated" if truncated else "env_terminated"
+            loop.stop_reason = "env_truncated" if truncated else "env_terminated"
             break
-    trajectory = np.asarray(env.trajectory, dtype=np.float64).reshape(-1, 2)
+    return loop
+
+
+def score_episode(
+    env: NavEnv, episode: Episode, checker: SuccessChecker, trajectory: np.ndarray
+) -> tuple[dict[str, float], dict[str, Any]]:
+    """The episode's metrics (:func:`episode_metrics`) and its ``stop`` block
+    (:func:`stop_block`) for the (K, 2) ``trajectory``, metres, stop last."""
     stop_xy = trajectory[-1]
     goal = episode.goal
     success = checker.at(stop_xy, goal)
@@ -176,22 +217,5 @@ def _run(
         navigation_error=ne,
         success_distance=goal.radius,
     )
-    timings = {
-        "total_s": time.perf_counter() - t0,
-        "navigator_s": t_nav,
-        "env_s": t_env,
-        "decisions": float(len(decisions)),
-    }
-    return EpisodeResult(
-        episode=episode,
-        navigator=navigator.name,
-        seed=seed,
-        trajectory=trajectory,
-        decisions=decisions,
-        metrics={k: float(v) for k, v in metrics.items()},
-        timings=timings,
-        stop_reason=stop_reason,
-        stop=stop_block(
-            checker.distance(stop_xy, goal), checker.visible(stop_xy, goal), goal.radius
-        ),
-    )
+    stop = stop_block(checker.distance(stop_xy, goal), checker.visible(stop_xy, goal), goal.radius)
+    return {k: float(v) for k, v in metrics.items()}, stop

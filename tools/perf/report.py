@@ -76,14 +76,14 @@ def run_bench(
     return out
 
 
+def _met(ok: bool) -> str:
+    return "yes" if ok else "NO"
+
+
 def format_report(r: dict[str, Any]) -> str:
     """The printed table: each row, its floor, the ratio and whether the target is met."""
-
-    def met(ok: bool) -> str:
-        return "yes" if ok else "NO"
-
     c, m = r["config"], r["machine"]
-    ren, clip, dec, mem = r["render"], r["clip"], r["decision"], r["memory"]
+    ren, clip, dec = r["render"], r["clip"], r["decision"]
     weights = weights_label(r["precision"]["weights"])
     rows = (
         ("render 4 cameras (ms)", ren["clipnav_ms"], ren["bare_ms"], ren["ratio"], "<= 1.2",
@@ -98,7 +98,7 @@ def format_report(r: dict[str, Any]) -> str:
         f"cameras, {c['threads']} torch thread(s), fp32, medians of {c['repeats']}; "
         f"{m['cpus']} CPUs, torch {m['torch']}, mujoco {m['mujoco']}",
         f"{'row':<30}{'clipnav':>10}{'floor':>10}{'ratio':>8}{'target':>9}{'met':>5}",
-        *(f"{a:<30}{b:>10.2f}{f:>10.2f}{q:>8.3f}{t:>9}{met(ok):>5}" for a, b, f, q, t, ok in rows),
+        *(f"{a:<30}{b:>10.2f}{f:>10.2f}{q:>8.3f}{t:>9}{_met(ok):>5}" for a, b, f, q, t, ok in rows),
         f"  preprocess 4 views: {clip['preprocess_ms']:.2f} ms (in the CLIP row, not its floor)",
         f"  same pose re-rendered: bit-identical={ren['revisit_bit_identical']}; driven away "
         f"and back: bit-identical={ren['driven_return_bit_identical']} (off by "
@@ -109,6 +109,14 @@ def format_report(r: dict[str, Any]) -> str:
         "included; steady: workers / s per episode)",
         f"  {'episodes/hour':<16}{'wall':>10}{'steady':>10}",
     ]
+    lines += _episode_lines(r)
+    return "\n".join(lines)
+
+
+def _episode_lines(r: dict[str, Any]) -> list[str]:
+    """The episodes/hour rows (serial, workers, per precision) and the memory line."""
+    c, mem = r["config"], r["memory"]
+    lines: list[str] = []
     for label, row in r["episodes"].items():
         if label == "speedup":
             speed = f"{row['wall']:>9.2f}x{row['steady']:>9.2f}x"
@@ -134,9 +142,9 @@ def format_report(r: dict[str, Any]) -> str:
     lines.append(
         f"memory ({mem['navigator']}): RSS {mem['rss_mb'][0]:.1f} MB after {n1} episodes, "
         f"{mem['rss_mb'][1]:.1f} MB after {n2}: {100 * mem['growth']:+.2f}% "
-        f"(target within 10%: {met(abs(mem['growth']) <= mem['target'])})"
+        f"(target within 10%: {_met(abs(mem['growth']) <= mem['target'])})"
     )
-    return "\n".join(lines)
+    return lines
 
 
 def bench_command(

@@ -101,6 +101,45 @@ def _xy(value: Any, name: str, single: bool = False) -> np.ndarray:
     return arr[:, :2]
 
 
+def _draw_rooms(ax: Any, rooms: Sequence[tuple[str, Any]]) -> None:
+    """Each room's outline and its name at the centroid."""
+    for name, polygon in rooms:
+        poly = _xy(polygon, f"room {name!r} polygon")
+        closed = np.vstack([poly, poly[:1]])
+        ax.plot(closed[:, 0], closed[:, 1], color="#8a8a8a", lw=0.8, alpha=0.8)
+        cx, cy = _polygon_centroid(poly)
+        ax.text(cx, cy, name, ha="center", va="center", fontsize=8, color="#555555", alpha=0.9)
+
+
+def _draw_episode(ax: Any, k: int, ep: Mapping[str, Any]) -> bool:
+    """Episode ``k``'s reference, trajectory, start and goal; returns its success."""
+    traj = _xy(ep["trajectory"], f"episodes[{k}].trajectory")
+    start = _xy(ep["start"], f"episodes[{k}].start", single=True)
+    goal = _xy(ep["goal"], f"episodes[{k}].goal", single=True)
+    ok = bool(ep["success"])
+    color = SUCCESS_COLOR if ok else FAILURE_COLOR
+    ref = ep.get("reference_path")
+    if ref is not None:
+        r = _xy(ref, f"episodes[{k}].reference_path")
+        ax.plot(r[:, 0], r[:, 1], ls="--", lw=1.2, color=REFERENCE_COLOR, alpha=0.8)
+    ax.plot(traj[:, 0], traj[:, 1], lw=1.6, color=color, alpha=0.9)
+    ax.plot(*start, marker="o", ms=7, color=color, mec="black", mew=0.8, ls="none")
+    ax.plot(*goal, marker="*", ms=13, color=GOAL_COLOR, mec="black", mew=0.8, ls="none")
+    return ok
+
+
+def _legend_handles() -> list[Any]:
+    from matplotlib.lines import Line2D
+
+    return [
+        Line2D([], [], color=SUCCESS_COLOR, lw=1.6, label="trajectory (success)"),
+        Line2D([], [], color=FAILURE_COLOR, lw=1.6, label="trajectory (failure)"),
+        Line2D([], [], color=REFERENCE_COLOR, lw=1.2, ls="--", label="reference path"),
+        Line2D([], [], marker="o", color="grey", mec="black", ls="none", label="start"),
+        Line2D([], [], marker="*", ms=11, color=GOAL_COLOR, mec="black", ls="none", label="goal"),
+    ]
+
+
 def plot_trajectories(
     occupancy: np.ndarray,
     origin_xy: Sequence[float],
@@ -131,8 +170,6 @@ def plot_trajectories(
     ox, oy = float(origin_xy[0]), float(origin_xy[1])
     h, w = occ.shape
     extent = (ox, ox + w * resolution, oy, oy + h * resolution)
-    from matplotlib.lines import Line2D
-
     fig = _new_figure(figsize, dpi)
     ax = fig.add_subplot(1, 1, 1)
     ax.imshow(
@@ -144,35 +181,9 @@ def plot_trajectories(
         extent=extent,
         interpolation="nearest",
     )
-    for name, polygon in rooms or ():
-        poly = _xy(polygon, f"room {name!r} polygon")
-        closed = np.vstack([poly, poly[:1]])
-        ax.plot(closed[:, 0], closed[:, 1], color="#8a8a8a", lw=0.8, alpha=0.8)
-        cx, cy = _polygon_centroid(poly)
-        ax.text(cx, cy, name, ha="center", va="center", fontsize=8, color="#555555", alpha=0.9)
-    n_ok = 0
-    for k, ep in enumerate(episodes):
-        traj = _xy(ep["trajectory"], f"episodes[{k}].trajectory")
-        start = _xy(ep["start"], f"episodes[{k}].start", single=True)
-        goal = _xy(ep["goal"], f"episodes[{k}].goal", single=True)
-        ok = bool(ep["success"])
-        n_ok += ok
-        color = SUCCESS_COLOR if ok else FAILURE_COLOR
-        ref = ep.get("reference_path")
-        if ref is not None:
-            r = _xy(ref, f"episodes[{k}].reference_path")
-            ax.plot(r[:, 0], r[:, 1], ls="--", lw=1.2, color=REFERENCE_COLOR, alpha=0.8)
-        ax.plot(traj[:, 0], traj[:, 1], lw=1.6, color=color, alpha=0.9)
-        ax.plot(*start, marker="o", ms=7, color=color, mec="black", mew=0.8, ls="none")
-        ax.plot(*goal, marker="*", ms=13, color=GOAL_COLOR, mec="black", mew=0.8, ls="none")
-    handles = [
-        Line2D([], [], color=SUCCESS_COLOR, lw=1.6, label="trajectory (success)"),
-        Line2D([], [], color=FAILURE_COLOR, lw=1.6, label="trajectory (failure)"),
-        Line2D([], [], color=REFERENCE_COLOR, lw=1.2, ls="--", label="reference path"),
-        Line2D([], [], marker="o", color="grey", mec="black", ls="none", label="start"),
-        Line2D([], [], marker="*", ms=11, color=GOAL_COLOR, mec="black", ls="none", label="goal"),
-    ]
-    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
+    _draw_rooms(ax, rooms or ())
+    n_ok = sum(_draw_episode(ax, k, ep) for k, ep in enumerate(episodes))
+    ax.legend(handles=_legend_handles(), loc="upper right", fontsize=7, framealpha=0.85)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
     ax.set_aspect("equal")

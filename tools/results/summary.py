@@ -1,4 +1,5 @@
-"""Summaries of a results directory: per-split means, RCS between splits, run comparison.
+"""Summaries of a results directory: per-split means, RCS between splits, and the table
+formatting that :mod:`tools.results.comparison` (several runs side by side) shares.
 
 Metric values are fractions in JSON (``summary.json``) and percent in the tables, except
 NE and PL (metres) and RCS (already percent). Failed episodes (status ``"failed"``) are
@@ -6,8 +7,7 @@ left out of every mean and counted in their own column, never scored as navigati
 Below the means, the failure taxonomy (:mod:`tools.results.taxonomy`) says why episodes
 did not succeed, per split.
 
-SR comes with its 95 % Wilson score interval, and :func:`compare` tests each run against
-the first on the episodes both ran (:mod:`tools.results.significance`).
+SR comes with its 95 % Wilson score interval (:mod:`tools.results.significance`).
 """
 
 from __future__ import annotations
@@ -20,10 +20,8 @@ from typing import Any
 
 from clipnav.sim.errors import ClipNavError
 from clipnav.tools.results.metrics import aggregate, rcs
-from clipnav.tools.results.significance import paired_lines, wilson_interval
-from clipnav.tools.results.store import read_records, read_run
-from clipnav.tools.results.taxonomy import LABELS as OUTCOME_LABELS
-from clipnav.tools.results.taxonomy import OUTCOMES, Taxonomy, taxonomy_by_split
+from clipnav.tools.results.significance import wilson_interval
+from clipnav.tools.results.taxonomy import Taxonomy, taxonomy_by_split
 from clipnav.tools.results.taxonomy import rows as taxonomy_rows
 
 METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ne", "pl", "ndtw", "sdtw")
@@ -101,17 +99,19 @@ class Summary:
 
     def rows(self) -> list[list[str]]:
         """Header + one row per split, the overall row and the RCS row, as strings."""
-        header = ["Split", "N", "Failed", *(_header(m) for m in METRICS), SR_CI_LABEL]
+        header = ["Split", "N", "Failed", *(metric_header(m) for m in METRICS), SR_CI_LABEL]
         rows = [header]
         for name, stats in [*self.splits.items(), (OVERALL, self.overall)]:
             rows.append(
                 [name, str(stats.count), str(stats.failed)]
-                + [_cell(m, stats.value(m)) for m in METRICS]
-                + [_interval(stats.sr_ci95)]
+                + [format_cell(m, stats.value(m)) for m in METRICS]
+                + [format_interval(stats.sr_ci95)]
             )
         if self.rcs is not None:
             rcs_values = self.rcs
-            rows.append([RCS_ROW, "", ""] + [_number(rcs_values[m], 1) for m in METRICS] + [""])
+            rows.append(
+                [RCS_ROW, "", ""] + [format_number(rcs_values[m], 1) for m in METRICS] + [""]
+            )
         return rows
 
     def to_markdown(self) -> str:
@@ -121,23 +121,24 @@ class Summary:
             f"{self.split_names[1]!r}; SR 95% CI: Wilson score interval; failed episodes "
             "are excluded from the means."
         )
-        out = _markdown(self.rows()) + "\n" + note + "\n"
+        out = markdown_table(self.rows()) + "\n" + note + "\n"
         if self.taxonomy is not None:
-            out += "\n" + _markdown(taxonomy_rows(self.taxonomy)) + "\n" + TAXONOMY_NOTE + "\n"
+            out += "\n" + markdown_table(taxonomy_rows(self.taxonomy)) + "\n" + TAXONOMY_NOTE + "\n"
         return out
 
     def format_table(self) -> str:
-        out = _plain(self.rows())
+        out = plain_table(self.rows())
         if self.taxonomy is not None:
-            out += "\n" + _plain(taxonomy_rows(self.taxonomy))
+            out += "\n" + plain_table(taxonomy_rows(self.taxonomy))
         return out
 
 
 TAXONOMY_NOTE = (
     "Outcomes in % of all episodes of the split: near, short = stopped within 2x the "
-    "success radius with the target visible; wrong place = the navigator stopped "
-    "elsewhere; passed goal = met the success condition on the way, then the budget ran "
-    "out; never reached = the budget ran out without; stop distance: stop position to "
+    "success radius with the target visible; passed goal, no stop = met the success "
+    "condition on the way but ended elsewhere (budget, a stop elsewhere, no waypoint); "
+    "stopped, wrong place = the navigator stopped elsewhere, never having met it; never "
+    "near = the budget ran out without ever meeting it; stop distance: stop position to "
     "the target's footprint."
 )
 
@@ -145,43 +146,46 @@ TAXONOMY_NOTE = (
 SR_CI_LABEL = "SR 95% CI"
 
 
-def _interval(ci: tuple[float, float] | None) -> str:
+def format_interval(ci: tuple[float, float] | None) -> str:
     return "-" if ci is None else f"{ci[0] * 100:.1f}-{ci[1] * 100:.1f}"
 
 
-def _header(metric: str) -> str:
+def metric_header(metric: str) -> str:
     return f"{LABELS[metric]} (m)" if metric in METRE_METRICS else LABELS[metric]
 
 
-def _number(value: float | None, digits: int) -> str:
+def format_number(value: float | None, digits: int) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
-def _cell(metric: str, value: float | None) -> str:
+def format_cell(metric: str, value: float | None) -> str:
     if metric in METRE_METRICS:
-        return _number(value, 2)
-    return _number(None if value is None else value * 100.0, 1)
+        return format_number(value, 2)
+    return format_number(None if value is None else value * 100.0, 1)
 
 
-def _markdown(rows: Sequence[Sequence[str]]) -> str:
+def markdown_table(rows: Sequence[Sequence[str]]) -> str:
     header, *body = rows
     align = ["---"] + ["---:"] * (len(header) - 1)
     lines = [header, align, *body]
     return "\n".join("| " + " | ".join(r) + " |" for r in lines) + "\n"
 
 
-def _row(row: Sequence[str], widths: Sequence[int]) -> str:
+def plain_row(row: Sequence[str], widths: Sequence[int]) -> str:
     """First cell left-aligned, the rest right-aligned, two spaces apart."""
     cells = [row[0].ljust(widths[0])]
     cells += [c.rjust(w) for c, w in zip(row[1:], widths[1:], strict=True)]
     return "  ".join(cells).rstrip()
 
 
-def _plain(rows: Sequence[Sequence[str]]) -> str:
+def plain_table(rows: Sequence[Sequence[str]]) -> str:
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
 
     rule = "  ".join("-" * w for w in widths)
-    return "\n".join([_row(rows[0], widths), rule, *(_row(r, widths) for r in rows[1:])]) + "\n"
+    return (
+        "\n".join([plain_row(rows[0], widths), rule, *(plain_row(r, widths) for r in rows[1:])])
+        + "\n"
+    )
 
 
 def _stats(records: Sequence[Mapping[str, Any]]) -> SplitStats:
@@ -245,105 +249,3 @@ def write_summary(results_dir: Path, summary: Summary) -> tuple[Path, Path]:
     json_path.write_text(summary.to_json(), encoding="utf-8")
     md_path.write_text(summary.to_markdown(), encoding="utf-8")
     return json_path, md_path
-
-
-def run_label(directory: Path, run: Mapping[str, Any]) -> str:
-    """``"<navigator> (<dir name>)"`` from run.json's ``config.navigator`` (str or {name})."""
-    nav = run.get("config", {}).get("navigator")
-    name = nav.get("name") if isinstance(nav, Mapping) else nav
-    return f"{name or '?'} ({Path(directory).name})"
-
-
-def compare(
-    dirs: Sequence[Path],
-    split_names: tuple[str, str] = ("seen", "unseen"),
-    *,
-    markdown: bool = False,
-) -> str:
-    """Side-by-side table of several results directories: rows are metrics, and each run
-    has a column group ``split_names[0] | split_names[1] | all | RCS``."""
-    if not dirs:
-        raise SummaryError("compare() needs at least one results directory")
-    groups: list[tuple[str, Summary]] = []
-    records: list[list[dict[str, Any]]] = []
-    for d in dirs:
-        run = read_run(Path(d))
-        records.append(read_records(Path(d)))
-        groups.append((run_label(Path(d), run), summarize(records[-1], split_names)))
-    sub = [split_names[0], split_names[1], OVERALL, "RCS"]
-
-    def column(summary: Summary, split: str, metric: str) -> str:
-        if split == "RCS":
-            if metric not in METRICS:
-                return ""
-            return "-" if summary.rcs is None else _number(summary.rcs[metric], 1)
-        stats = summary.overall if split == OVERALL else summary.splits.get(split)
-        if stats is None:
-            return "-"
-        if metric == "n":
-            return str(stats.count)
-        if metric == "failed":
-            return str(stats.failed)
-        if metric == "sr_ci95":
-            return _interval(stats.sr_ci95)
-        if metric.startswith(("outcome:", "stop_")):
-            return outcome_column(summary, split, metric)
-        return _cell(metric, stats.value(metric))
-
-    def outcome_column(summary: Summary, split: str, key: str) -> str:
-        t = None if summary.taxonomy is None else summary.taxonomy.get(split)
-        if t is None:
-            return "-"
-        if key.startswith("outcome:"):
-            return _cell("sr", t.fraction(key.removeprefix("outcome:")))
-        return _number(t.stop_distance_mean if key == "stop_mean" else t.stop_distance_median, 2)
-
-    outcome_keys = [f"outcome:{o}" for o in OUTCOMES]
-    row_keys = ["n", "failed", "sr", "sr_ci95", *METRICS[1:], *outcome_keys]
-    row_keys += ["stop_mean", "stop_median"]
-    row_names = {
-        "n": "N",
-        "failed": "Failed",
-        "sr_ci95": SR_CI_LABEL,
-        **{m: _header(m) for m in METRICS},
-        **{f"outcome:{o}": OUTCOME_LABELS[o] + " %" for o in OUTCOMES},
-        "stop_mean": "Stop dist mean (m)",
-        "stop_median": "Stop dist median (m)",
-    }
-    body = [
-        [row_names[k]] + [column(s, split, k) for _, s in groups for split in sub] for k in row_keys
-    ]
-    paired = "".join(
-        paired_lines(groups[0][0], records[0], label, recs, split_names, OVERALL)
-        for (label, _), recs in zip(groups[1:], records[1:], strict=True)
-    )
-    if markdown:
-        header = ["Metric"] + [f"{label}: {split}" for label, _ in groups for split in sub]
-        return _markdown([header, *body]) + ("\n" + paired if paired else "")
-    return _plain_grouped([label for label, _ in groups], sub, body) + paired
-
-
-def _plain_grouped(labels: Sequence[str], sub: Sequence[str], body: list[list[str]]) -> str:
-    """Plain table with a spanning group header over each run's ``len(sub)`` columns."""
-    second = ["Metric", *(s for _ in labels for s in sub)]
-    rows = [second, *body]
-    widths = [max(len(r[i]) for r in rows) for i in range(len(second))]
-    k = len(sub)
-    for g, label in enumerate(labels):  # widen a group's columns evenly to fit its label
-        cols = range(1 + g * k, 1 + (g + 1) * k)
-        extra = len(label) - (sum(widths[c] for c in cols) + 2 * (k - 1))
-        for n, c in enumerate(cols):
-            widths[c] += max(0, extra) // k + (n < max(0, extra) % k)
-    group_cells = [" " * widths[0]]
-    for g, label in enumerate(labels):
-        span = sum(widths[1 + g * k : 1 + (g + 1) * k]) + 2 * (k - 1)
-        group_cells.append(label.center(span))
-    rule = "  ".join("-" * w for w in widths)
-
-    lines = [
-        "  ".join(group_cells).rstrip(),
-        _row(second, widths),
-        rule,
-        *(_row(r, widths) for r in body),
-    ]
-    return "\n".join(lines) + "\n"

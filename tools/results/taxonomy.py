@@ -6,15 +6,20 @@ Outcomes, the first that applies:
 2. ``success``: the stop pose succeeded;
 3. ``near_short``: stopped near but short, within twice the success radius of the
    target's footprint with the target visible;
-4. ``no_waypoint``: the navigator found nowhere to go (stop reason ``no_waypoint``);
-5. ``wrong_place``: the navigator stopped on its own elsewhere (another instance or room);
-6. ``passed_goal``: the budget ran out after the trajectory met the success condition
-   (oracle success without success);
-7. ``never_reached``: the budget ran out without ever meeting it.
+4. ``passed_goal``: passed the goal without a stop decision there: the trajectory met
+   the success condition (oracle success), but the episode ended elsewhere, whatever
+   ended it (the budget, a stop decision elsewhere, no waypoint);
+5. ``no_waypoint``: the navigator found nowhere to go (stop reason ``no_waypoint``);
+6. ``wrong_place``: stopped, wrong place: the navigator stopped on its own elsewhere
+   (another instance or room) and never met the success condition;
+7. ``never_reached``: never near: the budget ran out without ever meeting it.
 
 A record carries what this needs in its ``stop`` block: ``distance_to_target`` (metres
 from the stop position to the target's footprint), ``target_visible`` and
 ``success_radius`` (metres), written by the episode runner.
+
+:func:`outcome_gap` is the per-outcome difference between two runs' tables (e.g. a
+learned scorer against the oracle on the same episodes), in percentage points.
 """
 
 from __future__ import annotations
@@ -38,9 +43,9 @@ OUTCOMES: tuple[str, ...] = (
 LABELS: dict[str, str] = {
     "success": "Success",
     "near_short": "Near, short",
-    "wrong_place": "Wrong place",
-    "passed_goal": "Passed goal",
-    "never_reached": "Never reached",
+    "wrong_place": "Stopped, wrong place",
+    "passed_goal": "Passed goal, no stop",
+    "never_reached": "Never near",
     "no_waypoint": "No waypoint",
     "failed": "Error",
 }
@@ -85,12 +90,12 @@ def outcome(record: Mapping[str, Any]) -> str:
         return "success"
     if stop["target_visible"] and stop["distance_to_target"] <= 2.0 * stop["success_radius"]:
         return "near_short"
+    if metrics["oracle_success"]:
+        return "passed_goal"
     reason = str(record.get("stop_reason"))
     if reason == "no_waypoint":
         return "no_waypoint"
-    if reason not in BUDGET_REASONS:
-        return "wrong_place"
-    return "passed_goal" if metrics["oracle_success"] else "never_reached"
+    return "never_reached" if reason in BUDGET_REASONS else "wrong_place"
 
 
 @dataclass(frozen=True)
@@ -147,6 +152,28 @@ def rows(table: Mapping[str, Taxonomy]) -> list[list[str]]:
         out.append(
             [name, str(t.count), *shares, _m(t.stop_distance_mean), _m(t.stop_distance_median)]
         )
+    return out
+
+
+def outcome_gap(first: Taxonomy, other: Taxonomy) -> dict[str, float | None]:
+    """Per outcome, ``other``'s share minus ``first``'s, in percentage points of each
+    run's episodes (None where either has no episode)."""
+    out: dict[str, float | None] = {}
+    for name in OUTCOMES:
+        a, b = first.fraction(name), other.fraction(name)
+        out[name] = None if a is None or b is None else 100.0 * (b - a)
+    return out
+
+
+def gap_rows(first: Mapping[str, Taxonomy], other: Mapping[str, Taxonomy]) -> list[list[str]]:
+    """Header + one row per outcome: :func:`outcome_gap` per split both tables have, in
+    signed percentage points."""
+    splits = [name for name in other if name in first]
+    gaps = {name: outcome_gap(first[name], other[name]) for name in splits}
+    out = [["Outcome", *splits]]
+    for o in OUTCOMES:
+        cells = [gaps[name][o] for name in splits]
+        out.append([LABELS[o], *("-" if v is None else f"{v:+.1f}" for v in cells)])
     return out
 
 
