@@ -13,7 +13,7 @@ from clipnav.sim.scene import load_scene
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
 from clipnav.tools.evaluation.runner import run_episode as real_run_episode
 from clipnav.tools.results.report import finish_run
-from clipnav.tools.results.store import ResultsError
+from clipnav.tools.results.store import ResultsError, fingerprint
 from PIL import Image
 
 from tests.scenes import house_episodes, write_house
@@ -46,6 +46,24 @@ def test_random_walk_run_writes_records_summary_and_plots(house: Path, tmp_path:
     for png in ("metrics_per_split.png", "maps/house.png"):
         with Image.open(tmp_path / "r" / png) as im:
             assert im.width >= 400 and im.height >= 300
+
+
+def test_results_made_under_other_metric_conventions_do_not_resume(
+    house: Path, tmp_path: Path
+) -> None:
+    jobs = jobs_from_scenes([house], "house_000")
+    evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
+    run = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert run["config"]["metrics"] == {
+        "success": "distance < radius",
+        "ndtw_threshold_m": 3.0,
+        "ndtw_points": "steps of 0.25 m",
+    }
+    del run["config"]["metrics"]  # as written before the conventions were recorded
+    run["fingerprint"] = fingerprint(run["config"])
+    (tmp_path / "r" / "run.json").write_text(json.dumps(run))
+    with pytest.raises(ResultsError, match="metrics"):
+        evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
 
 
 def test_same_seed_same_results(house: Path, tmp_path: Path) -> None:

@@ -7,9 +7,12 @@ import math
 import numpy as np
 import pytest
 from clipnav.tools.results.metrics import (
+    NDTW_THRESHOLD,
     MetricError,
     aggregate,
+    drop_repeats,
     dtw,
+    dtw_points,
     episode_metrics,
     ndtw,
     path_length,
@@ -226,7 +229,7 @@ def test_episode_metrics_hand_example() -> None:
         reference_path=[[0, 0], [1, 0], [1, 1]],
         shortest_length=1.5,
         navigation_error=0.3,
-        success_distance=1.0,
+        ndtw_threshold=1.0,
         dtw_spacing=1.0,
     )
     assert m["pl"] == pytest.approx(2.0)
@@ -242,20 +245,82 @@ def test_episode_metrics_dense_trajectory_same_as_sparse() -> None:
     # the same straight 2 m walk sampled every 1 cm or only at its ends: after resampling at
     # 0.25 m both equal the reference, nDTW = 1
     dense = np.stack([np.linspace(0, 2, 201), np.zeros(201)], axis=1)
-    m = episode_metrics(True, True, dense, [[0, 0], [2, 0]], 2.0, 0.0, 1.0)
+    m = episode_metrics(True, True, dense, [[0, 0], [2, 0]], 2.0, 0.0)
     assert m["ndtw"] == pytest.approx(1.0)
     assert m["spl"] == pytest.approx(1.0)
 
 
+def test_ndtw_at_the_fields_three_metres_whatever_the_radius() -> None:
+    # the hand example above (DTW = sqrt 2, |R| = 3) at the default d_th = 3 m
+    m = episode_metrics(
+        True, True, [[0, 0], [0, 1], [1, 1]], [[0, 0], [1, 0], [1, 1]], 1.5, 0.3, dtw_spacing=1.0
+    )
+    assert NDTW_THRESHOLD == 3.0
+    assert m["ndtw"] == pytest.approx(math.exp(-SQRT2 / (3 * 3.0)))
+    assert m["sdtw"] == m["ndtw"]
+    failed = episode_metrics(
+        False, True, [[0, 0], [0, 1], [1, 1]], [[0, 0], [1, 0], [1, 1]], 1.5, 2.0, dtw_spacing=1.0
+    )
+    assert failed["ndtw"] == m["ndtw"] and failed["sdtw"] == 0.0
+
+
+def _vlnce_ndtw(positions: list[list[float]], gt_locations: list[list[float]]) -> float:
+    """VLN-CE's NDTW measure written out: positions appended unless equal to the last one,
+    exact DTW with Euclidean cost, exp(-DTW / (len(gt) * 3.0))."""
+    locations: list[list[float]] = []
+    for p in positions:
+        if not locations or p != locations[-1]:
+            locations.append(p)
+    cost = _naive_dtw(np.asarray(locations, float), np.asarray(gt_locations, float))
+    return math.exp(-cost / (len(gt_locations) * 3.0))
+
+
+def test_as_given_is_vlnce_on_the_sequences_as_given() -> None:
+    # repeats (turning in place) dropped: Q = (0,0) (0,1) (1,1) against R as given ->
+    # DTW = sqrt 2 (hand example above), nDTW = exp(-sqrt 2 / (3 * 3))
+    walk = [[0, 0], [0, 0], [0, 1], [0, 1], [0, 1], [1, 1]]
+    ref = [[0, 0], [1, 0], [1, 1]]
+    m = episode_metrics(True, True, walk, ref, 2.0, 0.0, ndtw_points="as-given")
+    assert m["dtw"] == pytest.approx(SQRT2)
+    assert m["ndtw"] == pytest.approx(math.exp(-SQRT2 / 9.0))
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = np.round(rng.uniform(0, 5, (int(rng.integers(1, 9)), 2)), 1)
+        q = np.repeat(q, rng.integers(1, 3, len(q)), axis=0)  # some consecutive repeats
+        r = np.round(rng.uniform(0, 5, (int(rng.integers(1, 7)), 2)), 1)
+        ours = episode_metrics(False, False, q, r, 1.0, 1.0, ndtw_points="as-given")["ndtw"]
+        assert ours == pytest.approx(_vlnce_ndtw(q.tolist(), r.tolist()), rel=1e-12)
+
+
+def test_steps_and_as_given_differ_on_a_sparse_reference() -> None:
+    # a straight 2 m walk recorded at 0, 1, 2 m against a reference of its two ends:
+    # as given, the middle point costs 1 m: nDTW = exp(-1 / (2 * 3)); at 0.25 m steps
+    # both are the same 9 points: nDTW = 1
+    walk, ref = [[0, 0], [1, 0], [2, 0]], [[0, 0], [2, 0]]
+    as_given = episode_metrics(True, True, walk, ref, 2.0, 0.0, ndtw_points="as-given")
+    assert as_given["ndtw"] == pytest.approx(math.exp(-1.0 / 6.0))
+    assert episode_metrics(True, True, walk, ref, 2.0, 0.0)["ndtw"] == pytest.approx(1.0)
+    q, r = dtw_points(walk, ref)
+    assert len(q) == len(r) == 9
+    with pytest.raises(MetricError, match=r"unknown nDTW points 'dense'; choose from \('steps'"):
+        dtw_points(walk, ref, "dense")  # type: ignore[arg-type]
+
+
+def test_drop_repeats_keeps_order_and_first_points() -> None:
+    out = drop_repeats([[0, 0], [0, 0], [1, 0], [0, 0], [0, 0]])
+    np.testing.assert_array_equal(out, [[0, 0], [1, 0], [0, 0]])
+    np.testing.assert_array_equal(drop_repeats([[2, 3]]), [[2, 3]])
+
+
 def test_episode_metrics_without_reference() -> None:
-    m = episode_metrics(False, True, [[0, 0], [1, 0]], None, 3.0, 2.0, 1.0)
+    m = episode_metrics(False, True, [[0, 0], [1, 0]], None, 3.0, 2.0)
     assert m["ndtw"] is None and m["sdtw"] is None and m["dtw"] is None
     assert m["spl"] == 0.0 and m["pl"] == 1.0
 
 
 def test_episode_metrics_success_implies_oracle() -> None:
     with pytest.raises(MetricError, match="also an oracle success"):
-        episode_metrics(True, False, [[0, 0]], None, 0.0, 0.0, 1.0)
+        episode_metrics(True, False, [[0, 0]], None, 0.0, 0.0)
 
 
 def test_aggregate_means() -> None:

@@ -29,6 +29,7 @@ from clipnav.tools.evaluation.preflight import Unnavigable, preflight, scene_dir
 from clipnav.tools.evaluation.runner import ObserverFor, RunnerConfig
 from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record, pending_tasks
 from clipnav.tools.evaluation.worker import EpisodeWorker
+from clipnav.tools.results.metrics import METRIC_CONVENTIONS
 from clipnav.tools.results.store import ResultsStore
 from tqdm import tqdm
 
@@ -56,13 +57,15 @@ def run_config(
     jobs: Sequence[SceneJob],
     parallel: ParallelConfig = ParallelConfig(),
 ) -> dict[str, Any]:
-    """What identifies a run: navigator settings and seed (episode choice may grow).
-    ``workers`` is recorded but ignored by the fingerprint (it does not change results)."""
+    """What identifies a run: navigator settings, seed and how metrics are computed
+    (episode choice may grow). ``workers`` is recorded but ignored by the fingerprint
+    (it does not change results)."""
     serial = parallel.backend == "serial"
     return {
         "navigator": {"name": spec.navigator, **spec.to_json()},
         "seed": seed,
         "runner": dict(RunnerConfig().__dict__),
+        "metrics": dict(METRIC_CONVENTIONS),
         "workers": {
             "backend": parallel.backend,
             "count": parallel.workers,

@@ -215,7 +215,6 @@ def score_episode(
         reference_path=episode.reference_array,
         shortest_length=episode.shortest_path_length,
         navigation_error=ne,
-        success_distance=goal.radius,
     )
     stop = stop_block(checker.distance(stop_xy, goal), checker.visible(stop_xy, goal), goal.radius)
     return {k: float(v) for k, v in metrics.items()}, stop

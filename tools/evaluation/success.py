@@ -1,10 +1,12 @@
 """Success for continuous REVERIE-style episodes.
 
-A pose succeeds when the robot is within ``goal.radius`` metres (default 1.5) of the target
-object's footprint (its box projected to the floor) **and** the object is visible from the
-pose in at least one of the four cameras (a ray from the camera height reaches one of the
-object's geoms first, within the cameras' vertical field of view). Goals without an
-object (R2R-CE) succeed within the radius of ``goal.point``.
+A pose succeeds when the robot is closer than ``goal.radius`` metres (default 1.5) to the
+target object's footprint (its box projected to the floor), ``distance < radius`` as
+habitat-lab's ``Success`` and VLN-CE's ``OracleSuccess`` compare (a stop at exactly the
+radius is not a success), **and** the object is visible from the pose in at least one of
+the four cameras (a ray from the camera height reaches one of the object's geoms first,
+within the cameras' vertical field of view). Goals without an object (R2R-CE) succeed
+closer than the radius to ``goal.point``.
 SR uses the STOP pose; OSR uses every sampled pose of the trajectory.
 """
 
@@ -44,11 +46,11 @@ class SuccessChecker:
         return object_visible(self.scene.model, self.data, obj, ids, cam)
 
     def at(self, xy: np.ndarray, goal: Goal) -> bool:
-        """The success condition at one position."""
-        return self.distance(xy, goal) <= goal.radius and self.visible(xy, goal)
+        """The success condition at one position (``distance < goal.radius``, visible)."""
+        return self.distance(xy, goal) < goal.radius and self.visible(xy, goal)
 
     def ever(self, trajectory: np.ndarray, goal: Goal) -> bool:
         """Oracle success: the condition held at some sampled point of ``trajectory``."""
         pts = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
-        near = [p for p in pts if self.distance(p, goal) <= goal.radius]
+        near = [p for p in pts if self.distance(p, goal) < goal.radius]
         return any(self.visible(p, goal) for p in near)

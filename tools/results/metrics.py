@@ -1,35 +1,57 @@
 """Navigation metrics: SR, OSR, SPL, NE, PL, DTW / nDTW / SDTW, RCS (pure functions).
 
-Standard definitions (``/work/shared/FORMATS.md``, "Metrics"):
+Definitions as the field computes them (docs/METRICS.md gives each with its source):
 
-- SR: fraction of episodes whose STOP position is a success.
-- OSR: fraction whose trajectory passed within the success condition at any point.
+- SR: fraction of episodes whose STOP position is a success; OSR: fraction whose
+  trajectory met the success condition at some point. The condition is decided by the
+  caller (:mod:`tools.evaluation.success`) as habitat-lab's ``Success`` and VLN-CE's
+  ``OracleSuccess`` do: ``distance < radius`` (strictly).
 - SPL (Anderson et al. 2018, "On Evaluation of Embodied Navigation Agents"):
   ``S * l / max(p, l)``.
 - NE: distance from the stop position to the goal (geodesic; computed by the caller).
 - PL: length of the path actually travelled.
 - nDTW (Ilharco et al. 2019, "General Evaluation for Instruction Conditioned Navigation
-  using Dynamic Time Warping"): ``exp(-DTW(Q, R) / (|R| * d_th))``; SDTW = ``S * nDTW``.
+  using Dynamic Time Warping"): ``exp(-DTW(Q, R) / (|R| * d_th))`` with the field's
+  ``d_th`` = 3 m (:data:`NDTW_THRESHOLD`, VLN-CE's and R2R's success distance) for every
+  episode, whatever its own success radius; SDTW = ``S * nDTW``.
 - RCS (Dorbala et al. 2022, CLIP-Nav): ``|Seen - Unseen| / max(Seen, Unseen) * 100``.
 
-Positions are metres in the world frame. Continuous trajectories are sampled densely in
-time while reference paths are sparse, and nDTW divides by the number of reference points
-``|R|``, so :func:`episode_metrics` resamples both at the same arc-length spacing
-(:data:`DTW_SPACING`, 0.25 m) with :func:`resample_polyline` before DTW.
+Which points enter DTW (:data:`NdtwPoints`): VLN-CE's agent records one position per
+action (0.25 m forward steps; turns in place repeat a position and are dropped) and its
+ground-truth locations are a shortest-path follower's positions at the same steps, so both
+sequences are sampled every 0.25 m of travel. A continuous robot records its position
+every control sample (a few centimetres apart) and episodes store a reference of a few
+corners, so ``"steps"`` (the default) samples both at VLN-CE's step
+(:data:`DTW_SPACING`) with :func:`resample_polyline` first; ``"as-given"`` is VLN-CE's
+code on the sequences exactly as given (the agent's consecutive repeats dropped,
+:func:`drop_repeats`), for sequences already sampled like VLN-CE's.
+
+Positions are metres in the world frame.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
 from clipnav.sim.geometry import polyline_length
 
 DTW_SPACING = 0.25
-"""Metres between resampled points of trajectory and reference before DTW."""
+"""Metres between resampled points of trajectory and reference before DTW ("steps"):
+VLN-CE's forward step."""
+NDTW_THRESHOLD = 3.0
+"""nDTW's ``d_th``, metres: the field's success distance (VLN-CE, R2R), for every episode."""
+NdtwPoints = Literal["steps", "as-given"]
+NDTW_POINTS: tuple[str, ...] = get_args(NdtwPoints)
+METRIC_CONVENTIONS: dict[str, Any] = {
+    "success": "distance < radius",
+    "ndtw_threshold_m": NDTW_THRESHOLD,
+    "ndtw_points": f"steps of {DTW_SPACING} m",
+}
+"""How the per-episode metrics are computed (recorded with a run's config)."""
 
 EPISODE_KEYS: tuple[str, ...] = ("success", "oracle_success", "spl", "ne", "pl", "ndtw", "sdtw")
 """Per-episode metric keys that :func:`aggregate` averages."""
@@ -115,9 +137,9 @@ def dtw(query: Any, reference: Any) -> float:
 def ndtw(query: Any, reference: Any, d_th: float) -> float:
     """Normalised DTW in (0, 1]: ``exp(-DTW(Q, R) / (|R| * d_th))`` (Ilharco et al. 2019).
 
-    ``|R|`` is the number of reference points and ``d_th`` the success distance in metres;
-    identical sequences give 1. Resample both sequences at the same spacing first
-    (:func:`resample_polyline`), since the value depends on how densely ``R`` is sampled.
+    ``|R|`` is the number of reference points and ``d_th`` metres (the field uses 3 m,
+    :data:`NDTW_THRESHOLD`); identical sequences give 1. The value depends on how densely
+    both sequences are sampled (see the module docstring).
     """
     threshold = _length(d_th, "d_th")
     if threshold == 0.0:
@@ -151,6 +173,29 @@ def rcs(seen: float, unseen: float) -> float:
     if top == 0.0:
         return 0.0
     return abs(s - u) / top * 100.0
+
+
+def drop_repeats(points: Any) -> np.ndarray:
+    """The (N, D) points without consecutive repeats (a robot standing or turning in
+    place), as VLN-CE records an agent's positions; (K, D), K >= 1, order kept."""
+    pts = _points(points, "points")
+    keep = np.concatenate([[True], np.any(np.diff(pts, axis=0) != 0.0, axis=1)])
+    return pts[keep]
+
+
+def dtw_points(
+    trajectory: Any, reference: Any, points: NdtwPoints = "steps", spacing: float = DTW_SPACING
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (x, y) query and reference sequences that enter DTW (module docstring):
+    ``"steps"``: both resampled every ``spacing`` metres; ``"as-given"``: the trajectory
+    without consecutive repeats, the reference unchanged."""
+    if points not in NDTW_POINTS:
+        raise MetricError(f"unknown nDTW points {points!r}; choose from {NDTW_POINTS}")
+    traj = _points(trajectory, "trajectory")[:, :2]
+    ref = _points(reference, "reference_path")[:, :2]
+    if points == "steps":
+        return resample_polyline(traj, spacing), resample_polyline(ref, spacing)
+    return drop_repeats(traj), ref
 
 
 def resample_polyline(points: Any, spacing: float) -> np.ndarray:
@@ -188,8 +233,9 @@ def episode_metrics(
     reference_path: Any,
     shortest_length: float,
     navigation_error: float,
-    success_distance: float,
     *,
+    ndtw_threshold: float = NDTW_THRESHOLD,
+    ndtw_points: NdtwPoints = "steps",
     dtw_spacing: float = DTW_SPACING,
 ) -> dict[str, Any]:
     """All per-episode metrics as a JSON-ready dict.
@@ -197,11 +243,11 @@ def episode_metrics(
     ``trajectory`` is the (N, 2|3) path travelled (start first, stop last), metres;
     ``reference_path`` the (M, 2|3) reference or None when the episode has none (then
     ``ndtw``, ``sdtw`` and ``dtw`` are None); ``shortest_length`` and ``navigation_error``
-    are geodesic metres from the caller; ``success_distance`` is nDTW's ``d_th``. Only x, y
-    enter DTW; both paths are resampled at ``dtw_spacing`` metres first.
+    are geodesic metres from the caller; ``ndtw_threshold`` is nDTW's ``d_th`` (metres);
+    ``ndtw_points`` and ``dtw_spacing`` pick the points of DTW (:func:`dtw_points`).
 
     Keys: ``success``, ``oracle_success`` (bool), ``spl``, ``ne``, ``pl``, ``ndtw``,
-    ``sdtw``, ``dtw`` (metres, on the resampled paths), ``shortest`` (metres).
+    ``sdtw``, ``dtw`` (metres, on the points of DTW), ``shortest`` (metres).
     """
     if success and not oracle_success:
         raise MetricError(
@@ -223,13 +269,11 @@ def episode_metrics(
         "shortest": shortest,
     }
     if reference_path is not None:
-        ref = _points(reference_path, "reference_path")
-        q = resample_polyline(traj[:, :2], dtw_spacing)
-        r = resample_polyline(ref[:, :2], dtw_spacing)
-        cost = dtw(q, r)
-        threshold = _length(success_distance, "success_distance")
+        threshold = _length(ndtw_threshold, "ndtw_threshold")
         if threshold == 0.0:
-            raise MetricError("success_distance must be > 0 metres (it is nDTW's d_th)")
+            raise MetricError("ndtw_threshold must be > 0 metres (it is nDTW's d_th)")
+        q, r = dtw_points(traj, reference_path, ndtw_points, dtw_spacing)
+        cost = dtw(q, r)
         out["dtw"] = cost
         out["ndtw"] = _ndtw(cost, len(r), threshold)
         out["sdtw"] = sdtw(success, out["ndtw"])
