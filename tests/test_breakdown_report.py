@@ -52,13 +52,12 @@ def test_report_counts_by_hand() -> None:
     texts = [t for item in REVERIE for t in item["instructions"]]  # type: ignore[attr-defined]
     texts.append("Exit the bathroom and stop in the kitchen.")
     report = build_report(texts, "sample", method="prepositions")
-    # "Turn left. Stop." names no landmark: no keyphrase at all
-    assert report.failed == (
-        (
-            "Turn left. Stop.",
-            "no keyphrases left in navigation component 'turn left. stop': it names no landmark",
-        ),
+    # "Turn left. Stop." names no landmark and has no AC: it navigates on its own text
+    assert report.failed == ()
+    turn = next(
+        x.breakdown for x in report.assessments if x.breakdown.instruction.startswith("Turn")
     )
+    assert (turn.keyphrases, turn.keyphrase_source) == (("turn left stop",), "text")
     text = format_report(report)
     lines = text.splitlines()
     assert lines[:2] == [
@@ -73,19 +72,31 @@ def test_report_counts_by_hand() -> None:
     )
     assert (
         "AC found: separate 1/4 (25.0 %), activity only (AC = NC) 1/4 (25.0 %), "
-        "none 1/4 (25.0 %)" in lines
+        "none 2/4 (50.0 %)" in lines
     )
-    assert "no keyphrase at all: 1" in lines
+    assert (
+        "NC names no landmark: keyphrases from the AC 0, from the text 1; not broken down: 0"
+        in (lines)
+    )
     # ("go to the bathroom", "next to the gym"), ("clean off the couch", "on the porch"),
-    # ("exit the bathroom", "in the kitchen")
-    assert "keyphrases: 6; per instruction min 2, median 2, max 2" in lines
-    assert "  words per keyphrase: 3: 3  4: 3" in lines
-    assert "hints: turn 0, straight 0, level 0, stop 1" in lines
-    assert "worst examples (0 of 0 with a fault):" in lines
-    assert lines[-2:] == [
-        "- Turn left. Stop.",
-        "  no keyphrases left in navigation component 'turn left. stop': it names no landmark",
-    ]
+    # ("turn left stop",), ("exit the bathroom", "in the kitchen")
+    assert "keyphrases: 7; per instruction min 1, median 2, max 2" in lines
+    assert "  words per keyphrase: 3: 4  4: 3" in lines
+    assert "hints: turn 1, straight 0, level 0, stop 2" in lines
+    assert lines[-1] == "worst examples (0 of 0 with a fault):"
+
+
+def test_an_nc_without_landmark_is_counted_with_its_source() -> None:
+    report = build_report(
+        ["Go and clean the washbasin in the bathroom", "Now, then.", "Go and tidy up"], "s"
+    )
+    assert report.failed == (("Now, then.", "instruction 'Now, then.' has only filler words"),)
+    lines = format_report(report).splitlines()
+    assert (
+        "NC names no landmark: keyphrases from the AC 1, from the text 1; not broken down: 1"
+        in (lines)
+    )
+    assert lines[-2:] == ["- Now, then.", "  instruction 'Now, then.' has only filler words"]
 
 
 def test_worst_examples_show_lost_landmarks(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -8,6 +8,8 @@ from clipnav.navigator.instructions import (
     HintError,
     InstructionError,
     NavHint,
+    NoLandmarkError,
+    analyse,
     break_down,
 )
 from clipnav.navigator.instructions.hints import take_hints
@@ -71,13 +73,22 @@ def test_hint_validation_names_the_choices() -> None:
         Breakdown("x", "x", None, ("x",), "steps", (NavHint("stop", "", 2, "stop"),))
 
 
-def test_only_directions_is_an_error() -> None:
-    with pytest.raises(InstructionError) as info:
-        break_down("Turn left and walk straight, then stop.")
+def test_only_directions_navigates_on_the_text() -> None:
+    bd = break_down("Turn left and walk straight, then stop.")
+    assert bd.keyphrase_source == "text" and bd.ac is None
+    assert bd.keyphrases == ("turn left", "walk straight then stop")
+    assert [(h.kind, h.value, h.keyphrase_index) for h in bd.hints] == [
+        ("turn", "left", 0),
+        ("straight", "ahead", 0),
+        ("stop", "", 0),
+    ]
+    with pytest.raises(NoLandmarkError) as info:  # the NC alone still names none
+        analyse("turn left and walk straight, then stop")
     assert str(info.value) == (
         "no keyphrases left in navigation component 'turn left and walk straight, then stop': "
         "it names no landmark"
     )
+    assert isinstance(info.value, InstructionError)
 
 
 @pytest.mark.parametrize(

@@ -7,6 +7,7 @@ from clipnav.navigator.instructions import (
     EMPTY_MESSAGE,
     ROOM_WORDS,
     Breakdown,
+    BreakdownMethod,
     InstructionError,
     break_down,
     clause_kind,
@@ -108,6 +109,48 @@ def test_activity_only_instruction_is_its_own_nc() -> None:
         "enter the kitchen",
         "clean the stove",
     )
+
+
+@pytest.mark.parametrize(
+    ("text", "method", "keyphrases"),
+    [
+        # the landmark from the activity's own locative, as for an activity-only instruction
+        ("Go and clean the washbasin in the bathroom", "steps",
+         ("enter the bathroom", "clean the washbasin")),
+        ("Go and clean the washbasin in the bathroom", "prepositions",
+         ("clean the washbasin", "in the bathroom")),
+        ("Go there and wipe the table in the kitchen", "steps",
+         ("enter the kitchen", "wipe the table")),
+        ("Turn around and pick up the cup on the table", "steps",
+         ("go to the table", "pick up the cup")),
+        ("Go upstairs and make the bed in the bedroom", "steps",
+         ("enter the bedroom", "make the bed")),
+        # no locative: the robot explores on the activity alone
+        ("Go and clean the washbasin", "steps", ("clean the washbasin",)),
+        ("Walk forward and open the fridge", "prepositions", ("open the fridge",)),
+    ],
+)  # fmt: skip
+def test_an_nc_without_landmark_navigates_by_the_activity(
+    text: str, method: BreakdownMethod, keyphrases: tuple[str, ...]
+) -> None:
+    bd = break_down(text, method)
+    assert bd.keyphrases == keyphrases
+    assert bd.keyphrase_source == "ac" and bd.activity_kind == "separate"
+    assert bd.stop_phrase == bd.ac  # the episode still ends on the activity
+
+
+def test_the_nc_hints_stay_before_the_activity_keyphrases() -> None:
+    bd = break_down("Go upstairs and make the bed in the bedroom")
+    assert (bd.nc, bd.ac) == ("go upstairs", "make the bed in the bedroom")
+    assert [(h.kind, h.value, h.keyphrase_index) for h in bd.hints] == [("level", "up", 0)]
+
+
+def test_an_activity_naming_nothing_navigates_on_its_text() -> None:
+    bd = break_down("Go and tidy up")
+    assert (bd.keyphrases, bd.keyphrase_source, bd.stop_phrase) == (("tidy up",), "text", "tidy up")
+    assert break_down("Go to the kitchen").keyphrase_source == "nc"
+    with pytest.raises(InstructionError, match="unknown keyphrase source 'ac2'"):
+        Breakdown("x", "x", None, ("x",), "steps", (), "ac2")  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("text", ["", "   ", "\n\t ", " . "])

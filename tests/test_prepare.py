@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from clipnav.navigator.clip_nav_config import ClipNavConfig
 from clipnav.navigator.random_walk import RandomWalk
-from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.navigator.spec import NavigatorFactory, NavigatorName, NavigatorSpec
 from clipnav.navigator.value_nav import ValueMapNavigator
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
@@ -79,3 +81,16 @@ def test_a_navigator_that_cannot_be_built_closes_the_env_and_raises(
     with pytest.raises(ConfigError, match="no navigator here"):
         prepare_episode(Broken(NavigatorSpec(navigator="random")), d)
     assert len(closed) == 1
+
+
+@pytest.mark.parametrize("navigator", ["clip-nav", "value-map"])
+def test_an_instruction_whose_nc_names_no_landmark_runs(
+    house: tuple[Path, list[Episode]], navigator: NavigatorName
+) -> None:
+    d, episodes = house
+    episode = replace(episodes[1], instruction="Go and clean the sink in the kitchen.")
+    spec = NavigatorSpec(navigator=navigator, scorer="semantic", clipnav=ClipNavConfig(max_steps=2))
+    with prepare_episode(spec, d) as p:
+        record = p.run(episode, seed=0).record()
+        assert p.navigator.breakdown.keyphrases == ("enter the kitchen", "clean the sink")  # type: ignore[attr-defined]
+    assert record["status"] == "ok" and record["decisions"]

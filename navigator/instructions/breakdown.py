@@ -9,6 +9,13 @@ When an instruction has no separate activity (all route, as in R2R, or all activ
 "Rearrange the objects on the dining room table"), :attr:`Breakdown.stop_phrase` says what
 ends the episode: the AC if there is one, else the landmark of the last stop hint ("stop
 near the rug" -> "the rug"), else the last keyphrase.
+
+Every instruction navigates: when the NC names no landmark ("go", "turn around", "walk
+forward"), the keyphrases come from the AC as for an instruction that is only an activity
+("Go and clean the washbasin in the bathroom" navigates by its locative, "enter the
+bathroom", then "clean the washbasin"; "go and water the plant" explores on "water the
+plant"); with no AC, or an AC that names nothing, the keyphrase is the text itself, cut to
+``max_words``. :attr:`Breakdown.keyphrase_source` says which.
 """
 
 from __future__ import annotations
@@ -26,12 +33,14 @@ from clipnav.navigator.instructions.phrases import (
     route_pieces,
     split_long,
 )
-from clipnav.navigator.instructions.split import InstructionError, split_instruction
+from clipnav.navigator.instructions.split import InstructionError, split_instruction, words_of
 from clipnav.navigator.llm import LLMConfig, break_into_steps
 from clipnav.sim.errors import ConfigError
 
 BreakdownMethod = Literal["prepositions", "steps", "llm"]
 BREAKDOWN_METHODS: tuple[str, ...] = get_args(BreakdownMethod)
+KeyphraseSource = Literal["nc", "ac", "text"]
+KEYPHRASE_SOURCES: tuple[str, ...] = get_args(KeyphraseSource)
 
 
 @dataclass(frozen=True)
@@ -41,7 +50,9 @@ class Breakdown:
 
     ``nc`` and ``ac`` are lower-cased with whitespace collapsed and end punctuation removed;
     ``keyphrases`` are at most ``max_words`` words each, in the order they are to be used;
-    each hint's ``keyphrase_index`` is at most ``len(keyphrases)``.
+    each hint's ``keyphrase_index`` is at most ``len(keyphrases)``. ``keyphrase_source``:
+    "nc", the keyphrases are the NC's; "ac", the NC names no landmark and they are the AC's;
+    "text", neither names one and the keyphrase is the text itself (module docstring).
     """
 
     instruction: str
@@ -50,9 +61,15 @@ class Breakdown:
     keyphrases: tuple[str, ...]
     method: BreakdownMethod
     hints: tuple[NavHint, ...] = ()
+    keyphrase_source: KeyphraseSource = "nc"
 
     def __post_init__(self) -> None:
         check_method(self.method)
+        if self.keyphrase_source not in KEYPHRASE_SOURCES:
+            raise InstructionError(
+                f"unknown keyphrase source {self.keyphrase_source!r}; choose one of "
+                f"{list(KEYPHRASE_SOURCES)}"
+            )
         if not isinstance(self.keyphrases, tuple) or not all(
             isinstance(k, str) and k.strip() for k in self.keyphrases
         ):
@@ -81,6 +98,16 @@ class Breakdown:
             return self.ac
         stops = [h.value for h in self.hints if h.kind == "stop" and h.value]
         return stops[-1] if stops else self.keyphrases[-1]
+
+
+class NoLandmarkError(InstructionError):
+    """A navigation component names no landmark: no keyphrase is left in it
+    (:func:`break_down` then navigates by the AC or the text; see the module docstring)."""
+
+    def __init__(self, nc: str, hints: tuple[NavHint, ...] = ()) -> None:
+        super().__init__(f"no keyphrases left in navigation component {nc!r}: it names no landmark")
+        self.nc = nc
+        self.hints = hints
 
 
 def check_method(method: str) -> None:
@@ -130,9 +157,7 @@ def analyse(
         pieces = by_prepositions(nc) if method == "prepositions" else by_steps(nc)
         phrases, out_hints = _fold(pieces, max_words)
     if not phrases:
-        raise InstructionError(
-            f"no keyphrases left in navigation component {nc!r}: it names no landmark"
-        )
+        raise NoLandmarkError(nc, out_hints)
     return phrases, out_hints
 
 
@@ -155,7 +180,20 @@ def break_down(
     max_words: int = DEFAULT_MAX_WORDS,
     llm: LLMConfig | None = None,
 ) -> Breakdown:
-    """Split ``text`` into NC and AC, break the NC into keyphrases and take out its hints."""
+    """Split ``text`` into NC and AC, break the NC into keyphrases and take out its hints;
+    an NC that names no landmark takes its keyphrases from the AC, else from the text
+    (see the module docstring). Raises InstructionError only for text with no words."""
     nc, ac = split_instruction(text)
-    phrases, hints = analyse(nc, method=method, max_words=max_words, llm=llm)
-    return Breakdown(text, nc, ac, phrases, method, hints)
+    try:
+        phrases, hints = analyse(nc, method=method, max_words=max_words, llm=llm)
+        return Breakdown(text, nc, ac, phrases, method, hints)
+    except NoLandmarkError as no_landmark:
+        hints = no_landmark.hints
+    if ac is not None and ac != nc:
+        try:
+            phrases, _ = analyse(ac, method=method, max_words=max_words, llm=llm)
+            return Breakdown(text, nc, ac, phrases, method, hints, keyphrase_source="ac")
+        except NoLandmarkError:
+            pass
+    whole = tuple(split_long(ac or nc, max_words)) or (" ".join(words_of(nc)[:max_words]),)
+    return Breakdown(text, nc, ac, whole, method, hints, keyphrase_source="text")

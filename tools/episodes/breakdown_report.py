@@ -54,7 +54,8 @@ def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
 
 @dataclass(frozen=True)
 class Report:
-    """Every instruction of a file assessed (``failed``: those with no keyphrase at all)."""
+    """Every instruction of a file assessed (``failed``: those the breakdown rejects, text
+    with no words)."""
 
     source: str
     method: BreakdownMethod
@@ -105,6 +106,7 @@ def format_report(report: Report, worst: int = 5) -> str:
     n_landmarks = sum(len(x.landmarks) for x in a)
     n_lost = sum(len(x.lost) for x in a)
     ac_kinds = Counter(x.breakdown.activity_kind for x in a)
+    sources = Counter(x.breakdown.keyphrase_source for x in a)
     kept_all = _pct(len(kept), len(with_nc_landmarks))
     phrases = [k for x in a for k in x.breakdown.keyphrases]
     kinds = Counter(a_ for x in a for _, a_ in x.artefacts)
@@ -120,7 +122,8 @@ def format_report(report: Report, worst: int = 5) -> str:
         + ("" if order_counts else " (steps: containers and references first)"),
         f"AC found: separate {_pct(ac_kinds['separate'], n)}, activity only (AC = NC) "
         f"{_pct(ac_kinds['whole'], n)}, none {_pct(ac_kinds['none'], n)}",
-        f"no keyphrase at all: {len(report.failed)}",
+        f"NC names no landmark: keyphrases from the AC {sources['ac']}, from the text "
+        f"{sources['text']}; not broken down: {len(report.failed)}",
         "",
         f"keyphrases: {len(phrases)}; per instruction min {min(counts, default=0)}, "
         f"median {statistics.median(counts) if counts else 0:g}, max {max(counts, default=0)}",
