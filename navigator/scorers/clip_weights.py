@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from clipnav.navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.weights import weights_kind
 
 CONNECT_TIMEOUT_S = 2.0
 """The one connection attempt that decides whether the hub is reachable, seconds."""
@@ -103,8 +104,8 @@ def lookup(model_name: str, pretrained: str | None, cache_dir: str | None) -> We
         repo = model_name.removeprefix("hf-hub:")
         needed = ((HUB_CONFIG,), HUB_WEIGHTS)
         return WeightsLookup(model_name, (_hub_cache(cache_dir),), repo, needed)
-    if pretrained is None or model_name.startswith("local-dir:"):
-        return None
+    if weights_kind(pretrained) != "tag" or model_name.startswith("local-dir:"):
+        return None  # random weights, a checkpoint file or a run directory
     cfg = open_clip.get_pretrained_cfg(model_name.replace("/", "-"), pretrained)
     if not cfg or "file" in cfg:
         return None

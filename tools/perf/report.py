@@ -89,14 +89,14 @@ def run_bench(
     return out
 
 
+def _met(ok: bool) -> str:
+    return "yes" if ok else "NO"
+
+
 def format_report(r: dict[str, Any]) -> str:
     """The printed table: each row, its floor, the ratio and whether the target is met."""
-
-    def met(ok: bool) -> str:
-        return "yes" if ok else "NO"
-
     c, m = r["config"], r["machine"]
-    ren, clip, dec, mem = r["render"], r["clip"], r["decision"], r["memory"]
+    ren, clip, dec = r["render"], r["clip"], r["decision"]
     weights = weights_label(r["precision"]["weights"])
     rows = (
         ("render 4 cameras (ms)", "-", ren["clipnav_ms"], ren["bare_ms"], ren["ratio"],
@@ -106,7 +106,6 @@ def format_report(r: dict[str, Any]) -> str:
         ("decision: render + act (ms)", "fp32", dec["decision_ms"], dec["floor_ms"],
          1 + dec["overhead"], "< 1.15", dec["overhead"] < dec["target"]),
     )  # fmt: skip
-    emulated = r["precision"].get("emulated", [])
     lines = [
         f"clipnav bench: {c['clip_model']} ({weights}), {c['width']}x{c['height']} x 4 "
         f"cameras, {c['threads']} torch thread(s), medians of {c['repeats']}; "
@@ -117,7 +116,7 @@ def format_report(r: dict[str, Any]) -> str:
         f"{'row':<30}{'precision':>10}{'clipnav':>10}{'floor':>10}{'ratio':>8}{'target':>9}"
         f"{'met':>5}",
         *(
-            f"{a:<30}{p:>10}{b:>10.2f}{f:>10.2f}{q:>8.3f}{t:>9}{met(ok):>5}"
+            f"{a:<30}{p:>10}{b:>10.2f}{f:>10.2f}{q:>8.3f}{t:>9}{_met(ok):>5}"
             for a, p, b, f, q, t, ok in rows
         ),
         f"  preprocess 4 views: {clip['preprocess_ms']:.2f} ms (in the CLIP row, not its floor)",
@@ -130,6 +129,15 @@ def format_report(r: dict[str, Any]) -> str:
         "and worker start included; steady: workers / s per episode)",
         f"  {'episodes/hour':<16}{'wall':>10}{'steady':>10}",
     ]
+    lines += _episode_lines(r)
+    return "\n".join(lines)
+
+
+def _episode_lines(r: dict[str, Any]) -> list[str]:
+    """The episodes/hour rows (serial, workers, per precision) and the memory line."""
+    c, mem = r["config"], r["memory"]
+    emulated = r["precision"].get("emulated", [])
+    lines: list[str] = []
     for label, row in r["episodes"].items():
         if label == "speedup":
             speed = f"{row['wall']:>9.2f}x{row['steady']:>9.2f}x"
@@ -156,9 +164,9 @@ def format_report(r: dict[str, Any]) -> str:
     lines.append(
         f"memory ({mem['navigator']}): RSS {mem['rss_mb'][0]:.1f} MB after {n1} episodes, "
         f"{mem['rss_mb'][1]:.1f} MB after {n2}: {100 * mem['growth']:+.2f}% "
-        f"(target within 10%: {met(abs(mem['growth']) <= mem['target'])})"
+        f"(target within 10%: {_met(abs(mem['growth']) <= mem['target'])})"
     )
-    return "\n".join(lines)
+    return lines
 
 
 def bench_command(
