@@ -27,7 +27,9 @@ class ClipNavConfig:
     """
 
     kgs_threshold: float = 0.6
+    """score in [0, 1] at which a keyphrase counts as grounded (the next one becomes current)"""
     ac_threshold: float = 0.6
+    """score in [0, 1] at which the activity counts as grounded (STOP)"""
     ac_thresholds: tuple[tuple[str, float], ...] = ()
     """per-object activity thresholds, (object name, threshold): an activity naming one of
     them stops at its threshold, any other at ac_threshold (navigator/thresholds.py; a
@@ -43,9 +45,11 @@ class ClipNavConfig:
     sgs_window: int = 3
     """Seq: n nodes in the SGS"""
     sgs_threshold: float = 0.25
+    """Seq: backtrack when the SGS falls below this"""
     backtrack_nodes: int = 2
     """Seq: k"""
     max_backtracks: int = 3
+    """Seq: backtracks per episode at most"""
     backtrack_to_anchor: bool = False
     """Seq: backtrack to where the last keyphrase was grounded once its SGS is lost
     (navigator/anchor.py) instead of the paper's rule"""

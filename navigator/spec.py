@@ -39,6 +39,9 @@ class NavigatorSpec:
     """
 
     navigator: NavigatorName = "seq-clip-nav"
+    """random: random walk baseline; clip-nav: CLIP-Nav; seq-clip-nav: CLIP-Nav with
+    backtracking on a falling Sequence Grounding Score; value-map: VLFM-style value map
+    over frontiers"""
     scorer: ScorerName = "clip"
     """clip: open_clip model; semantic: segmentation oracle (upper bound, not CLIP)"""
     clip_model: str = "ViT-B-32"

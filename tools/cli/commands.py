@@ -16,6 +16,7 @@ from importlib.metadata import PackageNotFoundError, version
 from clipnav.tools.cli.bench import add_bench
 from clipnav.tools.cli.episodes import add_breakdown_report, add_episodes
 from clipnav.tools.cli.grounding import add_grounding_commands
+from clipnav.tools.cli.help import Parser, document
 from clipnav.tools.cli.navigator_args import navigator_spec
 from clipnav.tools.cli.runs import add_demo, add_eval, add_replay, add_run, add_summarize
 from clipnav.tools.cli.scenes import add_apartment, add_benchmark_build, add_import, add_render
@@ -31,7 +32,7 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = Parser(
         prog="clipnav",
         description="CLIP-Nav in a MuJoCo continuous simulator: build apartments or import "
         "scans, run navigators, evaluate, record and replay.",
@@ -51,4 +52,4 @@ def build_parser() -> argparse.ArgumentParser:
     add_episodes(sub)
     add_breakdown_report(sub)
     add_grounding_commands(sub)
-    return p
+    return document(p)

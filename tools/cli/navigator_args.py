@@ -66,6 +66,13 @@ def add_navigator_args(p: argparse.ArgumentParser) -> None:
     NAVIGATOR.add(p.add_argument_group("navigator"))
     # None = not given: a grounder run's stored thresholds, else ClipNavConfig's defaults
     p.set_defaults(**dict.fromkeys(THRESHOLD_FIELDS))
+    defaults = ClipNavConfig()
+    for action in p._actions:
+        if action.dest in THRESHOLD_FIELDS:
+            action.help = (
+                f"{action.help} (default: {getattr(defaults, action.dest)}, or the stored "
+                "threshold of a grounder run given with --clip-pretrained RUN)"
+            )
 
 
 def explicit_thresholds(a: argparse.Namespace) -> set[str]:
