@@ -11,7 +11,9 @@ from clipnav.tools.episodes.episode import (
     Episode,
     EpisodeError,
     Goal,
+    episode_by_id,
     load_episodes,
+    nearest_ids,
     save_episodes,
     select_episodes,
 )
@@ -45,9 +47,16 @@ def test_select_first_n_and_ids() -> None:
     assert select_episodes(eps, None) == eps
 
 
-def test_unknown_id_lists_known() -> None:
-    with pytest.raises(EpisodeError, match=r"unknown episode id 'nope'; known ids include: s_000"):
-        select_episodes([make_episode(0)], "nope")
+def test_unknown_id_names_the_nearest_known_ids() -> None:
+    eps = [make_episode(i) for i in range(12)]
+    with pytest.raises(EpisodeError) as e:
+        select_episodes(eps, "s_01l")
+    assert str(e.value) == (
+        "unknown episode id 's_01l' (12 episodes); nearest known ids: s_001, s_010, s_011"
+    )
+    with pytest.raises(EpisodeError, match=r"'x': there are no episodes in f\.json"):
+        episode_by_id([], "x", "f.json")
+    assert nearest_ids("s_007", [e.id for e in eps], n=2) == ["s_007", "s_000"]
 
 
 def test_missing_file_says_how_to_make_one(tmp_path: Path) -> None:

@@ -14,7 +14,7 @@ import argparse
 from importlib.metadata import PackageNotFoundError, version
 
 from clipnav.tools.cli.bench import add_bench
-from clipnav.tools.cli.episodes import add_breakdown_report, add_episodes
+from clipnav.tools.cli.episodes import add_breakdown, add_breakdown_report, add_episodes
 from clipnav.tools.cli.grounding import add_grounding_commands
 from clipnav.tools.cli.help import Parser, document
 from clipnav.tools.cli.navigator_args import navigator_spec
@@ -50,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_demo(sub)
     add_import(sub)
     add_episodes(sub)
+    add_breakdown(sub)
     add_breakdown_report(sub)
     add_grounding_commands(sub)
     return document(p)

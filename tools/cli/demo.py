@@ -18,7 +18,7 @@ from pathlib import Path
 
 from clipnav.navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
-from clipnav.tools.cli.console import print_result
+from clipnav.tools.cli.console import navigator_line, print_result
 from clipnav.tools.episodes.benchmark_set import build_scene
 from clipnav.tools.episodes.episode import load_episodes, select_episodes
 from clipnav.tools.evaluation.runner import run_episode
@@ -81,7 +81,7 @@ def run_demo(
     png = out / f"{episode.id}.png"
     try:
         navigator = factory.clip_nav(scene)
-        print(f"navigator {navigator.name}, scorer {navigator.scorer.name}")
+        print(navigator_line(navigator))
         observer = RerunObserver(rrd, scene)
         result = run_episode(
             env,
@@ -99,8 +99,7 @@ def run_demo(
         compose(views_strip(obs.views.rgb), trajectory_map).save(png)
     finally:
         env.close()
-    print(f"NC: {bd.nc!r}  AC: {bd.ac!r}  keyphrases: {list(bd.keyphrases)}")
-    print_result(result)
+    print_result(result, bd)
     print(f"wrote {rrd} (open it with `clipnav replay {rrd}`) and {png}")
     return 0
 

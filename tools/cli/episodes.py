@@ -1,11 +1,13 @@
-"""`clipnav episodes make`, `episodes import`, `breakdown-report`: the commands that make,
-import or inspect episode files, each parser beside its function."""
+"""`clipnav episodes make`, `episodes import`, `breakdown`, `breakdown-report`: the commands
+that make, import or inspect episode files and instructions, each parser beside its
+function."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from clipnav.navigator.instructions import Breakdown, NavHint, break_down
 from clipnav.navigator.policies import ClipNavConfig
 from clipnav.tools.cli.options import Options
 from clipnav.tools.episodes.apartment import EpisodeGenConfig
@@ -65,6 +67,38 @@ def cmd_breakdown_report(a: argparse.Namespace) -> int:
     return 0
 
 
+def _hint_text(hint: NavHint, n_keyphrases: int) -> str:
+    what = {
+        "turn": f"turn {hint.value}",
+        "straight": "go straight",
+        "level": f"go {hint.value} a level",
+        "stop": f"stop at {hint.value!r}" if hint.value else "stop",
+    }[hint.kind]
+    i = hint.keyphrase_index
+    when = "after the last keyphrase" if i >= n_keyphrases else f"during keyphrase {i + 1}"
+    return f"{what} {when} (from {hint.text!r})"
+
+
+def breakdown_lines(bd: Breakdown) -> list[str]:
+    """NC, AC, keyphrases, hints and the stop phrase of ``bd``, one per line."""
+    hints = [_hint_text(h, len(bd.keyphrases)) for h in bd.hints]
+    return [
+        f"NC: {bd.nc!r}",
+        f"AC: {bd.ac!r}" if bd.ac else "AC: none (no separate activity)",
+        f"keyphrases: {list(bd.keyphrases)}",
+        "hints: " + ("; ".join(hints) if hints else "none"),
+        f"stops when grounded: {bd.stop_phrase!r}",
+    ]
+
+
+def cmd_breakdown(a: argparse.Namespace) -> int:
+    cfg = BREAKDOWN.build(a)
+    bd = break_down(a.text, method=cfg.breakdown, max_words=cfg.max_words)
+    print(f"method {cfg.breakdown}, max_words {cfg.max_words}")
+    print("\n".join(breakdown_lines(bd)))
+    return 0
+
+
 def add_episodes(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     s = sub.add_parser(
         "episodes", help="episode files: make them for any scene, or import REVERIE / R2R-CE"
@@ -88,6 +122,13 @@ def add_episodes(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
     e.add_argument("--split", default=None, help="split name (default: from the file name)")
     e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
     e.set_defaults(func=cmd_episodes_import)
+
+
+def add_breakdown(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    s = sub.add_parser("breakdown", help="break one instruction down: NC, AC, keyphrases, hints")
+    s.add_argument("text", help="the instruction, quoted")
+    BREAKDOWN.add(s)
+    s.set_defaults(func=cmd_breakdown)
 
 
 def add_breakdown_report(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

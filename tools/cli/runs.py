@@ -7,15 +7,18 @@ import argparse
 import sys
 from pathlib import Path
 
-from clipnav.navigator.policies import ClipNav
 from clipnav.navigator.spec import NavigatorFactory
-from clipnav.tools.cli.console import print_result
+from clipnav.tools.cli.console import breakdown_of, navigator_line, print_result
 from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
 from clipnav.tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
 from clipnav.tools.cli.options import Options
-from clipnav.tools.episodes.episode import load_episodes, select_episodes
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
-from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
+from clipnav.tools.evaluation.preflight import (
+    UNNAVIGABLE,
+    check_on_map,
+    check_out_dir,
+    run_episode_of,
+)
 from clipnav.tools.evaluation.runner import run_episode
 from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
 from clipnav.tools.evaluation.worker import open_env
@@ -34,10 +37,11 @@ PARALLEL = Options(
 
 def cmd_run(a: argparse.Namespace) -> int:
     factory = NavigatorFactory(navigator_spec(a))
-    path = Path(a.episodes_file) if a.episodes_file else Path(a.scene) / "episodes.json"
-    [episode] = select_episodes(load_episodes(path), a.episode)
+    episodes_file = Path(a.episodes_file) if a.episodes_file else None
+    episode = run_episode_of(Path(a.scene), a.episode, episodes_file)
     scene, env, checker = open_env(Path(a.scene), factory)
     try:
+        check_on_map(episode, env.navmap, Path(a.scene))
         navigator = factory.for_scene(scene)
         observer = RerunObserver(Path(a.rerun), scene) if a.rerun else None
         result = run_episode(
@@ -50,9 +54,8 @@ def cmd_run(a: argparse.Namespace) -> int:
         )
     finally:
         env.close()
-    scorer = navigator.scorer.name if isinstance(navigator, ClipNav) else None
-    print(f"navigator {navigator.name}" + (f", scorer {scorer}" if scorer else ""))
-    print_result(result)
+    print(navigator_line(navigator))
+    print_result(result, breakdown_of(navigator, episode.instruction, factory.spec))
     if a.rerun:
         print(f"wrote {a.rerun}; open it with `clipnav replay {a.rerun}`")
     return 0

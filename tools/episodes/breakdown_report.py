@@ -1,10 +1,11 @@
 """Breakdown quality report over a REVERIE or R2R-CE file: ``clipnav breakdown-report``.
 
 Reads the instructions (REVERIE: ``[{"instructions": [str, ...]}, ...]``; R2R-CE:
-``{"episodes": [{"instruction": {"instruction_text": str}}]}``, gzipped or not), breaks
-each down and measures it (:mod:`navigator.instructions.quality`): landmark preservation,
-order, artefacts, how often an AC is found, keyphrase count and length, hints, and the
-worst examples.
+``{"episodes": [{"instruction": {"instruction_text": str}}]}``; or the texts alone, as
+``tests/data/instructions_ac26ZMwG7aT.json`` holds them: ``{"reverie": [str, ...],
+"r2rce": [str, ...]}``; gzipped or not), breaks each down and measures it
+(:mod:`navigator.instructions.quality`): landmark preservation, order, artefacts, how often
+an AC is found, keyphrase count and length, hints, and the worst examples.
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
         raise DatasetError(f"unknown dataset kind {kind!r}; choose one of {list(DATASET_KINDS)}")
     data = read_json(path)
     try:
-        if kind == "reverie":
+        if isinstance(data, dict) and isinstance(data.get(kind), list):  # the texts alone
+            texts = list(data[kind])
+        elif kind == "reverie":
             texts = [t for item in data for t in item["instructions"]]
         else:
             texts = [e["instruction"]["instruction_text"] for e in data["episodes"]]
@@ -45,7 +48,7 @@ def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
             '[{"instructions": [...]}, ...]'
             if kind == "reverie"
             else '{"episodes": [{"instruction": {"instruction_text": ...}}]}'
-        )
+        ) + f' or {{"{kind}": ["instruction", ...]}}'
         raise DatasetError(f"{path}: not a {kind} file (expected {expected}): {e!r}") from e
     if not all(isinstance(t, str) for t in texts):
         raise DatasetError(f"{path}: instructions must be strings")

@@ -8,6 +8,7 @@ radians counter-clockwise from +x.
 
 from __future__ import annotations
 
+import difflib
 import json
 import math
 from collections.abc import Sequence
@@ -232,11 +233,24 @@ def select_episodes(episodes: Sequence[Episode], selector: str | None) -> list[E
         return list(episodes)
     if selector.isdigit():
         return list(episodes[: int(selector)])
-    by_id = {e.id: e for e in episodes}
-    chosen = []
-    for eid in (s.strip() for s in selector.split(",")):
-        if eid not in by_id:
-            known = ", ".join(sorted(by_id)[:10])
-            raise EpisodeError(f"unknown episode id {eid!r}; known ids include: {known}")
-        chosen.append(by_id[eid])
-    return chosen
+    return [episode_by_id(episodes, s.strip()) for s in selector.split(",")]
+
+
+def nearest_ids(eid: str, ids: Sequence[str], n: int = 3) -> list[str]:
+    """The ``n`` ids most like ``eid`` (difflib's ratio), most alike first."""
+    ratio = {i: difflib.SequenceMatcher(None, eid, i).ratio() for i in ids}
+    return sorted(ids, key=lambda i: -ratio[i])[:n]
+
+
+def episode_by_id(episodes: Sequence[Episode], eid: str, source: str = "") -> Episode:
+    """The episode with id ``eid``; EpisodeError names the nearest known ids."""
+    for e in episodes:
+        if e.id == eid:
+            return e
+    where = f" in {source}" if source else ""
+    if not episodes:
+        raise EpisodeError(f"unknown episode id {eid!r}: there are no episodes{where}")
+    near = ", ".join(nearest_ids(eid, [e.id for e in episodes]))
+    raise EpisodeError(
+        f"unknown episode id {eid!r}{where} ({len(episodes)} episodes); nearest known ids: {near}"
+    )

@@ -19,9 +19,16 @@ from clipnav.navigator.llm import LLMConfig, chat
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.env import EnvConfig, scene_navmap
 from clipnav.sim.errors import ConfigError, SceneError
+from clipnav.sim.navmap import NavMap
 from clipnav.sim.robot import RobotConfig
-from clipnav.sim.scene import load_scene
-from clipnav.tools.episodes.episode import Episode, EpisodeError, SceneJob
+from clipnav.sim.scene import load_meta, load_scene
+from clipnav.tools.episodes.episode import (
+    Episode,
+    EpisodeError,
+    SceneJob,
+    episode_by_id,
+    load_episodes,
+)
 from clipnav.tools.evaluation.tasks import ParallelConfig, Record, episode_failed, episode_seed
 
 Unnavigable = Literal["refuse", "fail"]
@@ -92,19 +99,53 @@ def offmap_episodes(jobs: Sequence[SceneJob], spec: NavigatorSpec) -> list[Offma
         scene = load_scene(scene_directory(job.scene_dir), robot)
         navmap = scene_navmap(scene, EnvConfig(robot=robot))
         for e in job.episodes:
-            where = []
-            if not navmap.is_free(e.start.xy):
-                where.append(f"start ({e.start.x:.2f}, {e.start.y:.2f})")
-            if not navmap.is_free(e.goal.point):
-                gx, gy = e.goal.point
-                where.append(f"goal.point ({gx:.2f}, {gy:.2f})")
-            if where:
-                reason = (
-                    f"episode {e.id!r} of {job.scene_dir}: {' and '.join(where)} "
-                    "not on the navigable map (outside it, in a wall or too close to one)"
-                )
+            reason = offmap_reason(e, navmap, job.scene_dir)
+            if reason is not None:
                 out.append(Offmap(e, reason))
     return out
+
+
+def offmap_reason(e: Episode, navmap: NavMap, scene_dir: Path) -> str | None:
+    """Why ``e``'s start or goal point is off ``navmap``, or None when both are on it."""
+    where = []
+    if not navmap.is_free(e.start.xy):
+        where.append(f"start ({e.start.x:.2f}, {e.start.y:.2f})")
+    if not navmap.is_free(e.goal.point):
+        gx, gy = e.goal.point
+        where.append(f"goal.point ({gx:.2f}, {gy:.2f})")
+    if not where:
+        return None
+    return (
+        f"episode {e.id!r} of {scene_dir}: {' and '.join(where)} "
+        "not on the navigable map (outside it, in a wall or too close to one)"
+    )
+
+
+def run_episode_of(scene_dir: Path, episode_id: str, episodes_file: Path | None = None) -> Episode:
+    """`clipnav run`'s checks before anything is loaded: the scene directory exists, the
+    episodes file (``episodes_file``, else SCENE/episodes.json) loads, it has
+    ``episode_id`` (else the nearest known ids), and that episode is of this scene."""
+    scene_dir = scene_directory(Path(scene_dir))
+    meta = load_meta(scene_dir)
+    path = Path(episodes_file) if episodes_file else scene_dir / "episodes.json"
+    episode = episode_by_id(load_episodes(path), episode_id, str(path))
+    if episode.scene != meta.name:
+        raise EpisodeError(
+            f"episode {episode.id!r} of {path} is of scene {episode.scene!r}, not of "
+            f"{scene_dir} (scene {meta.name!r}); give --scene the directory of scene "
+            f"{episode.scene!r} (for the same scan under another name, import the episodes "
+            "again with --scene-name)"
+        )
+    return episode
+
+
+def check_on_map(e: Episode, navmap: NavMap, scene_dir: Path) -> None:
+    """UnnavigableEpisodeError when ``e`` starts or ends off ``navmap``."""
+    reason = offmap_reason(e, navmap, scene_dir)
+    if reason is not None:
+        raise UnnavigableEpisodeError(
+            f"{reason}; fix its start / goal.point in the episodes file or choose another episode"
+        )
 
 
 def check_llm(spec: NavigatorSpec) -> None:

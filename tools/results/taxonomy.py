@@ -46,6 +46,11 @@ LABELS: dict[str, str] = {
 }
 BUDGET_REASONS: frozenset[str] = frozenset({"budget", "max_decisions", "env_truncated"})
 """Stop reasons that mean the step budget (not the navigator) ended the episode."""
+BUDGET_WORDS: dict[str, str] = {
+    "budget": "the navigator's decision budget",
+    "max_decisions": "the runner's decision cap",
+    "env_truncated": "the environment's step limit",
+}
 STOP_KEYS: tuple[str, ...] = ("distance_to_target", "target_visible", "success_radius")
 
 
@@ -91,6 +96,42 @@ def outcome(record: Mapping[str, Any]) -> str:
     if reason not in BUDGET_REASONS:
         return "wrong_place"
     return "passed_goal" if metrics["oracle_success"] else "never_reached"
+
+
+def describe(record: Mapping[str, Any], target: str | None = None) -> str:
+    """The record's outcome in words, with where it stopped: ``"near, short: stopped 0.75 m
+    from the goal point, outside the sofa's success region (1.62 m from its footprint;
+    success: within 1.5 m, in view)"``. NE is the geodesic distance to the goal point;
+    success is judged against the target object's footprint. ``target``: the object's name
+    (None: a goal without an object, judged against the goal point)."""
+    kind = outcome(record)
+    if kind == "failed":
+        return f"error: the episode raised: {record.get('error')}"
+    ne, stop = float(record["metrics"]["ne"]), record["stop"]
+    d, r = float(stop["distance_to_target"]), float(stop["success_radius"])
+    where = f"stopped {ne:.2f} m from the goal point"
+    if target is None:
+        region = f"{d:.2f} m from the goal point, success within {r:.1f} m"
+        inside = f"within the goal point's {r:.1f} m success radius"
+        outside = f"outside the goal point's {r:.1f} m success radius"
+    else:
+        seen = "in view" if stop["target_visible"] else "not in view"
+        region = f"{d:.2f} m from its footprint, {seen}; success: within {r:.1f} m, in view"
+        inside = f"within the {target}'s success region ({d:.2f} m from it, in view)"
+        outside = f"outside the {target}'s success region ({region})"
+    reason = str(record.get("stop_reason"))
+    budget = BUDGET_WORDS.get(reason, "the budget")
+    return {
+        "success": f"success: {where}, {inside}",
+        "near_short": f"near, short: {where}, {outside}",
+        "wrong_place": f"wrong place: the navigator stopped ({reason}) "
+        f"{ne:.2f} m from the goal point, {outside}",
+        "passed_goal": f"passed goal: met the success condition on the way, then {budget} "
+        f"ran out; {where}, {outside}",
+        "never_reached": f"never reached: {budget} ran out without meeting the success "
+        f"condition; {where}, {outside}",
+        "no_waypoint": f"no waypoint: the navigator found nowhere to go; {where}, {outside}",
+    }[kind]
 
 
 @dataclass(frozen=True)
