@@ -53,7 +53,7 @@ def test_summarize_per_split_and_rcs() -> None:
     s = summarize(RECORDS)
     assert list(s.splits) == ["seen", "unseen"]
     seen, unseen = s.splits["seen"], s.splits["unseen"]
-    assert (seen.count, seen.failed, unseen.count, unseen.failed) == (2, 0, 2, 1)
+    assert (seen.count, seen.errors, unseen.count, unseen.errors) == (2, 0, 2, 1)
     expect_seen = {"sr": .5, "osr": 1.0, "spl": .4, "ne": 1.75, "pl": 6.0, "ndtw": .7,
                    "sdtw": .45}  # fmt: skip
     expect_unseen = {"sr": .5, "osr": .5, "spl": .3, "ne": 2.5, "pl": 5.0, "ndtw": .55,
@@ -62,7 +62,7 @@ def test_summarize_per_split_and_rcs() -> None:
         assert seen.value(m) == pytest.approx(v), m
     for m, v in expect_unseen.items():
         assert unseen.value(m) == pytest.approx(v), m
-    assert (s.overall.count, s.overall.failed) == (4, 1)
+    assert (s.overall.count, s.overall.errors) == (4, 1)
     assert s.overall.osr == pytest.approx(0.75) and s.overall.ne == pytest.approx(2.125)
     assert s.overall.sdtw == pytest.approx(0.4)
     assert s.rcs == pytest.approx({"sr": 0.0, "osr": 50.0, "spl": 25.0, "ne": 30.0,
@@ -80,7 +80,7 @@ def test_rcs_absent_without_both_splits() -> None:
 
 def test_markdown_table() -> None:
     md = summarize(RECORDS).to_markdown().splitlines()
-    head = "| Split | N | Failed | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW | SR 95% CI |"
+    head = "| Split | N | Errors | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW | SR 95% CI |"
     assert md[0] == head
     assert md[1] == "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
     # Wilson, z = 1.96: 1 of 2 -> 0.5 +- 0.4055, 2 of 4 -> 0.5 +- 0.3500
@@ -88,13 +88,13 @@ def test_markdown_table() -> None:
     assert md[3] == "| unseen | 2 | 1 | 50.0 | 50.0 | 30.0 | 2.50 | 5.00 | 55.0 | 35.0 | 9.5-90.5 |"
     assert md[4] == "| all | 4 | 1 | 50.0 | 75.0 | 35.0 | 2.12 | 5.50 | 62.5 | 40.0 | 15.0-85.0 |"
     assert md[5] == "| RCS (%) |  |  | 0.0 | 50.0 | 25.0 | 30.0 | 16.7 | 21.4 | 22.2 |  |"
-    assert "failed episodes are excluded" in md[7]
+    assert "Errors: episodes that raised, excluded from the means" in md[7]
 
 
 def test_format_table_is_aligned() -> None:
     text = summarize(RECORDS).format_table()
     rows = text.splitlines()
-    assert rows[0].split() == ["Split", "N", "Failed", "SR", "OSR", "SPL", "NE", "(m)", "PL",
+    assert rows[0].split() == ["Split", "N", "Errors", "SR", "OSR", "SPL", "NE", "(m)", "PL",
                                "(m)", "nDTW", "SDTW", "SR", "95%", "CI"]  # fmt: skip
     assert set(rows[1]) == {"-", " "}
     # right-aligned numbers: every row ends at the same column, the SR column too
@@ -116,7 +116,8 @@ def test_to_json_and_write_summary(tmp_path: Path) -> None:
 
 
 def _write_run(directory: Path, navigator: str, records: list[dict[str, Any]]) -> None:
-    store = ResultsStore(directory, {"navigator": {"name": navigator, "config": {}}, "seed": 0})
+    nav = {"name": navigator, "scorer": "semantic"}
+    store = ResultsStore(directory, {"navigator": nav, "seed": 0})
     for r in records:
         store.append(r)
 
@@ -128,7 +129,7 @@ def test_compare_two_runs(tmp_path: Path) -> None:
     _write_run(tmp_path / "rand", "random", rand)
     text = compare([tmp_path / "clip", tmp_path / "rand"])
     lines = text.splitlines()
-    assert "clip-nav (clip)" in lines[0] and "random (rand)" in lines[0]
+    assert "clip-nav, semantic-oracle (clip)" in lines[0] and "random, none (rand)" in lines[0]
     assert lines[0].index("clip-nav") < lines[0].index("random")
     assert lines[1].split() == ["Metric"] + ["seen", "unseen", "all", "RCS"] * 2
     table = [line for line in lines[3:] if not line.startswith(("SR 95% CI", "random"))]
@@ -140,18 +141,24 @@ def test_compare_two_runs(tmp_path: Path) -> None:
     assert ci == ["9.5-90.5", "9.5-90.5", "15.0-85.0", "0.0-79.3", "20.7-100.0", "9.5-90.5"]
     # random against clip-nav on the shared episodes a (seen) and c (unseen)
     assert lines[-3:] == [
-        "random (rand) vs clip-nav (clip), seen: SR -100.0 points on 1 shared episodes "
+        "random, none (rand) vs clip-nav, semantic-oracle (clip), "
+        "seen: SR -100.0 points on 1 shared episodes "
         "(0 won, 1 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), unseen: SR +100.0 points on 1 shared episodes "
+        "random, none (rand) vs clip-nav, semantic-oracle (clip), "
+        "unseen: SR +100.0 points on 1 shared episodes "
         "(1 won, 0 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), all: SR +0.0 points on 2 shared episodes "
+        "random, none (rand) vs clip-nav, semantic-oracle (clip), "
+        "all: SR +0.0 points on 2 shared episodes "
         "(1 won, 1 lost), exact McNemar p = 1.000",
     ]
     assert by_name["N"] == ["2", "2", "4", "1", "1", "2"]  # RCS cells are blank here
-    assert by_name["Failed"] == ["0", "1", "1", "0", "0", "0"]
+    assert by_name["Errors"] == ["0", "1", "1", "0", "0", "0"]
     assert by_name["NE"][1:] == ["1.75", "2.50", "2.12", "30.0", "5.00", "1.00", "3.00", "80.0"]
     md = compare([tmp_path / "clip", tmp_path / "rand"], markdown=True).splitlines()
-    assert md[0].startswith("| Metric | clip-nav (clip): seen | clip-nav (clip): unseen |")
+    assert md[0].startswith(
+        "| Metric | clip-nav, semantic-oracle (clip): seen | clip-nav, semantic-oracle (clip): "
+        "unseen |"
+    )
 
 
 def test_compare_needs_a_results_directory(tmp_path: Path) -> None:

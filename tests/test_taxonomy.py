@@ -8,6 +8,7 @@ import pytest
 from clipnav.tools.results.taxonomy import (
     OUTCOMES,
     TaxonomyError,
+    describe,
     outcome,
     rows,
     stop_block,
@@ -48,7 +49,7 @@ FAILED = {"episode_id": "f", "split": "unseen", "status": "failed", "error": "bo
         (rec(reason="budget", oracle=True), "passed_goal"),
         (rec(reason="max_decisions"), "never_reached"),
         (rec(reason="no_waypoint"), "no_waypoint"),
-        (FAILED, "failed"),
+        (FAILED, "error"),
     ],
 )
 def test_outcome_of_each_kind(record: dict[str, Any], expected: str) -> None:
@@ -78,7 +79,7 @@ def test_counts_fractions_and_stop_distances_per_split() -> None:
     assert seen.stop_distance_mean == pytest.approx(3.0)
     assert seen.stop_distance_median == pytest.approx(2.0)
     unseen = table["unseen"]
-    assert unseen.counts["never_reached"] == 1 and unseen.counts["failed"] == 1
+    assert unseen.counts["never_reached"] == 1 and unseen.counts["error"] == 1
     assert unseen.stop_distance_mean == pytest.approx(4.0)  # failed episodes have none
     assert sum(table["all"].counts.values()) == 5
     header, first, *_ = rows(table)
@@ -89,7 +90,7 @@ def test_counts_fractions_and_stop_distances_per_split() -> None:
 
 def test_empty_split_has_no_distances() -> None:
     t = taxonomy([FAILED])
-    assert t.counts["failed"] == 1
+    assert t.counts["error"] == 1
     assert t.stop_distance_mean is None and t.stop_distance_median is None
     assert taxonomy([]).fraction("success") is None
 
@@ -100,3 +101,36 @@ def test_old_records_without_stop_block() -> None:
     assert taxonomy_by_split([old, FAILED]) is None
     with pytest.raises(TaxonomyError, match=r"has no stop\.\['distance_to_target'"):
         outcome(old)
+
+
+def _with_ne(record: dict[str, Any], ne: float) -> dict[str, Any]:
+    return {**record, "metrics": {**record["metrics"], "ne": ne}}
+
+
+def test_describe_says_the_outcome_and_where_it_stopped() -> None:
+    near = _with_ne(rec(reason="activity_grounded", distance=1.62, visible=True), 0.75)
+    assert describe(near, "sofa") == (
+        "near, short: stopped 0.75 m from the goal point, outside the sofa's success region "
+        "(1.62 m from its footprint, in view; success: within 1.5 m, in view)"
+    )
+    ok = _with_ne(rec(success=True, reason="activity_grounded", distance=0.34, visible=True), 1.41)
+    assert describe(ok, "plant") == (
+        "success: stopped 1.41 m from the goal point, within the plant's success region "
+        "(0.34 m from it, in view)"
+    )
+    budget = _with_ne(rec(reason="budget", distance=8.07), 9.56)
+    assert describe(budget, "wardrobe") == (
+        "never reached: the navigator's decision budget ran out without meeting the success "
+        "condition; stopped 9.56 m from the goal point, outside the wardrobe's success region "
+        "(8.07 m from its footprint, not in view; success: within 1.5 m, in view)"
+    )
+    passed = _with_ne(rec(reason="max_decisions", oracle=True, distance=3.0), 3.5)
+    assert describe(passed, None).startswith(
+        "passed goal: met the success condition on the way, then the runner's decision cap ran "
+        "out; stopped 3.50 m from the goal point, outside the goal point's 1.5 m success radius"
+    )
+    wrong = _with_ne(rec(reason="activity_grounded", distance=5.0), 5.2)
+    assert describe(wrong, "sink").startswith(
+        "wrong place: the navigator stopped (activity_grounded) 5.20 m from the goal point"
+    )
+    assert describe(FAILED) == "error: the episode raised: boom"

@@ -297,7 +297,7 @@ def test_retry_failed_reruns_failed_episodes_and_resume_says_what_it_skips(
     assert main([*args, "--unnavigable", "fail"]) == 0
     err = capsys.readouterr().err
     assert (
-        f"resuming {out}: 2 of 2 episodes already recorded (1 ok, 1 failed); skipping 2, "
+        f"resuming {out}: 2 of 2 episodes already recorded (1 ok, 1 error); skipping 2, "
         "running 0" in err
     )
     good = load_episodes(copy_of_house / "episodes.json")
@@ -308,7 +308,7 @@ def test_retry_failed_reruns_failed_episodes_and_resume_says_what_it_skips(
     capsys.readouterr()
     assert main([*args, "--retry-failed"]) == 0
     err = capsys.readouterr().err
-    assert "(1 ok, 1 failed, the 1 failed run again); skipping 1, running 1" in err
+    assert "(1 ok, 1 error; the errors run again); skipping 1, running 1" in err
     assert status_of(out, "house_001") == "ok"
     assert len((out / "episodes.jsonl").read_text().splitlines()) == 3  # the retry appended
 

@@ -129,14 +129,16 @@ def add_eval(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     s.add_argument("--rerun-dir", default=None, help="write one Rerun recording per episode")
     s.add_argument("--no-progress", action="store_true")
     s.add_argument(
-        "--retry-failed", action="store_true", help="on resume, run failed episodes again"
+        "--retry-failed",
+        action="store_true",
+        help="on resume, run the episodes recorded as errors again",
     )
     s.add_argument(
         "--unnavigable",
         choices=UNNAVIGABLE,
         default="refuse",
         help="episodes that start or end off the navigable map: refuse the run (default), "
-        "or record them as failed",
+        "or record them as errors",
     )
     PARALLEL.add(s)
     add_navigator_args(s)

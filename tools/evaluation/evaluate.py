@@ -85,7 +85,7 @@ class _Recorder:
         else:
             self.failed += 1
         self.bar.update(1)
-        self.bar.set_postfix_str(f"{record['scene']} ok={self.ok} failed={self.failed}")
+        self.bar.set_postfix_str(f"{record['scene']} ok={self.ok} errors={self.failed}")
 
 
 def evaluate(
@@ -172,8 +172,9 @@ def _report_resume(
         return
     ok, failed = recorded.count("ok"), recorded.count("failed")
     skipped = sum(k in skip for k in keys)
-    retry = f", the {failed} failed run again" if store.retry_failed and failed else ""
+    errors = f"{failed} error" + ("" if failed == 1 else "s")
+    retry = "; the errors run again" if store.retry_failed and failed else ""
     log(
         f"resuming {store.directory}: {len(recorded)} of {len(keys)} episodes already recorded "
-        f"({ok} ok, {failed} failed{retry}); skipping {skipped}, running {len(keys) - skipped}"
+        f"({ok} ok, {errors}{retry}); skipping {skipped}, running {len(keys) - skipped}"
     )

@@ -73,7 +73,7 @@ def plot_metrics_per_split(
     ax.set_ylim(0.0, 105.0)
     ax.legend(title="split", fontsize=8)
     ax.grid(axis="y", alpha=0.3)
-    counts = ", ".join(f"{n}: {s.count} ok / {s.failed} failed" for n, s in series)
+    counts = ", ".join(f"{n}: {s.count} ok / {s.errors} errors" for n, s in series)
     ax.set_title(f"Metrics per split ({counts})", fontsize=9)
     fig.tight_layout()
     return _save(fig, path)

@@ -9,6 +9,7 @@ from clipnav.sim.navmap import NAVMAP_FILE, NavMap
 from clipnav.sim.scene import load_meta
 from clipnav.tools.episodes.episode import SceneJob
 from clipnav.tools.results.plots import plot_metrics_per_split, plot_trajectories
+from clipnav.tools.results.run_info import run_info
 from clipnav.tools.results.store import ResultsStore
 from clipnav.tools.results.summary import clip_precision_of, summarize, write_summary
 
@@ -16,7 +17,9 @@ from clipnav.tools.results.summary import clip_precision_of, summarize, write_su
 def finish_run(store: ResultsStore, jobs: Sequence[SceneJob]) -> str:
     """Write summary files and plots for ``store``; return the printable report."""
     records = store.records()
-    summary = summarize(records, clip_precision=clip_precision_of(store.config))
+    summary = summarize(
+        records, clip_precision=clip_precision_of(store.config), run=run_info(store.config)
+    )
     json_path, md_path = write_summary(store.directory, summary)
     bars = plot_metrics_per_split(summary, store.directory / "metrics_per_split.png")
     maps = plot_scene_maps(store, jobs)
@@ -24,7 +27,8 @@ def finish_run(store: ResultsStore, jobs: Sequence[SceneJob]) -> str:
     lines = [
         summary.format_table(),
         "",
-        f"episodes: {counts}",
+        f"episodes: {counts['ok']} ok, {counts['failed']} errors (errors: episodes that "
+        "raised; their tracebacks are in episodes.jsonl)",
         f"wrote {json_path}, {md_path}",
         f"plots: {bars}, {len(maps)} trajectory maps in {store.directory / 'maps'}",
     ]

@@ -1,8 +1,10 @@
 """Summaries of a results directory: per-split means, RCS between splits, run comparison.
 
 Metric values are fractions in JSON (``summary.json``) and percent in the tables, except
-NE and PL (metres) and RCS (already percent). Failed episodes (status ``"failed"``) are
-left out of every mean and counted in their own column, never scored as navigation misses.
+NE and PL (metres) and RCS (already percent). Episodes that raised (status ``"failed"``,
+called errors in every table) are left out of every mean and counted in their own column,
+never scored as navigation misses. Every summary names the run's navigator, scorer and
+grounder (:mod:`tools.results.run_info`).
 Below the means, the failure taxonomy (:mod:`tools.results.taxonomy`) says why episodes
 did not succeed, per split.
 
@@ -20,6 +22,7 @@ from typing import Any
 
 from clipnav.sim.errors import ClipNavError
 from clipnav.tools.results.metrics import aggregate, rcs
+from clipnav.tools.results.run_info import RunInfo, run_info
 from clipnav.tools.results.significance import paired_lines, wilson_interval
 from clipnav.tools.results.store import read_records, read_run
 from clipnav.tools.results.taxonomy import LABELS as OUTCOME_LABELS
@@ -52,7 +55,8 @@ class SplitStats:
     """Means over the ok episodes of one split; rates are fractions, NE and PL metres."""
 
     count: int
-    failed: int
+    errors: int
+    """episodes that raised (left out of the means)"""
     sr: float | None
     osr: float | None
     spl: float | None
@@ -74,7 +78,8 @@ class Summary:
     ``rcs`` maps each metric to percent, or is None when either split has no ok episode.
     ``taxonomy`` holds the outcome counts per split and ``"all"``, or None for records
     written before the runner recorded where episodes stopped.
-    ``clip_precision`` is the CLIP inference precision of the run (None: no CLIP scorer).
+    ``clip_precision`` is the CLIP inference precision of the run (None: no CLIP scorer);
+    ``run`` its navigator, scorer and grounder (None: not known).
     """
 
     splits: dict[str, SplitStats]
@@ -83,9 +88,11 @@ class Summary:
     rcs: dict[str, float | None] | None
     taxonomy: dict[str, Taxonomy] | None = None
     clip_precision: str | None = None
+    run: RunInfo | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
+            **(self.run or RunInfo("?", "?")).to_dict(),
             "split_names": list(self.split_names),
             "splits": {name: asdict(s) for name, s in self.splits.items()},
             "overall": asdict(self.overall),
@@ -101,11 +108,11 @@ class Summary:
 
     def rows(self) -> list[list[str]]:
         """Header + one row per split, the overall row and the RCS row, as strings."""
-        header = ["Split", "N", "Failed", *(_header(m) for m in METRICS), SR_CI_LABEL]
+        header = ["Split", "N", "Errors", *(_header(m) for m in METRICS), SR_CI_LABEL]
         rows = [header]
         for name, stats in [*self.splits.items(), (OVERALL, self.overall)]:
             rows.append(
-                [name, str(stats.count), str(stats.failed)]
+                [name, str(stats.count), str(stats.errors)]
                 + [_cell(m, stats.value(m)) for m in METRICS]
                 + [_interval(stats.sr_ci95)]
             )
@@ -118,16 +125,25 @@ class Summary:
         note = (
             "SR, OSR, SPL, nDTW, SDTW in %; NE, PL in metres; RCS = |seen - unseen| / "
             f"max(seen, unseen) * 100 between {self.split_names[0]!r} and "
-            f"{self.split_names[1]!r}; SR 95% CI: Wilson score interval; failed episodes "
-            "are excluded from the means."
+            f"{self.split_names[1]!r}; SR 95% CI: Wilson score interval; Errors: episodes "
+            "that raised, excluded from the means."
         )
         out = _markdown(self.rows()) + "\n" + note + "\n"
+        if self.run is not None:
+            out = f"{self.run_line()}\n\n{out}"
         if self.taxonomy is not None:
             out += "\n" + _markdown(taxonomy_rows(self.taxonomy)) + "\n" + TAXONOMY_NOTE + "\n"
         return out
 
+    def run_line(self) -> str:
+        """``navigator seq-clip-nav, scorer semantic-oracle, grounder -``."""
+        r = self.run or RunInfo("?", "?")
+        return f"navigator {r.navigator}, scorer {r.scorer}, grounder {r.grounder or '-'}"
+
     def format_table(self) -> str:
         out = _plain(self.rows())
+        if self.run is not None:
+            out = f"{self.run_line()}\n{out}"
         if self.taxonomy is not None:
             out += "\n" + _plain(taxonomy_rows(self.taxonomy))
         return out
@@ -189,7 +205,7 @@ def _stats(records: Sequence[Mapping[str, Any]]) -> SplitStats:
     means = aggregate(ok)
     return SplitStats(
         count=means["count"],
-        failed=sum(1 for r in records if r["status"] == "failed"),
+        errors=sum(1 for r in records if r["status"] == "failed"),
         **{m: means[m] for m in METRICS},
         sr_ci95=wilson_interval(sum(bool(m["success"]) for m in ok), len(ok)),
     )
@@ -206,6 +222,7 @@ def summarize(
     split_names: tuple[str, str] = ("seen", "unseen"),
     *,
     clip_precision: str | None = None,
+    run: RunInfo | None = None,
 ) -> Summary:
     """Per-split and overall means of result records, RCS between the two named splits.
 
@@ -235,6 +252,7 @@ def summarize(
         rcs=rcs_values,
         taxonomy=taxonomy_by_split(records),
         clip_precision=clip_precision,
+        run=run,
     )
 
 
@@ -248,10 +266,8 @@ def write_summary(results_dir: Path, summary: Summary) -> tuple[Path, Path]:
 
 
 def run_label(directory: Path, run: Mapping[str, Any]) -> str:
-    """``"<navigator> (<dir name>)"`` from run.json's ``config.navigator`` (str or {name})."""
-    nav = run.get("config", {}).get("navigator")
-    name = nav.get("name") if isinstance(nav, Mapping) else nav
-    return f"{name or '?'} ({Path(directory).name})"
+    """``"<navigator>, <scorer> [<grounder>] (<dir name>)"`` from run.json's config."""
+    return f"{run_info(run.get('config', {})).label()} ({Path(directory).name})"
 
 
 def compare(
@@ -269,7 +285,8 @@ def compare(
     for d in dirs:
         run = read_run(Path(d))
         records.append(read_records(Path(d)))
-        groups.append((run_label(Path(d), run), summarize(records[-1], split_names)))
+        info = run_info(run.get("config", {}))
+        groups.append((run_label(Path(d), run), summarize(records[-1], split_names, run=info)))
     sub = [split_names[0], split_names[1], OVERALL, "RCS"]
 
     def column(summary: Summary, split: str, metric: str) -> str:
@@ -282,8 +299,8 @@ def compare(
             return "-"
         if metric == "n":
             return str(stats.count)
-        if metric == "failed":
-            return str(stats.failed)
+        if metric == "errors":
+            return str(stats.errors)
         if metric == "sr_ci95":
             return _interval(stats.sr_ci95)
         if metric.startswith(("outcome:", "stop_")):
@@ -299,11 +316,11 @@ def compare(
         return _number(t.stop_distance_mean if key == "stop_mean" else t.stop_distance_median, 2)
 
     outcome_keys = [f"outcome:{o}" for o in OUTCOMES]
-    row_keys = ["n", "failed", "sr", "sr_ci95", *METRICS[1:], *outcome_keys]
+    row_keys = ["n", "errors", "sr", "sr_ci95", *METRICS[1:], *outcome_keys]
     row_keys += ["stop_mean", "stop_median"]
     row_names = {
         "n": "N",
-        "failed": "Failed",
+        "errors": "Errors",
         "sr_ci95": SR_CI_LABEL,
         **{m: _header(m) for m in METRICS},
         **{f"outcome:{o}": OUTCOME_LABELS[o] + " %" for o in OUTCOMES},

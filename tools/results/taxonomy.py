@@ -2,7 +2,7 @@
 
 Outcomes, the first that applies:
 
-1. ``failed``: the episode raised (status ``"failed"``);
+1. ``error``: the episode raised (status ``"failed"``);
 2. ``success``: the stop pose succeeded;
 3. ``near_short``: stopped near but short, within twice the success radius of the
    target's footprint with the target visible;
@@ -33,7 +33,7 @@ OUTCOMES: tuple[str, ...] = (
     "passed_goal",
     "never_reached",
     "no_waypoint",
-    "failed",
+    "error",
 )
 LABELS: dict[str, str] = {
     "success": "Success",
@@ -42,7 +42,7 @@ LABELS: dict[str, str] = {
     "passed_goal": "Passed goal",
     "never_reached": "Never reached",
     "no_waypoint": "No waypoint",
-    "failed": "Error",
+    "error": "Error",
 }
 BUDGET_REASONS: frozenset[str] = frozenset({"budget", "max_decisions", "env_truncated"})
 """Stop reasons that mean the step budget (not the navigator) ended the episode."""
@@ -78,7 +78,7 @@ def has_stop_block(record: Mapping[str, Any]) -> bool:
 def outcome(record: Mapping[str, Any]) -> str:
     """The record's outcome, one of :data:`OUTCOMES` (see the module docstring)."""
     if record.get("status") == "failed":
-        return "failed"
+        return "error"
     if not has_stop_block(record):
         missing = [k for k in STOP_KEYS if k not in (record.get("stop") or {})]
         raise TaxonomyError(
@@ -105,7 +105,7 @@ def describe(record: Mapping[str, Any], target: str | None = None) -> str:
     success is judged against the target object's footprint. ``target``: the object's name
     (None: a goal without an object, judged against the goal point)."""
     kind = outcome(record)
-    if kind == "failed":
+    if kind == "error":
         return f"error: the episode raised: {record.get('error')}"
     ne, stop = float(record["metrics"]["ne"]), record["stop"]
     d, r = float(stop["distance_to_target"]), float(stop["success_radius"])
