@@ -33,15 +33,24 @@ class Pose2D:
 
     @classmethod
     def parse(cls, text: str) -> Pose2D:
-        """Parse ``"X,Y,YAW"`` (metres, metres, radians)."""
+        """Parse ``"X,Y,YAW"``: metres, metres, and radians, or degrees with a ``deg``
+        suffix (``"1.5,2,90deg"``)."""
         parts = text.split(",")
-        how = "X,Y,YAW: three finite numbers, metres, metres, radians, e.g. 1.5,2.0,0.0"
+        how = (
+            "X,Y,YAW: three finite numbers, metres, metres, radians (or degrees with a deg "
+            "suffix), e.g. 1.5,2.0,0.0 or 1.5,2.0,90deg"
+        )
         if len(parts) != 3:
             raise ConfigError(f"pose must be {how}; got {text!r} ({len(parts)} values)")
+        yaw_text = parts[2].strip().lower()
+        degrees = yaw_text.endswith("deg")
         try:
-            x, y, yaw = (float(p) for p in parts)
+            x, y = float(parts[0]), float(parts[1])
+            yaw = float(yaw_text.removesuffix("deg"))
         except ValueError:
             raise ConfigError(f"pose must be {how}; got {text!r}") from None
+        if degrees:
+            yaw = math.radians(yaw)
         if not all(math.isfinite(v) for v in (x, y, yaw)):
             raise ConfigError(f"pose must be {how}; got {text!r} (not finite)")
         return cls(x, y, yaw)

@@ -72,12 +72,139 @@ def test_unknown_episode_is_a_clear_error(house: Path, capsys: pytest.CaptureFix
     assert rc == 2 and "unknown episode id 'nope'" in capsys.readouterr().err
 
 
-def test_render_writes_labelled_views_and_map(house: Path, tmp_path: Path) -> None:
+def test_render_writes_labelled_views_and_map(
+    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     out = tmp_path / "views.png"
     assert main(["render", "--scene", str(house), "--pose", "1.5,1.0,0.0", "--out", str(out),
                  "--width", "96", "--height", "96"]) == 0  # fmt: skip
     with Image.open(out) as im:
         assert im.width == 4 * 96 + 3 * 4 and im.height > 96
+    assert capsys.readouterr().err == ""  # a pose on the map, yaw in radians: no warning
+
+
+def test_render_at_an_episode_start_and_in_degrees(
+    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "start.png"
+    args = ["render", "--scene", str(house), "--out", str(out), "--width", "64", "--height", "64"]
+    assert main([*args, "--episode", "house_001"]) == 0
+    assert capsys.readouterr().out == (
+        f"wrote {out} (268x{Image.open(out).height}): views front, left, back, right at the "
+        "start of episode house_001 (1.50, 1.00, yaw 0 deg), and a map\n"
+    )
+    assert main([*args, "--pose", "1.5,1.0,90deg"]) == 0
+    captured = capsys.readouterr()
+    assert "(1.50, 1.00, yaw 90 deg)" in captured.out and captured.err == ""
+
+
+def test_render_warns_of_a_bare_yaw_past_a_turn_and_a_pose_off_the_map(
+    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "off.png"
+    args = ["render", "--scene", str(house), "--out", str(out), "--width", "64", "--height", "64"]
+    assert main([*args, "--pose=-3,-3,90"]) == 0
+    assert capsys.readouterr().err.splitlines() == [
+        "clipnav: warning: yaw 90 is in radians (5157 deg); for degrees write 90deg",
+        "clipnav: warning: pose (-3.00, -3.00) is not on the navigable map (outside the house, "
+        "in a wall or too close to one): the views show what a camera there sees; the nearest "
+        "navigable point is (0.22, 0.22), or use --episode ID",
+    ]
+
+
+def test_run_is_checked_like_eval(
+    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def error(*args: str) -> str:
+        assert main(["run", "--navigator", "random", *args]) == 2
+        lines = capsys.readouterr().err.splitlines()
+        assert len(lines) == 1, lines
+        return lines[0]
+
+    ep = str(house / "episodes.json")
+    assert error("--scene", str(house), "--episode", "0") == (
+        f"clipnav run: error: unknown episode id '0' in {ep} (2 episodes); nearest known "
+        "ids: house_000, house_001"
+    )
+    assert error("--scene", str(tmp_path / "none"), "--episode", "house_000").startswith(
+        f"clipnav run: error: scene directory {tmp_path / 'none'} does not exist"
+    )
+    other = json.loads((house / "episodes.json").read_text())
+    other["episodes"][0]["scene"] = "flat"
+    (tmp_path / "other.json").write_text(json.dumps(other))
+    assert error(
+        "--scene",
+        str(house),
+        "--episodes-file",
+        str(tmp_path / "other.json"),
+        "--episode",
+        "house_000",
+    ).startswith(  # fmt: skip
+        f"clipnav run: error: episode 'house_000' of {tmp_path / 'other.json'} is of scene "
+        f"'flat', not of {house} (scene 'house')"
+    )
+    off = json.loads((house / "episodes.json").read_text())
+    off["episodes"][0]["start"] = {"x": -2.0, "y": 1.0, "yaw": 0.0}
+    (tmp_path / "off.json").write_text(json.dumps(off))
+    assert error(
+        "--scene",
+        str(house),
+        "--episodes-file",
+        str(tmp_path / "off.json"),
+        "--episode",
+        "house_000",
+    ) == (  # fmt: skip
+        f"clipnav run: error: episode 'house_000' of {house}: start (-2.00, 1.00) not on the "
+        "navigable map (outside it, in a wall or too close to one); fix its start / goal.point "
+        "in the episodes file or choose another episode"
+    )
+
+
+@pytest.mark.parametrize("navigator", ["value-map", "random"])
+def test_run_names_navigator_and_scorer_and_says_the_outcome(
+    house: Path, navigator: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["run", "--scene", str(house), "--episode", "house_001", "--navigator", navigator,
+            "--scorer", "semantic", "--max-steps", "4", "--random-steps", "2"]  # fmt: skip
+    assert main(args) == 0
+    lines = capsys.readouterr().out.splitlines()
+    if navigator == "random":
+        assert lines[0] == "navigator random, scorer none (the random walk scores no views)"
+        assert lines[2] == "waypoint: x, y in metres"
+    else:
+        assert lines[0] == (
+            "navigator value-map, scorer semantic-oracle (reads the segmentation: an upper "
+            "bound on grounding, not CLIP)"
+        )
+        assert lines[2] == (
+            "NC: 'go to the kitchen'  AC: 'clean the sink'  keyphrases: ['go to the kitchen']"
+        )
+    assert lines[1] == "episode house_001: Go to the kitchen and clean the sink."
+    header = next(ln for ln in lines if ln.lstrip().startswith("# action"))
+    assert header.split() == ["#", "action", "keyphrase", "front", "left", "back", "right",
+                              "view", "->", "waypoint"]  # fmt: skip
+    assert lines.count(header) == 1  # the view columns are labelled once
+    assert lines[-1].startswith("outcome: ")
+    assert "m from the goal point" in lines[-1] and "sink" in lines[-1]
+
+
+def test_breakdown_of_one_sentence(capsys: pytest.CaptureFixture[str]) -> None:
+    text = "Walk out of the bedroom, turn left and stop near the rug."
+    assert main(["breakdown", text, "--method", "prepositions"]) == 0
+    assert capsys.readouterr().out.splitlines() == [
+        "method prepositions, max_words 6",
+        "NC: 'walk out of the bedroom, turn left and stop near the rug'",
+        "AC: none (no separate activity)",
+        "keyphrases: ['walk out of the bedroom', 'near the rug']",
+        "hints: turn left during keyphrase 2 (from 'turn left'); stop at 'the rug' during "
+        "keyphrase 2 (from 'stop')",
+        "stops when grounded: 'the rug'",
+    ]
+    assert main(["breakdown", "turn left"]) == 2
+    assert capsys.readouterr().err == (
+        "clipnav breakdown: error: no keyphrases left in navigation component 'turn left': "
+        "it names no landmark\n"
+    )
 
 
 def test_eval_then_summarize(
@@ -90,7 +217,8 @@ def test_eval_then_summarize(
     capsys.readouterr()
     assert main(["summarize", str(tmp_path / "random"), str(tmp_path / "clip-nav")]) == 0
     table = capsys.readouterr().out
-    assert "random (random)" in table and "clip-nav (clip-nav)" in table and "SR" in table
+    assert "random, none (random)" in table and "SR" in table
+    assert "clip-nav, semantic-oracle (clip-nav)" in table
 
 
 def test_clip_precision_is_recorded_and_mixing_precisions_is_refused(

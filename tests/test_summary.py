@@ -10,7 +10,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-from clipnav.tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
+from clipnav.tools.results.plots import (
+    plot_metrics_per_split,
+    plot_trajectories,
+    trajectories_figure,
+)
 from clipnav.tools.results.store import ResultsStore, failed_record
 from clipnav.tools.results.summary import SummaryError, compare, summarize, write_summary
 from PIL import Image
@@ -204,10 +208,35 @@ def test_plot_trajectories(tmp_path: Path) -> None:
     out = plot_trajectories(occ, (-1.0, -1.0), 0.05, episodes, tmp_path / "map.png",
                             "apt_0 seen", rooms=rooms)  # fmt: skip
     with Image.open(out) as img:
-        assert img.format == "PNG" and img.size == (800, 800)
-    assert _has_colour(out, SUCCESS_COLOR) > 50  # the successful trajectory is drawn green
+        assert img.format == "PNG" and img.size == (1000, 800)
+    # each episode in its own colour: blue, then orange
+    assert _has_colour(out, "#1f77b4", 10) > 50 and _has_colour(out, "#ff7f0e", 10) > 20
     without = plot_trajectories(occ, (-1.0, -1.0), 0.05, episodes[1:], tmp_path / "m2.png")
-    assert _has_colour(without, SUCCESS_COLOR, tolerance=10) < _has_colour(out, SUCCESS_COLOR, 10)
+    assert _has_colour(without, "#ff7f0e", tolerance=10) < 5
+
+
+def test_trajectory_map_legend_names_every_episode_and_marker() -> None:
+    occ, episodes = _map()
+    named = [{**episodes[0], "id": "e_000"}, episodes[1]]
+    fig = trajectories_figure(
+        occ, (-1.0, -1.0), 0.05, named, rooms=[("bedroom", [[2, -1], [5, -1], [5, 3]])]
+    )
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == [
+        "e_000 (success)", "episode 1 (failure)", "start", "stop (success)",
+        "stop (failure)", "goal point", "reference path",
+    ]  # fmt: skip
+    # outside the axes, so it hides no room name: it starts right of the map
+    fig.canvas.draw()
+    assert legend.get_window_extent().x0 > ax.get_window_extent().x1
+    # a 6 m wide map gets a 1 m scale bar; axes in metres
+    texts = [t.get_text() for t in ax.findobj(match=lambda a: hasattr(a, "get_text"))]
+    assert "1 m" in texts and ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
+    # trajectories are told apart: one colour each, solid on success, dashed otherwise
+    drawn = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
+    assert [ln.get_linestyle() for ln in drawn[-2:]] == ["-", "--"]
+    assert drawn[-2].get_color() != drawn[-1].get_color()
 
 
 def test_plot_trajectories_rejects_bad_input(tmp_path: Path) -> None:

@@ -94,7 +94,14 @@ def run_demo(
         bd = navigator.breakdown
         obs = env.teleport(env.pose)
         trajectory_map = topdown_map(
-            env.navmap, scene.meta, env.pose, result.trajectory, episode.goal.point
+            env.navmap,
+            scene.meta,
+            pose=env.pose,
+            pose_label="stop",
+            trajectory=result.trajectory,
+            start=episode.start,
+            goal=episode.goal.point,
+            title=f"{episode.id}: {episode.instruction}",
         )
         compose(views_strip(obs.views.rgb), trajectory_map).save(png)
     finally:

@@ -154,6 +154,8 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         line = " ".join(message.split())
+        if line.endswith("expected one argument"):
+            line += " (a value that starts with '-' is written --option=VALUE)"
         self.exit(2, f"{self.prog}: error: {line} (see `{self.prog} --help`)\n")
 
     def _check_value(self, action: argparse.Action, value: Any) -> None:

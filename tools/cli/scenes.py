@@ -4,6 +4,7 @@ look at scene directories, each parser beside its function."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 import warnings
@@ -11,8 +12,9 @@ from pathlib import Path
 
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.geometry import Pose2D
+from clipnav.sim.geometry import Pose2D, wrap_angle
 from clipnav.sim.importer import ImportConfig, ScanImportWarning, import_scene
+from clipnav.sim.navmap import NavMap
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import load_scene
 from clipnav.tools.cli.options import Options
@@ -23,7 +25,11 @@ from clipnav.tools.episodes.benchmark_set import (
     build_benchmark_from_scenes,
     build_scene,
 )
-from clipnav.tools.evaluation.preflight import check_output_file, scene_directory
+from clipnav.tools.evaluation.preflight import (
+    check_output_file,
+    run_episode_of,
+    scene_directory,
+)
 from clipnav.tools.viz.figures import compose, topdown_map, views_strip
 
 IMAGE_SIZE = Options(RobotConfig, ("width", "height"))
@@ -66,20 +72,58 @@ def cmd_apartment(a: argparse.Namespace) -> int:
 
 
 def cmd_render(a: argparse.Namespace) -> int:
-    pose = Pose2D.parse(a.pose)
+    scene_dir = scene_directory(Path(a.scene))
+    episode = run_episode_of(scene_dir, a.episode) if a.episode else None
+    pose = episode.start if episode is not None else Pose2D.parse(a.pose)
+    if episode is None:
+        yaw_warning(a.pose, pose)
     robot = IMAGE_SIZE.build(a)
-    scene = load_scene(scene_directory(Path(a.scene)), robot)
+    scene = load_scene(scene_dir, robot)
     check_output_file(Path(a.out))
     env = NavEnv(scene, EnvConfig(robot=robot))
     try:
+        off_map_warning(env.navmap, pose)
         obs = env.teleport(pose)
-        img = compose(views_strip(obs.views.rgb), topdown_map(env.navmap, scene.meta, pose))
+        goal = episode.goal.point if episode is not None else None
+        title = f"{episode.id}: {episode.instruction}" if episode is not None else scene.meta.name
+        top = topdown_map(env.navmap, scene.meta, pose=pose, goal=goal, title=title)
+        img = compose(views_strip(obs.views.rgb), top)
         Path(a.out).parent.mkdir(parents=True, exist_ok=True)
         img.save(a.out)
     finally:
         env.close()
-    print(f"wrote {a.out} ({img.width}x{img.height}): views front, left, back, right at {a.pose}")
+    at = f"the start of episode {episode.id}" if episode is not None else "the pose"
+    print(
+        f"wrote {a.out} ({img.width}x{img.height}): views front, left, back, right at {at} "
+        f"({pose.x:.2f}, {pose.y:.2f}, yaw {math.degrees(wrap_angle(pose.yaw)):.0f} deg), and a map"
+    )
     return 0
+
+
+def warn(message: str) -> None:
+    print(f"clipnav: warning: {message}", file=sys.stderr)
+
+
+def yaw_warning(text: str, pose: Pose2D) -> None:
+    """A warning when a bare yaw (radians) is larger than a full turn: meant as degrees?"""
+    yaw_text = text.split(",")[-1].strip().lower()
+    if not yaw_text.endswith("deg") and abs(pose.yaw) > 2.0 * math.pi:
+        warn(
+            f"yaw {yaw_text} is in radians ({math.degrees(pose.yaw):.0f} deg); for degrees "
+            f"write {yaw_text}deg"
+        )
+
+
+def off_map_warning(navmap: NavMap, pose: Pose2D) -> None:
+    """A warning when ``pose`` is not on the navigable map (outside the house, in a wall)."""
+    if navmap.is_free(pose.xy):
+        return
+    nx, ny = navmap.nearest_free(pose.xy)
+    warn(
+        f"pose ({pose.x:.2f}, {pose.y:.2f}) is not on the navigable map (outside the house, "
+        "in a wall or too close to one): the views show what a camera there sees; the "
+        f"nearest navigable point is ({nx:.2f}, {ny:.2f}), or use --episode ID"
+    )
 
 
 def cmd_benchmark_build(a: argparse.Namespace) -> int:
@@ -136,7 +180,11 @@ def add_apartment(sub: argparse._SubParsersAction) -> None:  # type: ignore[type
 def add_render(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     s = sub.add_parser("render", help="render the four camera views and a map at a pose")
     s.add_argument("--scene", required=True)
-    s.add_argument("--pose", required=True, help="X,Y,YAW (metres, metres, radians)")
+    at = s.add_mutually_exclusive_group(required=True)
+    at.add_argument(
+        "--pose", help="X,Y,YAW: metres, metres, radians (or degrees: 90deg), e.g. 2,3,90deg"
+    )
+    at.add_argument("--episode", help="render at this episode's start (SCENE/episodes.json)")
     s.add_argument("--out", required=True)
     IMAGE_SIZE.add(s)
     s.set_defaults(func=cmd_render)

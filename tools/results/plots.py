@@ -12,29 +12,35 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
+from clipnav.tools.results.floor_map import (
+    FAILED_STOP_STYLE,
+    GOAL_STYLE,
+    START_STYLE,
+    STOP_STYLE,
+    add_legend,
+    add_scale_bar,
+    draw_floor,
+    line_handle,
+    map_axes,
+    marker_handle,
+    new_figure,
+    set_title,
+)
 from clipnav.tools.results.summary import LABELS, OVERALL, Summary
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 BAR_METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ndtw", "sdtw")
-SUCCESS_COLOR = "#2a9d3f"
-FAILURE_COLOR = "#d1342f"
-REFERENCE_COLOR = "#2f6fd1"
-GOAL_COLOR = "#f2b705"
+LEGEND_WIDTH = 2.6
+"""Inches right of an evaluation map for its legend (episode ids at 7 pt)."""
+MAX_LEGEND_EPISODES = 20
+"""Trajectories named in a map's legend; one more entry counts the rest."""
 
 
 class PlotError(ClipNavError, ValueError):
     """A plot input has the wrong shape or is empty."""
-
-
-def _new_figure(figsize: tuple[float, float], dpi: int) -> Figure:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize, dpi=dpi)
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -58,7 +64,7 @@ def plot_metrics_per_split(
         series.append((OVERALL, summary.overall))
     if not series:
         raise PlotError("the summary has no splits to plot")
-    fig = _new_figure(figsize, dpi)
+    fig = new_figure(figsize, dpi)
     ax = fig.add_subplot(1, 1, 1)
     x = np.arange(len(BAR_METRICS))
     width = 0.8 / len(series)
@@ -75,19 +81,7 @@ def plot_metrics_per_split(
     ax.grid(axis="y", alpha=0.3)
     counts = ", ".join(f"{n}: {s.count} ok / {s.errors} errors" for n, s in series)
     ax.set_title(f"Metrics per split ({counts})", fontsize=9)
-    fig.tight_layout()
     return _save(fig, path)
-
-
-def _polygon_centroid(poly: np.ndarray) -> np.ndarray:
-    """Area centroid of a (N, 2) polygon; vertex mean when the area is ~0."""
-    x, y = poly[:, 0], poly[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    area = cross.sum() / 2.0
-    if abs(area) < 1e-12:
-        return poly.mean(axis=0)
-    return np.array([((x + xn) * cross).sum(), ((y + yn) * cross).sum()]) / (6.0 * area)
 
 
 def _xy(value: Any, name: str, single: bool = False) -> np.ndarray:
@@ -110,75 +104,94 @@ def plot_trajectories(
     title: str = "",
     *,
     rooms: Sequence[tuple[str, Any]] | None = None,
-    figsize: tuple[float, float] = (8.0, 8.0),
+    figsize: tuple[float, float] = (10.0, 8.0),
     dpi: int = 100,
 ) -> Path:
-    """Top-down map: obstacles, and per episode its trajectory, start, goal and reference.
+    """:func:`trajectories_figure` written as PNG to ``path`` (``figsize * dpi`` pixels)."""
+    fig = trajectories_figure(
+        occupancy, origin_xy, resolution, episodes, title, rooms=rooms, figsize=figsize, dpi=dpi
+    )
+    return _save(fig, path)
+
+
+def trajectories_figure(
+    occupancy: np.ndarray,
+    origin_xy: Sequence[float],
+    resolution: float,
+    episodes: Sequence[Mapping[str, Any]],
+    title: str = "",
+    *,
+    rooms: Sequence[tuple[str, Any]] | None = None,
+    figsize: tuple[float, float] = (10.0, 8.0),
+    dpi: int = 100,
+) -> Figure:
+    """Top-down map: obstacles, and per episode its trajectory, start, stop, goal and
+    reference path, each episode in its own colour and named in the legend.
 
     ``occupancy`` is (H, W) bool, True where a wall or obstacle is; cell ``[i, j]`` covers
     x in ``[ox + j * res, ox + (j + 1) * res)`` and y in ``[oy + i * res, ...)``, i.e.
     ``origin_xy`` is the world (x, y) of the lower-left corner of cell ``[0, 0]`` and rows
     grow with +y (metres). ``episodes`` items are mappings with ``trajectory`` (N, 2|3),
-    ``start`` and ``goal`` (2|3,), ``reference_path`` ((M, 2|3) or None) and ``success``
-    (bool): trajectories are green on success, red otherwise; references are dashed blue.
+    ``start`` and ``goal`` (2|3,), ``reference_path`` ((M, 2|3) or None), ``success``
+    (bool) and optionally ``id``. Each episode has its own colour (line and markers):
+    trajectories are solid on success, dashed otherwise, and end in a square (success) or a
+    cross (failure); reference paths are dotted.
     ``rooms`` are optional ``(name, polygon (K, 2))`` pairs drawn as outlines with a label.
+    The legend sits outside the axes, right of the map.
     """
     occ = np.asarray(occupancy)
     if occ.ndim != 2 or occ.size == 0:
         raise PlotError(f"occupancy must be a non-empty (H, W) bool array, got shape {occ.shape}")
     if resolution <= 0:
         raise PlotError(f"resolution must be > 0 metres per cell, got {resolution}")
-    ox, oy = float(origin_xy[0]), float(origin_xy[1])
+    polygons = [(name, _xy(poly, f"room {name!r} polygon")) for name, poly in rooms or ()]
     h, w = occ.shape
-    extent = (ox, ox + w * resolution, oy, oy + h * resolution)
-    from matplotlib.lines import Line2D
+    ox, oy = float(origin_xy[0]), float(origin_xy[1])
+    box = (ox, ox + w * resolution, oy, oy + h * resolution)
+    fig, ax = map_axes(box, figsize[0], legend=LEGEND_WIDTH, height=figsize[1], dpi=dpi)
+    extent = draw_floor(ax, occ, origin_xy, resolution, polygons)
+    handles = _draw_episodes(ax, episodes)
+    n_ok = sum(bool(ep["success"]) for ep in episodes)
+    handles += [
+        marker_handle("start", START_STYLE, "white"),
+        marker_handle("stop (success)", STOP_STYLE, "white"),
+        marker_handle("stop (failure)", FAILED_STOP_STYLE, "white"),
+        marker_handle("goal point", GOAL_STYLE, "white"),
+        line_handle("reference path", "grey", ls=":", lw=1.4),
+    ]
+    add_legend(ax, handles, fontsize=7)
+    add_scale_bar(ax, extent[1] - extent[0])
+    suffix = f"{len(episodes)} episodes, {n_ok} successful"
+    set_title(ax, f"{title} ({suffix})" if title else suffix, fontsize=10)
+    return fig
 
-    fig = _new_figure(figsize, dpi)
-    ax = fig.add_subplot(1, 1, 1)
-    ax.imshow(
-        occ.astype(bool),
-        cmap="Greys",
-        vmin=0,
-        vmax=1.6,  # obstacles dark grey, free space white
-        origin="lower",
-        extent=extent,
-        interpolation="nearest",
-    )
-    for name, polygon in rooms or ():
-        poly = _xy(polygon, f"room {name!r} polygon")
-        closed = np.vstack([poly, poly[:1]])
-        ax.plot(closed[:, 0], closed[:, 1], color="#8a8a8a", lw=0.8, alpha=0.8)
-        cx, cy = _polygon_centroid(poly)
-        ax.text(cx, cy, name, ha="center", va="center", fontsize=8, color="#555555", alpha=0.9)
-    n_ok = 0
+
+def _draw_episodes(ax: Axes, episodes: Sequence[Mapping[str, Any]]) -> list[Any]:
+    """Draw every episode in its own colour; the legend entries of the first
+    :data:`MAX_LEGEND_EPISODES` (and one saying how many more)."""
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10" if len(episodes) <= 10 else "tab20"]
+    handles: list[Any] = []
     for k, ep in enumerate(episodes):
         traj = _xy(ep["trajectory"], f"episodes[{k}].trajectory")
         start = _xy(ep["start"], f"episodes[{k}].start", single=True)
         goal = _xy(ep["goal"], f"episodes[{k}].goal", single=True)
         ok = bool(ep["success"])
-        n_ok += ok
-        color = SUCCESS_COLOR if ok else FAILURE_COLOR
+        color = cmap(k % cmap.N)
         ref = ep.get("reference_path")
         if ref is not None:
             r = _xy(ref, f"episodes[{k}].reference_path")
-            ax.plot(r[:, 0], r[:, 1], ls="--", lw=1.2, color=REFERENCE_COLOR, alpha=0.8)
-        ax.plot(traj[:, 0], traj[:, 1], lw=1.6, color=color, alpha=0.9)
-        ax.plot(*start, marker="o", ms=7, color=color, mec="black", mew=0.8, ls="none")
-        ax.plot(*goal, marker="*", ms=13, color=GOAL_COLOR, mec="black", mew=0.8, ls="none")
-    handles = [
-        Line2D([], [], color=SUCCESS_COLOR, lw=1.6, label="trajectory (success)"),
-        Line2D([], [], color=FAILURE_COLOR, lw=1.6, label="trajectory (failure)"),
-        Line2D([], [], color=REFERENCE_COLOR, lw=1.2, ls="--", label="reference path"),
-        Line2D([], [], marker="o", color="grey", mec="black", ls="none", label="start"),
-        Line2D([], [], marker="*", ms=11, color=GOAL_COLOR, mec="black", ls="none", label="goal"),
-    ]
-    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.85)
-    ax.set_xlim(extent[0], extent[1])
-    ax.set_ylim(extent[2], extent[3])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    suffix = f"{len(episodes)} episodes, {n_ok} successful"
-    ax.set_title(f"{title} ({suffix})" if title else suffix, fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path)
+            ax.plot(r[:, 0], r[:, 1], ls=":", lw=1.4, color=color, alpha=0.7)
+        ls = "-" if ok else "--"
+        ax.plot(traj[:, 0], traj[:, 1], ls=ls, lw=1.8, color=color, alpha=0.95)
+        ax.plot(*start, color=color, **START_STYLE)
+        ax.plot(*traj[-1], color=color, **(STOP_STYLE if ok else FAILED_STOP_STYLE))
+        ax.plot(*goal, color=color, **GOAL_STYLE)
+        if k < MAX_LEGEND_EPISODES:
+            name = str(ep.get("id", f"episode {k}"))
+            handles.append(line_handle(f"{name} ({'success' if ok else 'failure'})", color, ls))
+    if len(episodes) > MAX_LEGEND_EPISODES:
+        more = len(episodes) - MAX_LEGEND_EPISODES
+        handles.append(line_handle(f"... and {more} more episodes", "white", lw=0.0))
+    return handles

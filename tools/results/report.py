@@ -52,6 +52,7 @@ def plot_scene_maps(store: ResultsStore, jobs: Sequence[SceneJob]) -> list[Path]
             e = by_id[(r["scene"], r["episode_id"])]
             eps.append(
                 {
+                    "id": e.id,
                     "trajectory": r["trajectory"],
                     "start": [e.start.x, e.start.y],
                     "goal": list(e.goal.point),
