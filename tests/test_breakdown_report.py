@@ -122,3 +122,27 @@ def test_steps_order_is_reported_but_no_fault() -> None:
         build_report(["Go to the bathroom next to the gym and clean it"], "x", "prepositions")
     )
     assert "kept landmarks in instruction order: 1/1 (100.0 %)" in by_text.splitlines()
+
+
+def test_the_shipped_texts_file_reads_as_either_kind(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """tests/data holds the texts alone ({"reverie": [...], "r2rce": [...]}): the report
+    reads it as it reads the files it came from."""
+    data = Path(__file__).parent / "data" / "instructions_ac26ZMwG7aT.json"
+    texts = json.loads(data.read_text())
+    assert read_instructions(data, "reverie") == texts["reverie"]
+    assert len(texts["reverie"]) == 149 and len(read_instructions(data, "r2rce")) == 24
+    full = tmp_path / "REVERIE_sample.json"  # the same texts in REVERIE's own layout
+    full.write_text(json.dumps([{"instructions": texts["reverie"]}]))
+    assert main(["breakdown-report", "--reverie", str(data)]) == 0
+    shipped = capsys.readouterr().out.splitlines()
+    assert main(["breakdown-report", "--reverie", str(full)]) == 0
+    original = capsys.readouterr().out.splitlines()
+    assert (
+        shipped[1:] == original[1:] and shipped[1] == "method steps, max_words 6, 149 instructions"
+    )
+    assert "landmarks kept, counted one by one: 243/243 (100.0 %)" in shipped
+    (tmp_path / "bad.json").write_text('{"r2rce": ["x"]}')  # texts of the other kind only
+    with pytest.raises(DatasetError, match=r'or \{"reverie": \["instruction", \.\.\.\]\}'):
+        read_instructions(tmp_path / "bad.json", "reverie")

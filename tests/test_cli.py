@@ -79,7 +79,7 @@ def test_render_writes_labelled_views_and_map(
     assert main(["render", "--scene", str(house), "--pose", "1.5,1.0,0.0", "--out", str(out),
                  "--width", "96", "--height", "96"]) == 0  # fmt: skip
     with Image.open(out) as im:
-        assert im.width == 4 * 96 + 3 * 4 and im.height > 96
+        assert im.width == 908 and im.height > 96  # the map's width; the views centred above
     assert capsys.readouterr().err == ""  # a pose on the map, yaw in radians: no warning
 
 
@@ -90,7 +90,7 @@ def test_render_at_an_episode_start_and_in_degrees(
     args = ["render", "--scene", str(house), "--out", str(out), "--width", "64", "--height", "64"]
     assert main([*args, "--episode", "house_001"]) == 0
     assert capsys.readouterr().out == (
-        f"wrote {out} (268x{Image.open(out).height}): views front, left, back, right at the "
+        f"wrote {out} (908x{Image.open(out).height}): views front, left, back, right at the "
         "start of episode house_001 (1.50, 1.00, yaw 0 deg), and a map\n"
     )
     assert main([*args, "--pose", "1.5,1.0,90deg"]) == 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import pickle
 import warnings
 from dataclasses import replace
@@ -184,6 +185,10 @@ def test_pose_parse_errors_are_config_errors() -> None:
     with pytest.raises(ConfigError, match=r"got '1,2' \(2 values\)"):
         Pose2D.parse("1,2")
     assert Pose2D.parse(" 1.5, 2,0.25") == Pose2D(1.5, 2.0, 0.25)
+    assert Pose2D.parse("1,2,90deg").yaw == pytest.approx(math.pi / 2)
+    assert Pose2D.parse("1,2, -45 DEG").yaw == pytest.approx(-math.pi / 4)
+    with pytest.raises(ConfigError, match=r"or degrees with a deg suffix\), e\.g\."):
+        Pose2D.parse("1,2,90degrees")
 
 
 def test_eval_out_naming_a_file_is_one_line_exit_2(

@@ -75,7 +75,8 @@ def map_figure(
     """A top-down map in metres: obstacles, room names, a scale bar and, when given, the
     trajectory ((K, 2) metres), its start, the goal point and the robot's pose with its
     heading (``pose_label``: "robot" at a rendered pose, "stop" at an episode's end); every
-    marker is in the legend, outside the map. ``width_px`` wide (the views strip's width)."""
+    marker is in the legend, outside the map. ``width_px`` wide (908: the strip of four
+    224-pixel views)."""
     x0, x1, y0, y1 = navmap.extent
     fig, ax = map_axes(navmap.extent, width_px / dpi, legend=LEGEND_WIDTH, dpi=dpi)
     rooms = [(r.name, r.polygon_array) for r in meta.rooms] if meta is not None else []
@@ -124,14 +125,11 @@ def topdown_map(navmap: NavMap, meta: SceneMeta | None = None, **kw: Any) -> Ima
 
 
 def compose(strip: Image.Image, top: Image.Image) -> Image.Image:
-    """Views above, map below (scaled to the strip's width)."""
-    if top.width != strip.width:
-        ratio = strip.width / top.width
-        size = (strip.width, max(1, int(top.height * ratio)))
-        top = top.resize(size, Image.Resampling.LANCZOS)
-    out = Image.new("RGB", (strip.width, strip.height + top.height + 4), (24, 24, 28))
-    out.paste(strip, (0, 0))
-    out.paste(top, (0, strip.height + 4))
+    """Views above, map below, neither scaled: the narrower one is centred."""
+    width = max(strip.width, top.width)
+    out = Image.new("RGB", (width, strip.height + top.height + 4), (24, 24, 28))
+    out.paste(strip, ((width - strip.width) // 2, 0))
+    out.paste(top, ((width - top.width) // 2, strip.height + 4))
     return out
 
 
@@ -143,10 +141,25 @@ def value_map_figure(
     path: Path,
     title: str = "",
 ) -> Path:
+    """:func:`value_map_plot` written as PNG to ``path``."""
+    fig = value_map_plot(navmap, maps, trajectory, goal, title)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format="png")
+    return path
+
+
+def value_map_plot(
+    navmap: NavMap,
+    maps: NavigatorMaps,
+    trajectory: np.ndarray,
+    goal: tuple[float, float],
+    title: str = "",
+) -> Figure:
     """A value-map episode for people: the navmap, the value over explored cells
-    (viridis), the frontiers with their utility, the trajectory with its start and stop,
-    and the goal point; axes in metres, a scale bar, the legend outside the map; written
-    as PNG to ``path``."""
+    (viridis), the frontiers with their utility, the trajectory ((K, 2) metres) with its
+    start and stop, and the goal point; axes in metres, a scale bar, the legend outside
+    the map."""
     x0, x1, y0, y1 = navmap.extent
     fig, ax = map_axes(navmap.extent, 10.0, legend=LEGEND_WIDTH + COLORBAR_WIDTH)
     base = np.where(navmap.navigable, 0.93, np.where(navmap.occupancy, 0.25, 0.7))
@@ -182,7 +195,4 @@ def value_map_figure(
     set_title(ax, title)
     add_legend(ax, handles, x=1.0 + COLORBAR_WIDTH * inch / pos.width)
     add_scale_bar(ax, x1 - x0)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, format="png")
-    return path
+    return fig
