@@ -18,10 +18,11 @@ from pathlib import Path
 
 from clipnav.navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.sim.env import NavEnv
 from clipnav.tools.cli.console import navigator_line, print_result
 from clipnav.tools.episodes.benchmark_set import build_scene
 from clipnav.tools.episodes.episode import load_episodes, select_episodes
-from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.runner import EpisodeResult, run_episode
 from clipnav.tools.evaluation.tasks import episode_seed
 from clipnav.tools.evaluation.worker import open_env
 from clipnav.tools.grounding.config import DEFAULT_APARTMENTS
@@ -92,23 +93,29 @@ def run_demo(
             observer=observer,
         )
         bd = navigator.breakdown
-        obs = env.teleport(env.pose)
-        trajectory_map = topdown_map(
-            env.navmap,
-            scene.meta,
-            pose=env.pose,
-            pose_label="stop",
-            trajectory=result.trajectory,
-            start=episode.start,
-            goal=episode.goal.point,
-            title=f"{episode.id}: {episode.instruction}",
-        )
-        compose(views_strip(obs.views.rgb), trajectory_map).save(png)
+        draw_episode(env, result, png)
     finally:
         env.close()
     print_result(result, bd)
     print(f"wrote {rrd} (open it with `clipnav replay {rrd}`) and {png}")
     return 0
+
+
+def draw_episode(env: NavEnv, result: EpisodeResult, png: Path) -> None:
+    """The views at the stop pose above the map of the trajectory, written as PNG."""
+    episode = result.episode
+    obs = env.teleport(env.pose)
+    trajectory_map = topdown_map(
+        env.navmap,
+        env.scene.meta,
+        pose=env.pose,
+        pose_label="stop",
+        trajectory=result.trajectory,
+        start=episode.start,
+        goal=episode.goal.point,
+        title=f"{episode.id}: {episode.instruction}",
+    )
+    compose(views_strip(obs.views.rgb), trajectory_map).save(png)
 
 
 def fallback(

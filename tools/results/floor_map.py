@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import textwrap
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -30,12 +30,14 @@ FAILED_STOP_STYLE: dict[str, Any] = {"marker": "X", "ms": 10, **_EDGE}
 GOAL_STYLE: dict[str, Any] = {"marker": "*", "ms": 15, **_EDGE}
 GOAL_COLOR = "#f2b705"
 ROBOT_COLOR = "#e67800"
-ROOM_TEXT = {"ha": "center", "va": "center", "fontsize": 8, "color": "#333333", "zorder": 4}
-ROOM_BOX = {"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8}
+ROOM_TEXT: dict[str, Any] = {"ha": "center", "va": "center", "fontsize": 8, "color": "#333333"}
+ROOM_BOX: dict[str, Any] = {"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.8}
 
 
 def new_figure(
-    figsize: tuple[float, float], dpi: int = 100, layout: str | None = "constrained"
+    figsize: tuple[float, float],
+    dpi: int = 100,
+    layout: Literal["constrained"] | None = "constrained",
 ) -> Figure:
     """A Figure on its own Agg canvas, ``figsize * dpi`` pixels."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -95,7 +97,7 @@ def polygon_centroid(poly: np.ndarray) -> np.ndarray:
 def draw_floor(
     ax: Axes,
     occupancy: np.ndarray,
-    origin_xy: Sequence[float],
+    origin_xy: Sequence[float] | np.ndarray,
     resolution: float,
     rooms: Sequence[tuple[str, np.ndarray]] = (),
 ) -> tuple[float, float, float, float]:
@@ -117,7 +119,7 @@ def draw_floor(
         closed = np.vstack([poly, poly[:1]])
         ax.plot(closed[:, 0], closed[:, 1], color="#8a8a8a", lw=0.8, alpha=0.8)
         cx, cy = polygon_centroid(poly)
-        ax.text(cx, cy, name, bbox=ROOM_BOX, **ROOM_TEXT)
+        ax.text(cx, cy, name, bbox=ROOM_BOX, zorder=4, **ROOM_TEXT)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
     ax.set_aspect("equal")
@@ -128,7 +130,11 @@ def draw_floor(
 
 def set_title(ax: Axes, title: str, fontsize: float = 9) -> None:
     """``title`` over ``ax``, wrapped to the axes' width (at most two lines)."""
-    width_in = ax.get_position().width * ax.figure.get_figwidth()
+    from matplotlib.figure import Figure
+
+    fig = ax.get_figure()
+    fig_width = fig.get_figwidth() if isinstance(fig, Figure) else 8.0
+    width_in = ax.get_position().width * fig_width
     chars = max(int(width_in * 72 / (0.55 * fontsize)), 20)  # ~0.55 em per character
     lines = textwrap.wrap(title, chars, max_lines=2, placeholder=" ...")
     ax.set_title("\n".join(lines), fontsize=fontsize)
@@ -171,7 +177,7 @@ def marker_handle(label: str, style: dict[str, Any], color: str) -> Any:
     return Line2D([], [], color=color, label=label, **style)
 
 
-def line_handle(label: str, color: str, ls: str = "-", lw: float = 1.8) -> Any:
+def line_handle(label: str, color: Any, ls: str = "-", lw: float = 1.8) -> Any:
     """A legend entry for a line."""
     from matplotlib.lines import Line2D
 
