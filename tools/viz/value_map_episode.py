@@ -1,6 +1,7 @@
 """Draw one value-map episode: the picture of docs/RESULTS.md (docs/value_map.png).
 
-    .venv/bin/python -m clipnav.tools.viz.value_map_episode SCENE EPISODE_ID OUT.png [--ac-threshold X]
+    .venv/bin/python -m clipnav.tools.viz.value_map_episode SCENE EPISODE_ID OUT.png
+        [--ac-threshold X]
 
 Runs the episode with the semantic oracle (the evaluation's seed for it) and draws the
 navmap, the final value over explored cells, the frontiers with their utility, the
