@@ -104,7 +104,7 @@ def test_hm3d_scan_gets_episodes_and_runs_eval_with_the_oracle(
     lines = (results / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 3
     summary = json.loads((results / "summary.json").read_text())
-    assert summary["overall"]["count"] == 3 and summary["overall"]["failed"] == 0
+    assert summary["overall"]["count"] == 3 and summary["overall"]["errors"] == 0
 
 
 def test_the_report_says_why_objects_were_skipped(hm3d: Path) -> None:

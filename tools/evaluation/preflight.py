@@ -194,7 +194,7 @@ def preflight(
         raise UnnavigableEpisodeError(
             f"{len(offmap)} episode(s) start or end off the navigable map: {shown}{more}. "
             "Fix their start / goal.point in the episodes file, leave them out with "
-            "--episodes ID,ID,..., or pass --unnavigable fail to record them as failed"
+            "--episodes ID,ID,..., or pass --unnavigable fail to record them as errors"
         )
     return [o.record(spec.navigator, seed) for o in offmap]
 

@@ -245,7 +245,7 @@ def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
     """Printed lines: one per precision and thread count, then the targets of bf16."""
     lines = [
         f"CLIP precision ({r['weights']}, {weights_label(r['weights'])}; auto = {r['auto']} "
-        f"here): score of 4 unseen views vs the fp32 eager floor (bare encode_image) in "
+        f"on this CPU): score of 4 unseen views vs the fp32 eager floor (bare encode_image) in "
         f"pairs; cosine and chosen-view agreement with fp32 on {r['renders']} renders x "
         f"{len(r['phrases'])} keyphrases",
         f"  {'precision':<10}{'threads':>8}{'ms':>9}{'floor':>9}{'ratio':>8}"
