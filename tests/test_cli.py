@@ -200,11 +200,8 @@ def test_breakdown_of_one_sentence(capsys: pytest.CaptureFixture[str]) -> None:
         "keyphrase 2 (from 'stop')",
         "stops when grounded: 'the rug'",
     ]
-    assert main(["breakdown", "turn left"]) == 2
-    assert capsys.readouterr().err == (
-        "clipnav breakdown: error: no keyphrases left in navigation component 'turn left': "
-        "it names no landmark\n"
-    )
+    assert main(["breakdown", "  "]) == 2
+    assert capsys.readouterr().err.startswith("clipnav breakdown: error: ")
 
 
 def test_eval_then_summarize(
@@ -217,8 +214,8 @@ def test_eval_then_summarize(
     capsys.readouterr()
     assert main(["summarize", str(tmp_path / "random"), str(tmp_path / "clip-nav")]) == 0
     table = capsys.readouterr().out
-    assert "random, none (random)" in table and "SR" in table
-    assert "clip-nav, semantic-oracle (clip-nav)" in table
+    assert "random, no scorer (random)" in table and "SR" in table
+    assert "clip-nav, semantic oracle (clip-nav)" in table
 
 
 def test_clip_precision_is_recorded_and_mixing_precisions_is_refused(

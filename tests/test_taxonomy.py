@@ -6,10 +6,13 @@ from typing import Any
 
 import pytest
 from clipnav.tools.results.taxonomy import (
+    LABELS,
     OUTCOMES,
     TaxonomyError,
     describe,
+    gap_rows,
     outcome,
+    outcome_gap,
     rows,
     stop_block,
     taxonomy,
@@ -47,6 +50,11 @@ FAILED = {"episode_id": "f", "split": "unseen", "status": "failed", "error": "bo
         (rec(reason="activity_grounded", distance=2.0, visible=False), "wrong_place"),
         (rec(reason="budget", distance=2.5, visible=True), "near_short"),
         (rec(reason="budget", oracle=True), "passed_goal"),
+        # passed the goal, then stopped elsewhere: no stop decision at the goal
+        (rec(reason="activity_grounded", oracle=True, distance=4.0), "passed_goal"),
+        (rec(reason="no_waypoint", oracle=True), "passed_goal"),
+        # stopped near after passing the goal: a stop decision near it, short
+        (rec(reason="activity_grounded", oracle=True, distance=2.0, visible=True), "near_short"),
         (rec(reason="max_decisions"), "never_reached"),
         (rec(reason="no_waypoint"), "no_waypoint"),
         (FAILED, "error"),
@@ -120,17 +128,57 @@ def test_describe_says_the_outcome_and_where_it_stopped() -> None:
     )
     budget = _with_ne(rec(reason="budget", distance=8.07), 9.56)
     assert describe(budget, "wardrobe") == (
-        "never reached: the navigator's decision budget ran out without meeting the success "
+        "never near: the navigator's decision budget ran out without meeting the success "
         "condition; stopped 9.56 m from the goal point, outside the wardrobe's success region "
         "(8.07 m from its footprint, not in view; success: within 1.5 m, in view)"
     )
     passed = _with_ne(rec(reason="max_decisions", oracle=True, distance=3.0), 3.5)
     assert describe(passed, None).startswith(
-        "passed goal: met the success condition on the way, then the runner's decision cap ran "
-        "out; stopped 3.50 m from the goal point, outside the goal point's 1.5 m success radius"
+        "passed goal, no stop: met the success condition on the way, but the runner's decision "
+        "cap ran out elsewhere; stopped 3.50 m from the goal point, outside the goal point's "
+        "1.5 m success radius"
     )
     wrong = _with_ne(rec(reason="activity_grounded", distance=5.0), 5.2)
     assert describe(wrong, "sink").startswith(
-        "wrong place: the navigator stopped (activity_grounded) 5.20 m from the goal point"
+        "stopped, wrong place: the navigator stopped (activity_grounded) 5.20 m from the goal "
+        "point, never having met the success condition"
     )
     assert describe(FAILED) == "error: the episode raised: boom"
+
+
+def test_labels_name_the_three_ways_to_miss() -> None:
+    assert LABELS["passed_goal"] == "Passed goal, no stop"
+    assert LABELS["wrong_place"] == "Stopped, wrong place"
+    assert LABELS["never_reached"] == "Never near"
+
+
+def test_outcome_gap_in_points_by_hand() -> None:
+    oracle = taxonomy(
+        [
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(reason="max_decisions"),
+        ]
+    )  # success 3/4, never near 1/4
+    learned = taxonomy(
+        [
+            rec(success=True, reason="activity_grounded", distance=1.0, visible=True),
+            rec(reason="budget", oracle=True),
+            rec(reason="activity_grounded", distance=6.0),
+            rec(reason="activity_grounded", distance=6.0),
+            rec(reason="max_decisions"),
+        ]
+    )  # success 1/5, passed goal 1/5, wrong place 2/5, never near 1/5
+    gap = outcome_gap(oracle, learned)
+    assert gap["success"] == pytest.approx(100 * (1 / 5 - 3 / 4))  # -55.0
+    assert gap["passed_goal"] == pytest.approx(20.0)
+    assert gap["wrong_place"] == pytest.approx(40.0)
+    assert gap["never_reached"] == pytest.approx(100 * (1 / 5 - 1 / 4))  # -5.0
+    assert gap["error"] == 0.0
+    assert outcome_gap(oracle, taxonomy([]))["success"] is None
+    table = gap_rows({"seen": oracle, "all": oracle}, {"seen": learned, "all": learned})
+    assert table[0] == ["Outcome", "seen", "all"]
+    assert table[1] == ["Success", "-55.0", "-55.0"]
+    assert table[OUTCOMES.index("wrong_place") + 1] == ["Stopped, wrong place", "+40.0", "+40.0"]
+    assert table[OUTCOMES.index("never_reached") + 1] == ["Never near", "-5.0", "-5.0"]

@@ -7,7 +7,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from clipnav.navigator.spec import NavigatorFactory
 from clipnav.tools.cli.console import breakdown_of, navigator_line, print_result
 from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
 from clipnav.tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
@@ -19,11 +18,10 @@ from clipnav.tools.evaluation.preflight import (
     check_out_dir,
     run_episode_of,
 )
-from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.prepare import prepare_episode
 from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
-from clipnav.tools.evaluation.worker import open_env
+from clipnav.tools.results.comparison import compare
 from clipnav.tools.results.report import finish_run
-from clipnav.tools.results.summary import compare
 from clipnav.tools.viz.recording import RerunObserver, observer_factory
 from clipnav.tools.viz.replay import replay
 
@@ -36,26 +34,16 @@ PARALLEL = Options(
 
 
 def cmd_run(a: argparse.Namespace) -> int:
-    factory = NavigatorFactory(navigator_spec(a))
+    spec = navigator_spec(a)
     episodes_file = Path(a.episodes_file) if a.episodes_file else None
     episode = run_episode_of(Path(a.scene), a.episode, episodes_file)
-    scene, env, checker = open_env(Path(a.scene), factory)
-    try:
-        check_on_map(episode, env.navmap, Path(a.scene))
-        navigator = factory.for_scene(scene)
-        observer = RerunObserver(Path(a.rerun), scene) if a.rerun else None
-        result = run_episode(
-            env,
-            navigator,
-            episode,
-            checker,
-            seed=episode_seed(a.seed, episode.scene, episode.id),
-            observer=observer,
-        )
-    finally:
-        env.close()
-    print(navigator_line(navigator))
-    print_result(result, breakdown_of(navigator, episode.instruction, factory.spec))
+    with prepare_episode(spec, Path(a.scene)) as prepared:
+        check_on_map(episode, prepared.env.navmap, Path(a.scene))
+        observer = RerunObserver(Path(a.rerun), prepared.scene) if a.rerun else None
+        seed = episode_seed(a.seed, episode.scene, episode.id)
+        result = prepared.run(episode, seed=seed, observer=observer)
+    print(navigator_line(prepared.navigator))
+    print_result(result, breakdown_of(prepared.navigator, episode.instruction, spec))
     if a.rerun:
         print(f"wrote {a.rerun}; open it with `clipnav replay {a.rerun}`")
     return 0
