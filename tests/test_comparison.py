@@ -26,13 +26,15 @@ def _write_run(
 
 
 def test_compare_two_runs(tmp_path: Path) -> None:
-    _write_run(tmp_path / "clip", "clip-nav", RECORDS)
+    _write_run(tmp_path / "clip", "clip-nav", RECORDS, {"scorer": "semantic"})
     rand = [rec("a", "seen", False, True, 0.0, 5.0, 9.0, 0.2, "random"),
             rec("c", "unseen", True, True, 0.5, 1.0, 4.0, 0.6, "random")]  # fmt: skip
     _write_run(tmp_path / "rand", "random", rand)
     text = compare([tmp_path / "clip", tmp_path / "rand"])
     lines = text.splitlines()
-    assert "clip-nav (clip)" in lines[0] and "random (rand)" in lines[0]
+    # each column group names navigator and scorer (and grounder), then the directory
+    assert "clip-nav, semantic oracle (clip)" in lines[0]
+    assert "random, no scorer (rand)" in lines[0]
     assert lines[0].index("clip-nav") < lines[0].index("random")
     assert lines[1].split() == ["Metric"] + ["seen", "unseen", "all", "RCS"] * 2
     table = [line for line in lines[3:] if not line.startswith(("SR 95% CI", "random"))]
@@ -44,18 +46,21 @@ def test_compare_two_runs(tmp_path: Path) -> None:
     assert ci == ["9.5-90.5", "9.5-90.5", "15.0-85.0", "0.0-79.3", "20.7-100.0", "9.5-90.5"]
     # random against clip-nav on the shared episodes a (seen) and c (unseen)
     assert lines[-3:] == [
-        "random (rand) vs clip-nav (clip), seen: SR -100.0 points on 1 shared episodes "
-        "(0 won, 1 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), unseen: SR +100.0 points on 1 shared episodes "
-        "(1 won, 0 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), all: SR +0.0 points on 2 shared episodes "
-        "(1 won, 1 lost), exact McNemar p = 1.000",
+        "random, no scorer (rand) vs clip-nav, semantic oracle (clip), seen: SR -100.0 points "
+        "on 1 shared episodes (0 won, 1 lost), exact McNemar p = 1.000",
+        "random, no scorer (rand) vs clip-nav, semantic oracle (clip), unseen: SR +100.0 "
+        "points on 1 shared episodes (1 won, 0 lost), exact McNemar p = 1.000",
+        "random, no scorer (rand) vs clip-nav, semantic oracle (clip), all: SR +0.0 points on "
+        "2 shared episodes (1 won, 1 lost), exact McNemar p = 1.000",
     ]
     assert by_name["N"] == ["2", "2", "4", "1", "1", "2"]  # RCS cells are blank here
-    assert by_name["Failed"] == ["0", "1", "1", "0", "0", "0"]
+    assert by_name["Errors"] == ["0", "1", "1", "0", "0", "0"]
     assert by_name["NE"][1:] == ["1.75", "2.50", "2.12", "30.0", "5.00", "1.00", "3.00", "80.0"]
     md = compare([tmp_path / "clip", tmp_path / "rand"], markdown=True).splitlines()
-    assert md[0].startswith("| Metric | clip-nav (clip): seen | clip-nav (clip): unseen |")
+    assert md[0].startswith(
+        "| Metric | clip-nav, semantic oracle (clip): seen | clip-nav, semantic oracle (clip): "
+        "unseen |"
+    )
 
 
 def test_compare_needs_a_results_directory(tmp_path: Path) -> None:
@@ -108,8 +113,8 @@ def test_outcome_gap_of_learned_against_oracle(tmp_path: Path) -> None:
     lines = text.splitlines()
     title = next(i for i, line in enumerate(lines) if line.startswith("Outcome gap"))
     assert lines[title] == (
-        "Outcome gap: value-map with learned:g1 (value-map (learned)) minus value-map with "
-        "semantic oracle (value-map (oracle)), percentage points of each run's episodes"
+        "Outcome gap: value-map with learned:g1 (learned) minus value-map with semantic "
+        "oracle (oracle), percentage points of each run's episodes"
     )
     assert lines[title + 1].split() == ["Outcome", "seen", "unseen", "all"]
     gap = {line.rsplit(None, 3)[0]: line.split()[-3:] for line in lines[title + 3 : title + 10]}

@@ -7,13 +7,17 @@ import argparse
 import sys
 from pathlib import Path
 
-from clipnav.tools.cli.console import navigator_line, print_result
+from clipnav.tools.cli.console import breakdown_of, navigator_line, print_result
 from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
 from clipnav.tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
 from clipnav.tools.cli.options import Options
-from clipnav.tools.episodes.episode import load_episodes, select_episodes
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
-from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
+from clipnav.tools.evaluation.preflight import (
+    UNNAVIGABLE,
+    check_on_map,
+    check_out_dir,
+    run_episode_of,
+)
 from clipnav.tools.evaluation.prepare import prepare_episode
 from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
 from clipnav.tools.results.comparison import compare
@@ -31,14 +35,15 @@ PARALLEL = Options(
 
 def cmd_run(a: argparse.Namespace) -> int:
     spec = navigator_spec(a)
-    path = Path(a.episodes_file) if a.episodes_file else Path(a.scene) / "episodes.json"
-    [episode] = select_episodes(load_episodes(path), a.episode)
+    episodes_file = Path(a.episodes_file) if a.episodes_file else None
+    episode = run_episode_of(Path(a.scene), a.episode, episodes_file)
     with prepare_episode(spec, Path(a.scene)) as prepared:
+        check_on_map(episode, prepared.env.navmap, Path(a.scene))
         observer = RerunObserver(Path(a.rerun), prepared.scene) if a.rerun else None
         seed = episode_seed(a.seed, episode.scene, episode.id)
         result = prepared.run(episode, seed=seed, observer=observer)
     print(navigator_line(prepared.navigator))
-    print_result(result)
+    print_result(result, breakdown_of(prepared.navigator, episode.instruction, spec))
     if a.rerun:
         print(f"wrote {a.rerun}; open it with `clipnav replay {a.rerun}`")
     return 0
@@ -112,14 +117,16 @@ def add_eval(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     s.add_argument("--rerun-dir", default=None, help="write one Rerun recording per episode")
     s.add_argument("--no-progress", action="store_true")
     s.add_argument(
-        "--retry-failed", action="store_true", help="on resume, run failed episodes again"
+        "--retry-failed",
+        action="store_true",
+        help="on resume, run the episodes recorded as errors again",
     )
     s.add_argument(
         "--unnavigable",
         choices=UNNAVIGABLE,
         default="refuse",
         help="episodes that start or end off the navigable map: refuse the run (default), "
-        "or record them as failed",
+        "or record them as errors",
     )
     PARALLEL.add(s)
     add_navigator_args(s)

@@ -263,8 +263,8 @@ def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
     emulated = r.get("emulated", [])
     lines = [
         f"CLIP precision ({r['weights']}, {weights_label(r['weights'])}; auto = {r['auto']} "
-        f"here, {r.get('auto_reason', '')}): score of 4 unseen views vs the fp32 eager floor "
-        f"(bare encode_image) in pairs; cosine and chosen-view agreement with fp32 on "
+        f"on this CPU, {r.get('auto_reason', '')}): score of 4 unseen views vs the fp32 eager "
+        f"floor (bare encode_image) in pairs; cosine and chosen-view agreement with fp32 on "
         f"{r['renders']} renders x {len(r['phrases'])} keyphrases",
         f"  {'precision':<16}{'threads':>8}{'ms':>9}{'floor':>9}{'ratio':>8}"
         f"{'cos min':>10}{'agree':>8}",

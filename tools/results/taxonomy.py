@@ -2,7 +2,7 @@
 
 Outcomes, the first that applies:
 
-1. ``failed``: the episode raised (status ``"failed"``);
+1. ``error``: the episode raised (status ``"failed"``);
 2. ``success``: the stop pose succeeded;
 3. ``near_short``: stopped near but short, within twice the success radius of the
    target's footprint with the target visible;
@@ -38,7 +38,7 @@ OUTCOMES: tuple[str, ...] = (
     "passed_goal",
     "never_reached",
     "no_waypoint",
-    "failed",
+    "error",
 )
 LABELS: dict[str, str] = {
     "success": "Success",
@@ -47,10 +47,15 @@ LABELS: dict[str, str] = {
     "passed_goal": "Passed goal, no stop",
     "never_reached": "Never near",
     "no_waypoint": "No waypoint",
-    "failed": "Error",
+    "error": "Error",
 }
 BUDGET_REASONS: frozenset[str] = frozenset({"budget", "max_decisions", "env_truncated"})
 """Stop reasons that mean the step budget (not the navigator) ended the episode."""
+BUDGET_WORDS: dict[str, str] = {
+    "budget": "the navigator's decision budget",
+    "max_decisions": "the runner's decision cap",
+    "env_truncated": "the environment's step limit",
+}
 STOP_KEYS: tuple[str, ...] = ("distance_to_target", "target_visible", "success_radius")
 
 
@@ -78,7 +83,7 @@ def has_stop_block(record: Mapping[str, Any]) -> bool:
 def outcome(record: Mapping[str, Any]) -> str:
     """The record's outcome, one of :data:`OUTCOMES` (see the module docstring)."""
     if record.get("status") == "failed":
-        return "failed"
+        return "error"
     if not has_stop_block(record):
         missing = [k for k in STOP_KEYS if k not in (record.get("stop") or {})]
         raise TaxonomyError(
@@ -96,6 +101,47 @@ def outcome(record: Mapping[str, Any]) -> str:
     if reason == "no_waypoint":
         return "no_waypoint"
     return "never_reached" if reason in BUDGET_REASONS else "wrong_place"
+
+
+def describe(record: Mapping[str, Any], target: str | None = None) -> str:
+    """The record's outcome in words, with where it stopped: ``"near, short: stopped 0.75 m
+    from the goal point, outside the sofa's success region (1.62 m from its footprint;
+    success: within 1.5 m, in view)"``. NE is the geodesic distance to the goal point;
+    success is judged against the target object's footprint. ``target``: the object's name
+    (None: a goal without an object, judged against the goal point)."""
+    kind = outcome(record)
+    if kind == "error":
+        return f"error: the episode raised: {record.get('error')}"
+    ne, stop = float(record["metrics"]["ne"]), record["stop"]
+    d, r = float(stop["distance_to_target"]), float(stop["success_radius"])
+    where = f"stopped {ne:.2f} m from the goal point"
+    if target is None:
+        region = f"{d:.2f} m from the goal point, success within {r:.1f} m"
+        inside = f"within the goal point's {r:.1f} m success radius"
+        outside = f"outside the goal point's {r:.1f} m success radius"
+    else:
+        seen = "in view" if stop["target_visible"] else "not in view"
+        region = f"{d:.2f} m from its footprint, {seen}; success: within {r:.1f} m, in view"
+        inside = f"within the {target}'s success region ({d:.2f} m from it, in view)"
+        outside = f"outside the {target}'s success region ({region})"
+    reason = str(record.get("stop_reason"))
+    if reason in BUDGET_WORDS:
+        ended = f"{BUDGET_WORDS[reason]} ran out"
+    elif reason == "no_waypoint":
+        ended = "the navigator found nowhere to go"
+    else:
+        ended = f"the navigator stopped ({reason})"
+    return {
+        "success": f"success: {where}, {inside}",
+        "near_short": f"near, short: {where}, {outside}",
+        "passed_goal": f"passed goal, no stop: met the success condition on the way, but "
+        f"{ended} elsewhere; {where}, {outside}",
+        "wrong_place": f"stopped, wrong place: {ended} {ne:.2f} m from the goal point, "
+        f"never having met the success condition; {outside}",
+        "never_reached": f"never near: {ended} without meeting the success condition; "
+        f"{where}, {outside}",
+        "no_waypoint": f"no waypoint: {ended}; {where}, {outside}",
+    }[kind]
 
 
 @dataclass(frozen=True)
