@@ -19,7 +19,7 @@ import numpy as np
 from clipnav.sim.control import ControlConfig, DriveResult, RobotHandles, drive_to
 from clipnav.sim.errors import ConfigError, ControlError, NavMapError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
+from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapCacheError, NavMapConfig
 from clipnav.sim.render import CameraRig, RenderConfig, Views
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, load_scene
@@ -272,8 +272,10 @@ def scene_navmap(scene: Scene, config: EnvConfig = EnvConfig()) -> NavMap:
     if config.navmap_cache and path.is_file():
         try:
             return NavMap.load(path, model=scene.model, config=cfg)
+        except NavMapCacheError:
+            raise  # unreadable: said, not silently replaced
         except NavMapError:
-            pass  # stale or unreadable: rebuilt and rewritten below
+            pass  # stale (another scene, config or format): rebuilt and rewritten below
     navmap = NavMap.from_model(scene.model, cfg)
     if config.navmap_cache:
         try:

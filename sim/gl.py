@@ -44,11 +44,56 @@ def _osmesa_works() -> bool:
     return True
 
 
+WINDOWED: tuple[str, ...] = ("glfw", "glx", "enable", "enabled", "on", "true", "1")
+"""``MUJOCO_GL`` values that render through a window system (they need a display)."""
+OFFSCREEN: tuple[str, ...] = ("egl", "osmesa")
+DISABLED: tuple[str, ...] = ("disable", "disabled", "off", "false", "0")
+"""``MUJOCO_GL`` values MuJoCo accepts on Linux: these three tuples."""
+
+
+class GLSettingError(RenderError):
+    """``MUJOCO_GL`` holds a value MuJoCo does not know (its import would fail)."""
+
+
+def check_setting() -> None:
+    """GLSettingError when ``MUJOCO_GL`` is set to a value MuJoCo refuses at import."""
+    value = os.environ.get("MUJOCO_GL", "").lower().strip()
+    if value and value not in WINDOWED + OFFSCREEN + DISABLED:
+        raise GLSettingError(
+            f"MUJOCO_GL={os.environ['MUJOCO_GL']!r} is not a rendering backend; set "
+            "MUJOCO_GL=egl or osmesa (offscreen), glfw (with a display), or unset it"
+        )
+
+
+def check_backend() -> str:
+    """RenderError (one line, before anything is written) unless ``MUJOCO_GL`` names a
+    backend that can render here: known, not disabled, a display for a windowed one,
+    the library for EGL or OSMesa. Opens no GL context. Returns the value ("" unset)."""
+    check_setting()
+    value = os.environ.get("MUJOCO_GL", "").lower().strip()
+    if value in DISABLED:
+        raise RenderError(
+            f"MUJOCO_GL={value} turns rendering off, but clipnav renders the robot's cameras: "
+            "set MUJOCO_GL=egl (or osmesa)"
+        )
+    if value in WINDOWED and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise RenderError(
+            f"MUJOCO_GL={value} renders through a window system, but no display is set "
+            "(DISPLAY is empty): set MUJOCO_GL=egl (or osmesa) to render offscreen"
+        )
+    works = {"egl": _egl_works, "osmesa": _osmesa_works}.get(value)
+    if works is not None and not works():
+        raise RenderError(f"MUJOCO_GL={value}: its library does not load. {INSTALL_HINT}")
+    return value
+
+
 def configure() -> str:
     """Set ``MUJOCO_GL`` (and ``PYOPENGL_PLATFORM``) if unset; return the backend name.
 
-    Raises :class:`RenderError` naming the Debian packages when no backend works.
+    Raises :class:`GLSettingError` for a value MuJoCo does not know, and
+    :class:`RenderError` naming the Debian packages when no backend works.
     """
+    check_setting()
     chosen = os.environ.get("MUJOCO_GL")
     if chosen:
         return chosen

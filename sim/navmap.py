@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import zipfile
 from dataclasses import asdict
 from pathlib import Path
 
@@ -36,6 +38,10 @@ NAVMAP_FILE = "navmap.npz"
 """The cached map in a scene directory (written by NavEnv and the scan importer)."""
 
 __all__ = ["NAVMAP_FORMAT_VERSION", "Bounds", "NavMap", "NavMapConfig", "model_fingerprint"]
+
+
+class NavMapCacheError(NavMapError):
+    """A navmap cache file is unreadable (not an .npz, truncated, keys missing)."""
 
 
 # ----------------------------------------------------------------------------- the map
@@ -121,16 +127,24 @@ class NavMap:
         return cls(grid.occupied, grid.origin, config, grid.fingerprint)
 
     def save(self, path: Path | str) -> None:
-        """Write an ``.npz`` cache (occupancy, origin, config, fingerprint)."""
-        np.savez_compressed(
-            Path(path),
-            format_version=np.int64(NAVMAP_FORMAT_VERSION),
-            occupancy=np.packbits(self.occupancy, axis=None),
-            shape=np.asarray(self.shape, np.int64),
-            origin=self.origin,
-            config=np.str_(json.dumps(asdict(self.config))),
-            fingerprint=np.str_(self.fingerprint),
-        )
+        """Write an ``.npz`` cache (occupancy, origin, config, fingerprint): to a temporary
+        file beside ``path``, renamed over it (a reader never sees half a cache)."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.writing")
+        try:
+            with open(tmp, "wb") as f:
+                np.savez_compressed(
+                    f,
+                    format_version=np.int64(NAVMAP_FORMAT_VERSION),
+                    occupancy=np.packbits(self.occupancy, axis=None),
+                    shape=np.asarray(self.shape, np.int64),
+                    origin=self.origin,
+                    config=np.str_(json.dumps(asdict(self.config))),
+                    fingerprint=np.str_(self.fingerprint),
+                )
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
 
     @classmethod
     def load(
@@ -162,8 +176,11 @@ class NavMap:
                 band=tuple(cfg["band"]),
                 floor_height=cfg["floor_height"],
             )
-        except (OSError, KeyError, ValueError, TypeError) as exc:
-            raise NavMapError(f"{path} is not a navmap cache: {exc!r}") from exc
+        except (OSError, KeyError, ValueError, TypeError, EOFError, zipfile.BadZipFile) as exc:
+            raise NavMapCacheError(
+                f"{path} is not a navmap cache ({type(exc).__name__}: {exc}); it is a cache: "
+                "delete it and it is built again from the scene"
+            ) from None
         if version != NAVMAP_FORMAT_VERSION:
             raise NavMapError(
                 f"{path} is a stale navmap cache (format {version}, expected "

@@ -7,6 +7,7 @@ geom names carry the ids (``obj_17/frame`` belongs to object ``obj_17``).
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -16,9 +17,9 @@ import mujoco
 import numpy as np
 from clipnav.sim.errors import SceneError
 from clipnav.sim.robot import RobotConfig, robot_xml
+from clipnav.sim.scene_schema import SCENE_FORMAT, SCENE_VERSION, check_scene_json
+from clipnav.sim.schema import read_json
 
-SCENE_FORMAT = "clipnav-scene"
-SCENE_VERSION = 1
 ROOM_TYPES: tuple[str, ...] = (
     "living room",
     "kitchen",
@@ -127,63 +128,53 @@ class SceneMeta:
         return out
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> SceneMeta:
-        if data.get("format") != SCENE_FORMAT:
-            raise SceneError(f"not a clipnav scene.json (format={data.get('format')!r})")
-        if data.get("version") != SCENE_VERSION:
-            raise SceneError(
-                f"scene.json version {data.get('version')!r} unsupported; expected {SCENE_VERSION}"
-            )
-        try:
-            rooms = tuple(
+    def from_json(cls, data: Any, source: str = "scene.json") -> SceneMeta:
+        """The metadata of a parsed scene.json, checked strictly (:mod:`sim.scene_schema`);
+        SceneError names ``source``, the item and the field."""
+        m = check_scene_json(data, source)
+        return cls(
+            name=m.name,
+            source=m.source,
+            bounds=((m.bounds[0][0], m.bounds[0][1]), (m.bounds[1][0], m.bounds[1][1])),
+            rooms=tuple(
                 Room(
-                    id=r["id"],
-                    type=r["type"],
-                    name=r["name"],
-                    polygon=tuple((float(x), float(y)) for x, y in r["polygon"]),
-                    floor_height=float(r.get("floor_height", 0.0)),
-                    parent=r.get("parent"),
+                    id=r.id,
+                    type=r.type,
+                    name=r.name,
+                    polygon=tuple((float(x), float(y)) for x, y in r.polygon),
+                    floor_height=float(r.floor_height),
+                    parent=r.parent,
                 )
-                for r in data.get("rooms", [])
-            )
-            objects = tuple(
+                for r in m.rooms
+            ),
+            objects=tuple(
                 SceneObject(
-                    id=o["id"],
-                    category=o["category"],
-                    room_id=o.get("room_id"),
-                    position=tuple(float(v) for v in o["position"]),  # type: ignore[arg-type]
-                    size=tuple(float(v) for v in o["size"]),  # type: ignore[arg-type]
-                    yaw=float(o.get("yaw", 0.0)),
-                    colors=tuple(o.get("colors", ())),
+                    id=o.id,
+                    category=o.category,
+                    room_id=o.room_id,
+                    position=(float(o.position[0]), float(o.position[1]), float(o.position[2])),
+                    size=(float(o.size[0]), float(o.size[1]), float(o.size[2])),
+                    yaw=float(o.yaw),
+                    colors=tuple(o.colors),
                 )
-                for o in data.get("objects", [])
-            )
-            doors = tuple(
+                for o in m.objects
+            ),
+            doors=tuple(
                 Door(
-                    id=d["id"],
-                    rooms=(d["rooms"][0], d["rooms"][1]),
-                    position=(float(d["position"][0]), float(d["position"][1])),
-                    width=float(d["width"]),
+                    id=d.id,
+                    rooms=(d.rooms[0], d.rooms[1]),
+                    position=(float(d.position[0]), float(d.position[1])),
+                    width=float(d.width),
                 )
-                for d in data.get("doors", [])
-            )
-            (x0, y0), (x1, y1) = data["bounds"]
-            return cls(
-                name=data["name"],
-                source=data["source"],
-                bounds=((float(x0), float(y0)), (float(x1), float(y1))),
-                rooms=rooms,
-                objects=objects,
-                doors=doors,
-                style=data.get("style"),
-                seed=data.get("seed"),
-                geometry_only=bool(data.get("geometry_only", False)),
-                up_axis=data.get("up_axis", "z"),
-                units=data.get("units", "metres"),
-                extra=dict(data.get("extra", {})),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise SceneError(f"scene.json is malformed: {exc!r}") from exc
+                for d in m.doors
+            ),
+            style=m.style,
+            seed=m.seed,
+            geometry_only=m.geometry_only,
+            up_axis=m.up_axis,
+            units=m.units,
+            extra=dict(m.extra),
+        )
 
 
 @dataclass
@@ -215,6 +206,8 @@ def write_scene_dir(
     self-check; a scene that does not compile raises :class:`SceneError`.
     """
     directory = Path(directory)
+    data = json.loads(json.dumps(meta.to_json()))
+    SceneMeta.from_json(data, str(directory / "scene.json"))  # what load_meta will check
     directory.mkdir(parents=True, exist_ok=True)
     (directory / "scene.xml").write_text(scene_xml)
     (directory / "robot.xml").write_text(robot_xml(robot or RobotConfig()))
@@ -232,11 +225,35 @@ def load_meta(directory: Path) -> SceneMeta:
             f"{directory} is not a scene directory (no scene.json); build one with "
             "`clipnav apartment --seed 0 --out DIR`"
         )
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise SceneError(f"{path} is not valid JSON: {exc}") from exc
-    return SceneMeta.from_json(data)
+    return SceneMeta.from_json(read_json(path, SceneError, "scene.json"), str(path))
+
+
+FINGERPRINTED: tuple[str, ...] = ("scene.json", "scene.xml")
+"""A scene's own files (with everything under ``assets/``); not robot.xml (the robot is
+substituted at load), the navmap cache or episodes."""
+
+
+def scene_fingerprint(directory: Path | str) -> str:
+    """sha256 hex over the scene's files (:data:`FINGERPRINTED` and ``assets/``): each
+    relative path and its bytes' sha256, in sorted order. What a results record stores to
+    tell whether a resumed episode's scene is still the same."""
+    directory = Path(directory)
+    files = [directory / name for name in FINGERPRINTED]
+    assets = directory / "assets"
+    if assets.is_dir():
+        files += sorted(p for p in assets.rglob("*") if p.is_file())
+    total = hashlib.sha256()
+    for path in files:
+        digest = hashlib.sha256()
+        try:
+            with open(path, "rb") as f:
+                for block in iter(lambda: f.read(1 << 20), b""):
+                    digest.update(block)
+        except OSError as exc:
+            raise SceneError(f"cannot read {path}: {exc.strerror or exc}") from None
+        total.update(path.relative_to(directory).as_posix().encode() + b"\0")
+        total.update(digest.digest())
+    return total.hexdigest()
 
 
 def load_scene(directory: Path | str, robot: RobotConfig | None = None) -> Scene:

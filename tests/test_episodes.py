@@ -62,7 +62,8 @@ def test_missing_field_is_named(tmp_path: Path) -> None:
         json.dumps({"format": "clipnav-episodes", "version": 1, "scene": "s", "episodes": [d]})
     )
     with pytest.raises(
-        EpisodeError, match=r"episodes\[0\]: episode 's_000' lacks the field 'point'"
+        EpisodeError,
+        match=r"e.json: episode 's_000' \(episodes\[0\]\): field goal.point: is required but",
     ):
         load_episodes(tmp_path / "e.json")
 

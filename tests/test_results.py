@@ -201,11 +201,11 @@ def test_invalid_records_are_refused(tmp_path: Path) -> None:
     store = ResultsStore(tmp_path / "run", CONFIG)
     rec = ok_record("e1")
     del rec["timings"]
-    with pytest.raises(ResultsError, match=r"lacks keys \['timings'\]"):
+    with pytest.raises(ResultsError, match=r"episode 'e1': field timings: is required but missing"):
         store.append(rec)
-    with pytest.raises(ResultsError, match=r"must be one of \['ok', 'failed'\], got 'done'"):
+    with pytest.raises(ResultsError, match=r"field status: Input should be 'ok' or 'failed', got 'done'"):
         store.append({**ok_record("e1"), "status": "done"})
-    with pytest.raises(ResultsError, match="needs a metrics dict"):
+    with pytest.raises(ResultsError, match="field metrics: an ok record needs metrics"):
         store.append({**ok_record("e1"), "metrics": None})
     assert not (tmp_path / "run" / EPISODES_FILE).exists()
 

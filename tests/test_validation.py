@@ -108,8 +108,8 @@ def test_a_nan_goal_point_is_refused_at_load_naming_the_field(copy_of_house: Pat
     with pytest.raises(EpisodeError) as exc:
         load_episodes(path)
     assert str(exc.value) == (
-        f"{path}: episodes[1]: episode 'house_001': goal.point must be finite numbers, "
-        "got [nan, 1.0]"
+        f"{path}: episode 'house_001' (episodes[1]): field goal.point[0]: Input should be a "
+        "finite number, got nan"
     )
 
 
@@ -303,9 +303,10 @@ def test_retry_failed_reruns_failed_episodes_and_resume_says_what_it_skips(
     good = load_episodes(copy_of_house / "episodes.json")
     fixed = replace(good[1], start=good[0].start)  # the cause fixed
     save_episodes(copy_of_house / "episodes.json", "house", [good[0], fixed])
-    assert main(args) == 0  # without --retry-failed the failure stays
-    assert status_of(out, "house_001") == "failed"
     capsys.readouterr()
+    assert main(args) == 2  # without --retry-failed the failure of another episode stays
+    assert "house/house_001 (its episode changed)" in one_line_error(capsys, "eval")
+    assert status_of(out, "house_001") == "failed"
     assert main([*args, "--retry-failed"]) == 0
     err = capsys.readouterr().err
     assert "(1 ok, 1 failed, the 1 failed run again); skipping 1, running 1" in err

@@ -64,6 +64,13 @@ def _all_triangles(surfaces: list[Surface]) -> np.ndarray:
 
 def _check_out(config: ImportConfig) -> None:
     out = config.out
+    inputs = [p for p in (config.mesh, config.house, config.semantic, config.semantic_txt) if p]
+    for path in inputs:
+        if out.resolve() == Path(path).resolve() or out.resolve() in Path(path).resolve().parents:
+            raise ScanImportError(
+                f"--out {out} holds the input {path}; inputs are only read, so import "
+                "into another directory"
+            )
     if out.exists() and not config.overwrite and (out.is_file() or any(out.iterdir())):
         raise ScanImportError(
             f"{out} already exists; pass --overwrite to replace it or choose another --out"

@@ -19,7 +19,7 @@ EPISODE_GEN = Options(EpisodeGenConfig, ("count", "seed", "split", "generic_acti
 
 def cmd_episodes_make(a: argparse.Namespace) -> int:
     out = Path(a.out) if a.out else Path(a.scene) / "episodes.json"
-    episodes, report = make_episodes(Path(a.scene), EPISODE_GEN.build(a), out)
+    episodes, report = make_episodes(Path(a.scene), EPISODE_GEN.build(a), out, force=a.force)
     print(f"wrote {out}: {len(episodes)} episodes")
     print(report.text())
     for e in episodes[:3]:
@@ -76,6 +76,9 @@ def add_episodes(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
     e.add_argument("--scene", required=True, help="scene directory")
     EPISODE_GEN.add(e)
     e.add_argument("--out", default=None, help="episodes file (default: SCENE/episodes.json)")
+    e.add_argument(
+        "--force", action="store_true", help="replace an existing episodes file (default: refuse)"
+    )
     e.set_defaults(func=cmd_episodes_make)
     e = esub.add_parser("import", help="REVERIE or R2R-CE -> clipnav episodes (no mesh needed)")
     src = e.add_mutually_exclusive_group(required=True)

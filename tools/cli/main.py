@@ -6,18 +6,25 @@ before it imports :mod:`tools.cli.commands` (which imports the simulator).
 
 from __future__ import annotations
 
-import contextlib
 import sys
 
 from clipnav.sim import gl
 from clipnav.sim.errors import ClipNavError, RenderError
+from clipnav.sim.gl import GLSettingError
 
 
 def main(argv: list[str] | None = None) -> int:
     # Before anything imports mujoco; a failure is reported, with the Debian packages to
-    # install, when a renderer is first made.
-    with contextlib.suppress(RenderError):
+    # install, when a renderer is first made (or in a command's preflight).
+    try:
         gl.configure()
+    except GLSettingError as exc:  # mujoco cannot even be imported with this setting
+        args = sys.argv[1:] if argv is None else argv
+        command = next((f" {x}" for x in args if not x.startswith("-")), "")
+        print(f"clipnav{command}: error: {exc}", file=sys.stderr)
+        return 2
+    except RenderError:
+        pass  # no backend: reported in a command's preflight or at the first renderer
     from clipnav.tools.cli.commands import build_parser  # imports mujoco: after gl.configure()
 
     parser = build_parser()
@@ -25,7 +32,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(a.func(a))
     except ClipNavError as exc:
-        print(f"clipnav {a.command}: error: {exc}", file=sys.stderr)
+        print(f"clipnav {a.command}: error: {one_line(str(exc))}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # an OS refusal no check foresaw (disk full mid-run...)
+        where = f" {exc.filename}" if exc.filename else ""
+        print(
+            f"clipnav {a.command}: error: cannot use{where}: {exc.strerror or exc}", file=sys.stderr
+        )
         return 2
     except KeyboardInterrupt:
         print(
@@ -33,6 +46,11 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 130
+
+
+def one_line(text: str) -> str:
+    """An error message on one line (the lines of a longer one joined with "; ")."""
+    return "; ".join(line.strip() for line in text.strip().splitlines() if line.strip())
 
 
 if __name__ == "__main__":

@@ -66,7 +66,8 @@ def cmd_eval(a: argparse.Namespace) -> int:
         jobs = jobs_from_scenes([Path(s) for s in a.scene], a.episodes, a.episodes_file)
     check_out_dir(Path(a.out))
     observer_for = observer_factory(Path(a.rerun_dir), jobs) if a.rerun_dir else None
-    store = evaluate(
+    report: list[str] = []
+    evaluate(
         jobs,
         spec,
         Path(a.out),
@@ -75,10 +76,12 @@ def cmd_eval(a: argparse.Namespace) -> int:
         observer_for=observer_for,
         parallel=PARALLEL.build(a),
         retry_failed=a.retry_failed,
+        rerun_changed=a.rerun_changed,
         unnavigable=a.unnavigable,
         log=lambda line: print(line, file=sys.stderr),
+        after=lambda store: report.append(finish_run(store, jobs)),
     )
-    print(finish_run(store, jobs))
+    print(report[0])
     return 0
 
 
@@ -127,6 +130,12 @@ def add_eval(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     s.add_argument("--no-progress", action="store_true")
     s.add_argument(
         "--retry-failed", action="store_true", help="on resume, run failed episodes again"
+    )
+    s.add_argument(
+        "--rerun-changed",
+        action="store_true",
+        help="on resume, run again episodes whose episode or scene changed since recorded "
+        "(default: refuse the run)",
     )
     s.add_argument(
         "--unnavigable",

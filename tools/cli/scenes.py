@@ -50,7 +50,7 @@ IMPORT = Options(
 
 def cmd_apartment(a: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    meta, eps = build_scene(a.seed, a.style, Path(a.out), episodes=a.episodes)
+    meta, eps = build_scene(a.seed, a.style, Path(a.out), episodes=a.episodes, force=a.force)
     area = sum(r.area for r in meta.rooms)
     rooms = ", ".join(r.name for r in meta.rooms)
     print(
@@ -130,6 +130,9 @@ def add_apartment(sub: argparse._SubParsersAction) -> None:  # type: ignore[type
     s.add_argument("--out", required=True)
     s.add_argument("--style", choices=("A", "B"), default="A")
     s.add_argument("--episodes", type=int, default=0, help="also write K REVERIE-style episodes")
+    s.add_argument(
+        "--force", action="store_true", help="replace an existing --out whole (default: refuse)"
+    )
     s.set_defaults(func=cmd_apartment)
 
 
@@ -175,5 +178,8 @@ def add_import(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="convert a scan mesh (Matterport OBJ, habitat/HM3D GLB, OBJ/GLB/PLY/DAE) to a scene",
     )
     IMPORT.add(s)
+    s.add_argument(
+        "--force", dest="overwrite", action="store_true", help="the same as --overwrite"
+    )
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_import)

@@ -59,8 +59,10 @@ class EpisodeGenConfig:
     """also target categories without an activity template ("find the vase")"""
 
     def __post_init__(self) -> None:
-        if self.count < 0:
-            raise ConfigError(f"episode count must be >= 0, got {self.count}")
+        if self.count < 1:
+            raise ConfigError(
+                f"episode count must be >= 1, got {self.count}: there would be nothing to make"
+            )
         if not 0 < self.min_path < self.max_path:
             raise ConfigError(f"need 0 < min_path < max_path, got {self.min_path}, {self.max_path}")
         if self.success_radius <= 0:

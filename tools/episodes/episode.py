@@ -8,25 +8,44 @@ radians counter-clockwise from +x.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from clipnav.sim.errors import ClipNavError
 from clipnav.sim.geometry import Pose2D
+from clipnav.sim.schema import read_json
+from clipnav.tools.episodes.schema import (
+    DEFAULT_SUCCESS_RADIUS,
+    EPISODES_FORMAT,
+    EPISODES_VERSION,
+    EpisodeError,
+    EpisodeModel,
+    check_episode_json,
+    check_episodes_json,
+    check_id,
+)
 
-EPISODES_FORMAT = "clipnav-episodes"
-EPISODES_VERSION = 1
-DEFAULT_SUCCESS_RADIUS = 1.5
-"""Metres from the target object's footprint within which STOP can succeed."""
+if TYPE_CHECKING:  # sim.scene imports mujoco; worker processes import this module first
+    from clipnav.sim.scene import SceneMeta
 
-
-class EpisodeError(ClipNavError):
-    """An episodes file is missing, malformed, or an episode id is unknown."""
+__all__ = [
+    "DEFAULT_SUCCESS_RADIUS",
+    "EPISODES_FORMAT",
+    "EPISODES_VERSION",
+    "Episode",
+    "EpisodeError",
+    "Goal",
+    "SceneJob",
+    "check_in_scene",
+    "load_episodes",
+    "save_episodes",
+    "select_episodes",
+]
 
 
 @dataclass(frozen=True)
@@ -74,8 +93,14 @@ class Episode:
     extra: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
+        try:
+            check_id(self.id)
+        except ValueError as exc:
+            raise EpisodeError(f"episode {self.id!r}: field id: {exc}") from None
         if not self.instruction.strip():
             raise EpisodeError(f"episode {self.id!r} has an empty instruction")
+        if not self.reference_path:
+            raise EpisodeError(f"episode {self.id!r}: reference_path needs at least the start")
         if not (math.isfinite(self.shortest_path_length) and self.shortest_path_length >= 0):
             raise EpisodeError(
                 f"episode {self.id!r}: shortest_path_length must be a finite length >= 0 "
@@ -116,74 +141,99 @@ class Episode:
             "extra": dict(self.extra),
         }
 
-    @classmethod
-    def from_json(cls, d: dict[str, Any]) -> Episode:
-        """The episode of one JSON object; EpisodeError names the episode and the field."""
-        if not isinstance(d, dict):
-            raise EpisodeError(f"an episode must be a JSON object, got {type(d).__name__}")
-        try:
-            return cls._from_json(d)
-        except EpisodeError as exc:
-            text = str(exc)
-            if text.startswith("episode "):
-                raise
-            raise EpisodeError(f"episode {d.get('id', '?')!r}: {text}") from exc
-        except KeyError as exc:
-            raise EpisodeError(
-                f"episode {d.get('id', '?')!r} lacks the field {exc}; see Episode.to_json"
-            ) from exc
-        except (TypeError, ValueError, IndexError) as exc:
-            raise EpisodeError(f"malformed episode {d.get('id', '?')!r}: bad {exc}") from exc
+    @property
+    def fingerprint(self) -> str:
+        """sha256 hex of the episode's canonical JSON (sorted keys, no spaces): what a
+        results record stores to tell whether a resumed episode is still the same."""
+        text = json.dumps(self.to_json(), sort_keys=True, separators=(",", ":"), allow_nan=False)
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
     @classmethod
-    def _from_json(cls, d: dict[str, Any]) -> Episode:
-        g = d["goal"]
+    def from_json(cls, d: Any, source: str = "episode") -> Episode:
+        """The episode of one JSON object, checked strictly (:mod:`tools.episodes.schema`);
+        EpisodeError names the episode and the field."""
+        return cls.from_model(check_episode_json(d, source))
+
+    @classmethod
+    def from_model(cls, m: EpisodeModel) -> Episode:
+        g, s = m.goal, m.start
         goal = Goal(
-            object_id=g.get("object_id"),
-            category=g.get("category"),
-            room_id=g.get("room_id"),
-            position=_triple(g["position"]),
-            size=_triple(g.get("size", [0.0, 0.0, 0.0])),
-            yaw=float(g.get("yaw", 0.0)),
-            radius=float(g.get("radius", DEFAULT_SUCCESS_RADIUS)),
-            point=(float(g["point"][0]), float(g["point"][1])),
+            object_id=g.object_id,
+            category=g.category,
+            room_id=g.room_id,
+            position=(float(g.position[0]), float(g.position[1]), float(g.position[2])),
+            size=(float(g.size[0]), float(g.size[1]), float(g.size[2])),
+            yaw=float(g.yaw),
+            radius=float(g.radius),
+            point=(float(g.point[0]), float(g.point[1])),
         )
-        s = d["start"]
         return cls(
-            id=str(d["id"]),
-            scene=str(d["scene"]),
-            split=str(d.get("split", "all")),
-            instruction=str(d["instruction"]),
-            start=Pose2D(float(s["x"]), float(s["y"]), float(s.get("yaw", 0.0))),
+            id=m.id,
+            scene=m.scene,
+            split=m.split,
+            instruction=m.instruction,
+            start=Pose2D(float(s.x), float(s.y), float(s.yaw)),
             goal=goal,
-            reference_path=tuple((float(p[0]), float(p[1])) for p in d["reference_path"]),
-            shortest_path_length=float(d["shortest_path_length"]),
-            extra=tuple(sorted((str(k), str(v)) for k, v in d.get("extra", {}).items())),
+            reference_path=tuple((float(p[0]), float(p[1])) for p in m.reference_path),
+            shortest_path_length=float(m.shortest_path_length),
+            extra=tuple(sorted(m.extra.items())),
         )
 
 
 @dataclass(frozen=True)
 class SceneJob:
-    """One scene directory and the episodes to run in it."""
+    """One scene directory and the episodes to run in it; ``episodes_file`` where they
+    were read, ``scene_fingerprint`` the scene's files' (``sim.scene.scene_fingerprint``,
+    "" when not computed)."""
 
     scene_dir: Path
     episodes: tuple[Episode, ...]
+    episodes_file: Path | None = None
+    scene_fingerprint: str = ""
 
 
-def _triple(v: Sequence[Any]) -> tuple[float, float, float]:
-    if len(v) != 3:
-        raise ValueError(f"expected 3 values, got {list(v)!r}")
-    return (float(v[0]), float(v[1]), float(v[2]))
+def check_in_scene(episodes: Sequence[Episode], meta: SceneMeta, source: str | Path) -> None:
+    """EpisodeError unless every episode belongs to the scene ``meta`` describes: its
+    ``scene`` is the scene's name, its goal's object and room are the scene's."""
+    objects = {o.id for o in meta.objects}
+    rooms = {r.id for r in meta.rooms}
+    for e in episodes:
+        item = f"{source}: episode {e.id!r}"
+        if e.scene != meta.name:
+            raise EpisodeError(
+                f"{item}: field scene: {e.scene!r} is another scene than this one, "
+                f"{meta.name!r} (its scene.json name)"
+            )
+        g = e.goal
+        if g.object_id is not None and g.object_id not in objects:
+            raise EpisodeError(
+                f"{item}: field goal.object_id: names no object of scene {meta.name!r}, "
+                f"got {g.object_id!r}"
+            )
+        if g.room_id is not None and g.room_id not in rooms:
+            raise EpisodeError(
+                f"{item}: field goal.room_id: names no room of scene {meta.name!r}, "
+                f"got {g.room_id!r}; rooms: {sorted(rooms)[:8]}"
+            )
 
 
 def save_episodes(path: Path, scene: str, episodes: Sequence[Episode]) -> None:
+    """Write an episodes file whole: to a temporary file beside ``path``, then renamed
+    over it (a reader never sees half a file)."""
     data = {
         "format": EPISODES_FORMAT,
         "version": EPISODES_VERSION,
         "scene": scene,
         "episodes": [e.to_json() for e in episodes],
     }
-    Path(path).write_text(json.dumps(data, indent=1) + "\n")
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.writing")
+    try:
+        tmp.write_text(json.dumps(data, indent=1) + "\n")
+        tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise EpisodeError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 def load_episodes(path: Path) -> list[Episode]:
@@ -200,43 +250,51 @@ def load_episodes(path: Path) -> list[Episode]:
             f"no episodes file at {path}; make one with "
             "`clipnav apartment --seed N --out DIR --episodes K`"
         )
-    try:
-        data = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise EpisodeError(f"{path} is not valid JSON: {exc}") from exc
-    if not isinstance(data, dict) or data.get("format") != EPISODES_FORMAT:
-        raise EpisodeError(f"{path} is not a clipnav episodes file (format {EPISODES_FORMAT!r})")
-    items = data.get("episodes", [])
-    if not isinstance(items, list):
-        raise EpisodeError(f"{path}: 'episodes' must be a list, got {type(items).__name__}")
+    model = check_episodes_json(read_json(path, EpisodeError, "episodes file"), str(path))
     episodes = []
     seen: dict[str, int] = {}
-    for i, item in enumerate(items):
-        try:
-            e = Episode.from_json(item)
-        except EpisodeError as exc:
-            raise EpisodeError(f"{path}: episodes[{i}]: {exc}") from exc
-        if e.id in seen:
+    for i, item in enumerate(model.episodes):
+        if item.id in seen:
             raise EpisodeError(
-                f"{path}: episodes[{i}] repeats the id {e.id!r} of episodes[{seen[e.id]}]; "
+                f"{path}: episodes[{i}] repeats the id {item.id!r} of episodes[{seen[item.id]}]; "
                 "episode ids must be unique (results are keyed by them)"
             )
-        seen[e.id] = i
-        episodes.append(e)
+        seen[item.id] = i
+        try:
+            episodes.append(Episode.from_model(item))
+        except EpisodeError as exc:
+            raise EpisodeError(f"{path}: episodes[{i}]: {exc}") from None
     return episodes
 
 
-def select_episodes(episodes: Sequence[Episode], selector: str | None) -> list[Episode]:
-    """``None`` -> all; ``"N"`` -> the first N; ``"ID,ID,..."`` -> those ids, in that order."""
-    if selector is None or selector == "":
+def select_episodes(
+    episodes: Sequence[Episode], selector: str | None, source: str | Path = "the episodes file"
+) -> list[Episode]:
+    """``None`` -> all; ``"N"`` -> the first N (N >= 1); ``"ID,ID,..."`` -> those ids, in
+    that order, each once. EpisodeError for a selection that names nothing, an empty or
+    repeated id, or an id ``source`` does not have."""
+    if selector is None:
         return list(episodes)
-    if selector.isdigit():
-        return list(episodes[: int(selector)])
+    text = selector.strip()
+    if not text:
+        raise EpisodeError("--episodes is empty: give N (the first N) or ID,ID,...")
+    if text.isdigit():
+        if int(text) < 1:
+            raise EpisodeError(
+                f"--episodes {selector} selects no episode; give N >= 1, or leave --episodes "
+                "out to run them all"
+            )
+        return list(episodes[: int(text)])
     by_id = {e.id: e for e in episodes}
-    chosen = []
-    for eid in (s.strip() for s in selector.split(",")):
+    chosen: list[Episode] = []
+    ids = [s.strip() for s in text.split(",")]
+    for k, eid in enumerate(ids):
+        if not eid:
+            raise EpisodeError(f"--episodes {selector!r}: id {k + 1} of {len(ids)} is empty")
+        if eid in ids[:k]:
+            raise EpisodeError(f"--episodes {selector!r} names {eid!r} twice")
         if eid not in by_id:
             known = ", ".join(sorted(by_id)[:10])
-            raise EpisodeError(f"unknown episode id {eid!r}; known ids include: {known}")
+            raise EpisodeError(f"{source}: unknown episode id {eid!r}; known ids include: {known}")
         chosen.append(by_id[eid])
     return chosen

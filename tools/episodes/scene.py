@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ClipNavError
+from clipnav.sim.output import OutputError, check_new
 from clipnav.sim.scene import SceneMeta, SceneObject, load_scene
 from clipnav.sim.visibility import geom_ids_by_label, object_visible
 from clipnav.tools.episodes.apartment import ApartmentEpisodeGenerator, EpisodeGenConfig
@@ -77,12 +78,12 @@ def report_of(
     return EpisodeReport(meta.name, len(meta.objects), len(episodes), qualified, tuple(skipped))
 
 
-def make_episodes(
-    scene_dir: Path, config: EpisodeGenConfig, out: Path | None = None
+def generate_episodes(
+    scene_dir: Path, config: EpisodeGenConfig
 ) -> tuple[list[Episode], EpisodeReport]:
-    """REVERIE-style episodes for a scene directory, written to ``out`` (default
-    ``scene_dir/episodes.json``). Raises :class:`EpisodeMakeError` for a scene without
-    rooms or objects (a geometry-only import)."""
+    """REVERIE-style episodes for a scene directory, in memory (nothing is written but
+    the scene's navmap cache). Raises :class:`EpisodeMakeError` for a scene without
+    rooms or objects (a geometry-only import), or for which no episode could be made."""
     scene = load_scene(scene_dir)
     meta = scene.meta
     if not meta.rooms or not meta.objects:
@@ -102,5 +103,26 @@ def make_episodes(
 
         gen = ApartmentEpisodeGenerator(env.scene.meta, env.navmap, visible, config)
         episodes = gen.generate()
-    save_episodes(Path(out) if out else Path(scene_dir) / "episodes.json", meta.name, episodes)
-    return episodes, report_of(meta, gen, episodes)
+    report = report_of(meta, gen, episodes)
+    if not episodes:
+        reasons = "; ".join(f"{n} {SKIP_REASONS[k]}" for k, n in report.counts().items())
+        raise EpisodeMakeError(
+            f"scene {meta.name!r} ({scene_dir}): no episode could be made, nothing written "
+            f"(objects skipped: {reasons or 'none'})"
+        )
+    return episodes, report
+
+
+def make_episodes(
+    scene_dir: Path, config: EpisodeGenConfig, out: Path | None = None, *, force: bool = False
+) -> tuple[list[Episode], EpisodeReport]:
+    """:func:`generate_episodes`, written to ``out`` (default ``scene_dir/episodes.json``).
+    An existing ``out`` is replaced (whole: written beside it, then renamed) only with
+    ``force``; the path is checked before anything is made."""
+    path = Path(out) if out else Path(scene_dir) / "episodes.json"
+    if path.is_dir():
+        raise OutputError(f"--out {path} is a directory; give the episodes file, FILE.json")
+    check_new(path, force=force)
+    episodes, report = generate_episodes(scene_dir, config)
+    save_episodes(path, report.scene, episodes)
+    return episodes, report

@@ -16,38 +16,79 @@ does (in the order episodes finish rather than the order they were listed).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.errors import ConfigError
-from clipnav.tools.episodes.benchmark_set import load_benchmark
-from clipnav.tools.episodes.episode import SceneJob, load_episodes, select_episodes
+from clipnav.sim.scene import load_meta, scene_fingerprint
+from clipnav.tools.episodes.benchmark_set import benchmark_scenes
+from clipnav.tools.episodes.episode import (
+    EpisodeError,
+    SceneJob,
+    check_in_scene,
+    load_episodes,
+    select_episodes,
+)
 from clipnav.tools.evaluation.backends.local import run_local
 from clipnav.tools.evaluation.backends.ray import run_ray
 from clipnav.tools.evaluation.preflight import Unnavigable, preflight, scene_directory
 from clipnav.tools.evaluation.runner import ObserverFor, RunnerConfig
 from clipnav.tools.evaluation.tasks import ParallelConfig, Record, pending_tasks
 from clipnav.tools.evaluation.worker import EpisodeWorker
-from clipnav.tools.results.store import ResultsStore
+from clipnav.tools.results.lock import RunLock
+from clipnav.tools.results.resume import changed_keys, check_unchanged
+from clipnav.tools.results.store import ResultsStore, check_same_config, read_records
 from tqdm import tqdm
 
 
 def jobs_from_scenes(
-    scene_dirs: Sequence[Path], selector: str | None = None, episodes_file: Path | None = None
+    scene_dirs: Sequence[Path],
+    selector: str | None = None,
+    episodes_file: Path | None = None,
+    *,
+    episodes_files: Sequence[Path] | None = None,
 ) -> list[SceneJob]:
-    """Episodes from each scene's ``episodes.json`` (or one given file), filtered."""
-    jobs = []
-    for d in scene_dirs:
-        d = scene_directory(Path(d))
-        path = Path(episodes_file) if episodes_file else d / "episodes.json"
-        eps = select_episodes(load_episodes(path), selector)
-        jobs.append(SceneJob(d, tuple(eps)))
+    """Episodes from each scene's ``episodes.json`` (or one given file, or one file per
+    scene), filtered, each checked against its scene (the scene's name, its objects and
+    rooms). EpisodeError for a scene given twice, two scenes of one name, or a scene with
+    no episode to run."""
+    dirs = [scene_directory(Path(d)) for d in scene_dirs]
+    seen: dict[Path, Path] = {}
+    for d in dirs:
+        if d.resolve() in seen:
+            raise EpisodeError(
+                f"the scene {seen[d.resolve()]} is given twice (as {d}); give it once"
+            )
+        seen[d.resolve()] = d
+    jobs, names = [], {}
+    for i, d in enumerate(dirs):
+        if episodes_files is not None:
+            path = Path(episodes_files[i])
+        else:
+            path = Path(episodes_file) if episodes_file else d / "episodes.json"
+        meta = load_meta(d)
+        if meta.name in names:
+            raise EpisodeError(
+                f"scenes {names[meta.name]} and {d} are both named {meta.name!r} in their "
+                "scene.json; results are keyed by scene name, so run scenes of distinct names"
+            )
+        names[meta.name] = d
+        episodes = load_episodes(path)
+        check_in_scene(episodes, meta, path)
+        chosen = select_episodes(episodes, selector, path)
+        if not chosen:
+            raise EpisodeError(f"{path} holds no episodes: nothing to run for the scene {d}")
+        jobs.append(SceneJob(d, tuple(chosen), path))  # fingerprinted after preflight
     return jobs
 
 
 def jobs_from_benchmark(benchmark: Path, selector: str | None = None) -> list[SceneJob]:
-    return jobs_from_scenes(load_benchmark(benchmark), selector)
+    scenes = benchmark_scenes(benchmark)
+    return jobs_from_scenes(
+        [s.directory for s in scenes], selector, episodes_files=[s.episodes for s in scenes]
+    )
 
 
 def run_config(
@@ -72,20 +113,29 @@ def run_config(
 
 
 class _Recorder:
-    """The parent's side of every backend: append each record, advance the progress bar."""
+    """The parent's side of every backend: stamp each record with its scene's
+    fingerprint, append it, advance the progress bar."""
 
-    def __init__(self, store: ResultsStore, bar: tqdm) -> None:  # type: ignore[type-arg]
-        self.store, self.bar = store, bar
+    def __init__(
+        self,
+        store: ResultsStore,
+        bar: tqdm,  # type: ignore[type-arg]
+        fingerprints: dict[str, str],
+    ) -> None:
+        self.store, self.bar, self.fingerprints = store, bar, fingerprints
         self.ok = self.failed = 0
 
+    def stamped(self, record: Record) -> Record:
+        return record.with_scene_fingerprint(self.fingerprints[record.scene])
+
     def __call__(self, record: Record) -> None:
-        self.store.append(record)
-        if record["status"] == "ok":
+        self.store.append(self.stamped(record))
+        if record.status == "ok":
             self.ok += 1
         else:
             self.failed += 1
         self.bar.update(1)
-        self.bar.set_postfix_str(f"{record['scene']} ok={self.ok} failed={self.failed}")
+        self.bar.set_postfix_str(f"{record.scene} ok={self.ok} failed={self.failed}")
 
 
 def evaluate(
@@ -99,17 +149,23 @@ def evaluate(
     factory: NavigatorFactory | None = None,
     parallel: ParallelConfig = ParallelConfig(),
     retry_failed: bool = False,
+    rerun_changed: bool = False,
     unnavigable: Unnavigable = "refuse",
     log: Callable[[str], None] | None = None,
+    after: Callable[[ResultsStore], None] | None = None,
 ) -> ResultsStore:
     """Run every not-yet-finished episode of ``jobs``; returns the results store.
 
     Every input is checked first (:func:`~tools.evaluation.preflight.preflight`); nothing
-    is written before it passes. ``factory`` (a preloaded model) is used by the serial
+    is written before it passes. The results directory is then locked for the run
+    (:class:`~tools.results.lock.RunLock`: a second run on it stops at once), and a
+    resumed run refuses records whose episode or scene changed unless ``rerun_changed``
+    (:mod:`tools.results.resume`). ``factory`` (a preloaded model) is used by the serial
     backend only; workers build their own. ``observer_for`` must pickle for the parallel
     backends. ``retry_failed`` runs episodes recorded as failed again; ``unnavigable``:
     "refuse" episodes that start or end off the navigable map, or "fail" (record them as
-    failed). ``log`` hears how many episodes a resumed run skips and runs.
+    failed). ``log`` hears how many episodes a resumed run skips and runs; ``after`` is
+    called with the store before the lock is let go (the summary).
     """
     backend = parallel.backend
     if factory is not None and backend != "serial":
@@ -123,22 +179,67 @@ def evaluate(
     offmap = preflight(
         jobs, spec, out, seed=seed, parallel=parallel, factory=factory, unnavigable=unnavigable
     )
-    store = ResultsStore(
-        Path(out), run_config(spec, seed, jobs, parallel), retry_failed=retry_failed
-    )
+    jobs = [j if j.scene_fingerprint else replace(j, scene_fingerprint=scene_fingerprint(
+        j.scene_dir)) for j in jobs]  # fmt: skip
+    config = run_config(spec, seed, jobs, parallel)
+    with RunLock(Path(out)):
+        rerun = _changed(Path(out), config, jobs, rerun_changed, retry_failed)
+        store = ResultsStore(Path(out), config, retry_failed=retry_failed, rerun=rerun)
+        _run(store, jobs, spec, seed, offmap, progress, observer_for, factory, parallel, log)
+        if after is not None:
+            after(store)
+    return store
+
+
+def _changed(
+    out: Path,
+    config: dict[str, Any],
+    jobs: Sequence[SceneJob],
+    rerun_changed: bool,
+    retry_failed: bool,
+) -> set[tuple[str, str]]:
+    """Keys of recorded episodes to run again (changed since recorded, with
+    ``rerun_changed``); ResultsError when some changed and it is not set (failed ones
+    aside when ``retry_failed``: they run again anyway). Read-only."""
+    if not (out / "run.json").exists():
+        return set()
+    check_same_config(out, config)
+    records = read_records(out)
+    changed = changed_keys(records, jobs)
+    if retry_failed:  # failed records run again anyway: not stale results
+        failed = {(r["scene"], r["episode_id"]) for r in records if r["status"] == "failed"}
+        changed = [c for c in changed if c.key not in failed]
+    if not rerun_changed:
+        check_unchanged(out, changed)
+    return {c.key for c in changed}
+
+
+def _run(
+    store: ResultsStore,
+    jobs: Sequence[SceneJob],
+    spec: NavigatorSpec,
+    seed: int,
+    offmap: list[Record],
+    progress: bool,
+    observer_for: ObserverFor | None,
+    factory: NavigatorFactory | None,
+    parallel: ParallelConfig,
+    log: Callable[[str], None] | None,
+) -> None:
     skip = store.done_ids()
     if log is not None:
         _report_resume(store, jobs, skip, log)
+    bar = tqdm(total=0, disable=not progress, unit="ep", desc=f"eval {spec.navigator}")
+    record = _Recorder(store, bar, {j.episodes[0].scene: j.scene_fingerprint for j in jobs})
     for r in offmap:
-        key = (r["scene"], r["episode_id"])
-        if key not in skip:
-            store.append(r)
-    tasks = pending_tasks(jobs, seed, skip | {(r["scene"], r["episode_id"]) for r in offmap})
-    bar = tqdm(total=len(tasks), disable=not progress, unit="ep", desc=f"eval {spec.navigator}")
-    record = _Recorder(store, bar)
+        if r.key not in skip:
+            store.append(record.stamped(r))
+    tasks = pending_tasks(jobs, seed, skip | {r.key for r in offmap})
+    bar.reset(total=len(tasks))
     try:
-        if backend == "serial":
-            assert factory is not None
+        if parallel.backend == "serial":
+            if factory is None:
+                raise ConfigError("the serial backend needs a navigator factory")
             worker = EpisodeWorker(
                 factory,
                 observer_for,
@@ -149,13 +250,12 @@ def evaluate(
                     record(worker.run(task))
             finally:
                 worker.close()
-        elif backend == "local":
+        elif parallel.backend == "local":
             run_local(tasks, spec, parallel, record, observer_for=observer_for)
         else:
             run_ray(tasks, spec, parallel, record, observer_for=observer_for)
     finally:
         bar.close()
-    return store
 
 
 def _report_resume(
@@ -173,7 +273,12 @@ def _report_resume(
     ok, failed = recorded.count("ok"), recorded.count("failed")
     skipped = sum(k in skip for k in keys)
     retry = f", the {failed} failed run again" if store.retry_failed and failed else ""
+    changed = sum(k in store.rerun for k in keys)
+    rerun = f", {changed} changed run again" if changed else ""
     log(
         f"resuming {store.directory}: {len(recorded)} of {len(keys)} episodes already recorded "
-        f"({ok} ok, {failed} failed{retry}); skipping {skipped}, running {len(keys) - skipped}"
+        f"({ok} ok, {failed} failed{retry}{rerun}); skipping {skipped}, running "
+        f"{len(keys) - skipped}"
     )
+    if skipped == len(keys):
+        log(f"every episode of this run is recorded in {store.directory}: nothing to run")

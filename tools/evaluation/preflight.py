@@ -10,6 +10,7 @@ calls it before it creates the results directory.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,8 +18,10 @@ from typing import Literal, get_args
 
 from clipnav.navigator.llm import LLMConfig, chat
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.sim import gl
 from clipnav.sim.env import EnvConfig, scene_navmap
 from clipnav.sim.errors import ConfigError, SceneError
+from clipnav.sim.output import check_writable
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import load_scene
 from clipnav.tools.episodes.episode import Episode, EpisodeError, SceneJob
@@ -51,16 +54,20 @@ def scene_directory(path: Path) -> Path:
     )
 
 
-def check_out_dir(out: Path) -> None:
-    """A results directory may be new or an existing directory, never a file."""
+def check_out_dir(out: Path, what: str = "--out") -> None:
+    """A results directory may be new or an existing directory, never a file; it must be
+    possible to make it there (:func:`sim.output.check_writable`). Writes nothing."""
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file; give a directory for the results")
+        raise ConfigError(f"{what} {out} is a file; give a directory for the results")
     for parent in out.parents:
         if parent.exists():
             if not parent.is_dir():
-                raise ConfigError(f"--out {out}: {parent} is a file, not a directory")
+                raise ConfigError(f"{what} {out}: {parent} is a file, not a directory")
             break
+    check_writable(out, what)
+    if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {out}: cannot write in it (permission denied or read-only)")
 
 
 def check_output_file(path: Path) -> None:
@@ -134,6 +141,7 @@ def preflight(
     if unnavigable not in UNNAVIGABLE:
         raise ConfigError(f"unnavigable must be one of {UNNAVIGABLE}, got {unnavigable!r}")
     check_out_dir(out)
+    gl.check_backend()  # MUJOCO_GL names a backend that can render here
     check_llm(spec)
     if spec.uses_clip:
         if parallel.backend == "serial" and factory is not None:

@@ -14,6 +14,7 @@ from clipnav.sim.errors import ConfigError, NavMapError
 from clipnav.tools.episodes.episode import Episode
 from clipnav.tools.evaluation.success import SuccessChecker
 from clipnav.tools.results.metrics import episode_metrics
+from clipnav.tools.results.records import EpisodeRecord
 from clipnav.tools.results.taxonomy import stop_block
 
 
@@ -43,23 +44,18 @@ class EpisodeResult:
     stop: dict[str, Any]
     """Where it stopped relative to the target (:func:`tools.results.taxonomy.stop_block`)."""
 
-    def record(self) -> dict[str, Any]:
-        return {
-            "scene": self.episode.scene,
-            "episode_id": self.episode.id,
-            "split": self.episode.split,
-            "navigator": self.navigator,
-            "status": "ok",
-            "error": None,
-            "instruction": self.episode.instruction,
-            "metrics": self.metrics,
-            "stop_reason": self.stop_reason,
-            "stop": self.stop,
-            "trajectory": [[round(float(x), 4), round(float(y), 4)] for x, y in self.trajectory],
-            "decisions": self.decisions,
-            "timings": self.timings,
-            "seed": self.seed,
-        }
+    def record(self) -> EpisodeRecord:
+        return EpisodeRecord.ok(
+            self.episode,
+            navigator=self.navigator,
+            seed=self.seed,
+            metrics=self.metrics,
+            stop_reason=self.stop_reason,
+            stop=self.stop,
+            trajectory=self.trajectory,
+            decisions=self.decisions,
+            timings=self.timings,
+        )
 
 
 class StepObserver:

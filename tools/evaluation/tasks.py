@@ -9,15 +9,14 @@ import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from clipnav.sim.errors import ConfigError
 from clipnav.tools.episodes.episode import Episode, SceneJob
-from clipnav.tools.results.store import failed_record
+from clipnav.tools.results.records import EpisodeRecord
 
 START_METHODS = ("spawn", "forkserver")
-Record = dict[str, Any]
-"""One line of a results file (``tools/results/store.py`` has the schema)."""
+Record = EpisodeRecord
+"""One line of a results file (:mod:`tools.results.records` has the keys)."""
 
 
 @dataclass(frozen=True)
@@ -41,14 +40,7 @@ class EpisodeTask:
 
 def episode_failed(episode: Episode, navigator: str, seed: int, error: BaseException) -> Record:
     """The ``status: "failed"`` record of ``episode`` run with ``seed``, carrying ``error``."""
-    return failed_record(
-        scene=episode.scene,
-        episode_id=episode.id,
-        split=episode.split,
-        navigator=navigator,
-        seed=seed,
-        error=error,
-    )
+    return EpisodeRecord.failed(episode, navigator=navigator, seed=seed, error=error)
 
 
 @dataclass(frozen=True)

@@ -12,19 +12,9 @@ spaces) after removing ``ignored_keys`` (dotted paths such as ``workers`` or
 ``trace.every``: settings that do not change results). Re-opening a directory with a
 config whose fingerprint matches resumes the run; any other config is refused.
 
-Each line of ``episodes.jsonl`` is a record::
-
-    {"scene": str, "episode_id": str, "split": str, "navigator": str,
-     "status": "ok" | "failed",
-     "error": str | None,                 # exception text when failed
-     "traceback": str | None,             # optional; formatted traceback when failed
-     "metrics": {...} | None,             # tools.metrics.episode_metrics(...) when ok
-     "trajectory": [[x, y], ...],         # metres, world frame, start first
-     "decisions": [{...}, ...],           # per-step navigator decisions (free form)
-     "timings": {"total_s": float, ...},  # seconds
-     "seed": int}
-
-Extra keys are kept. An episode's key is ``(scene, episode_id)``. A line is committed
+Each line of ``episodes.jsonl`` is one :class:`~tools.results.records.EpisodeRecord`
+(its module docstring has the keys), checked strictly when the file is read.
+An episode's key is ``(scene, episode_id)``. A line is committed
 once its newline is on disk: each append is one ``write`` + ``flush`` + ``os.fsync``, so a
 killed run loses at most the episode in flight; a last line without its newline (killed
 mid-write) is ignored and truncated away on resume, with a logged warning.
@@ -38,13 +28,20 @@ import json
 import logging
 import os
 import threading
-import traceback as _traceback
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from clipnav.sim.errors import ClipNavError
+from clipnav.sim.schema import Strict, check_version, expect_object, read_json, validate
+from clipnav.tools.results.records import (
+    STATUSES,
+    EpisodeKey,
+    EpisodeRecord,
+    ResultsError,
+    as_record,
+)
+from pydantic import Field
 
 logger = logging.getLogger(__name__)
 
@@ -55,27 +52,18 @@ EPISODES_FILE = "episodes.jsonl"
 DEFAULT_IGNORED_KEYS: tuple[str, ...] = ("progress", "workers", "out", "trace")
 """Config keys (dotted paths) that do not affect results and may change on resume."""
 
-REQUIRED_KEYS: tuple[str, ...] = (
-    "scene",
-    "episode_id",
-    "split",
-    "navigator",
-    "status",
-    "error",
-    "metrics",
-    "trajectory",
-    "decisions",
-    "timings",
-    "seed",
-)
-STATUSES: tuple[str, ...] = ("ok", "failed")
-
-EpisodeKey = tuple[str, str]
-"""(scene name, episode id)."""
+__all__ = ["STATUSES", "EpisodeKey", "ResultsError", "ResultsStore", "read_records", "read_run"]
 
 
-class ResultsError(ClipNavError):
-    """A results directory is malformed, or belongs to a different run configuration."""
+class RunModel(Strict):
+    """``run.json``."""
+
+    format: Literal["clipnav-run"]
+    version: int = 1
+    config: dict[str, Any]
+    fingerprint: Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")]
+    ignored_keys: list[str]
+    created: str
 
 
 def _to_json_value(value: Any) -> Any:
@@ -144,25 +132,15 @@ def config_diff(
     ]
 
 
-def episode_key(record: Mapping[str, Any]) -> EpisodeKey:
+def episode_key(record: EpisodeRecord | Mapping[str, Any]) -> EpisodeKey:
+    if isinstance(record, EpisodeRecord):
+        return record.key
     return (str(record["scene"]), str(record["episode_id"]))
 
 
-def validate_record(record: Mapping[str, Any]) -> None:
-    """Raise :class:`ResultsError` unless ``record`` follows the schema above."""
-    missing = [k for k in REQUIRED_KEYS if k not in record]
-    if missing:
-        raise ResultsError(f"record lacks keys {missing}; required keys: {list(REQUIRED_KEYS)}")
-    for key in ("scene", "episode_id", "split", "navigator"):
-        if not isinstance(record[key], str) or not record[key]:
-            raise ResultsError(f"record[{key!r}] must be a non-empty string, got {record[key]!r}")
-    status = record["status"]
-    if status not in STATUSES:
-        raise ResultsError(f"record['status'] must be one of {list(STATUSES)}, got {status!r}")
-    if status == "ok" and not isinstance(record["metrics"], Mapping):
-        raise ResultsError(f"ok record {episode_key(record)} needs a metrics dict")
-    if status == "failed" and not isinstance(record["error"], str):
-        raise ResultsError(f"failed record {episode_key(record)} needs the error text")
+def validate_record(record: Mapping[str, Any], source: str = "record") -> EpisodeRecord:
+    """The record checked strictly (:meth:`EpisodeRecord.from_json`); ResultsError if not."""
+    return EpisodeRecord.from_json(record, source)
 
 
 def failed_record(
@@ -177,28 +155,28 @@ def failed_record(
     trajectory: Sequence[Sequence[float]] = (),
     decisions: Sequence[Mapping[str, Any]] = (),
 ) -> dict[str, Any]:
-    """A ``status: "failed"`` record carrying the exception text and its traceback."""
-    return {
-        "scene": scene,
-        "episode_id": episode_id,
-        "split": split,
-        "navigator": navigator,
-        "status": "failed",
-        "error": f"{type(error).__name__}: {error}",
-        "traceback": "".join(_traceback.format_exception(type(error), error, error.__traceback__)),
-        "metrics": None,
-        "trajectory": [list(p) for p in trajectory],
-        "decisions": list(decisions),
-        "timings": dict(timings or {}),
-        "seed": int(seed),
-    }
+    """A ``status: "failed"`` record's JSON (:meth:`EpisodeRecord.failure`)."""
+    return EpisodeRecord.failure(
+        scene=scene,
+        episode_id=episode_id,
+        split=split,
+        navigator=navigator,
+        seed=seed,
+        error=error,
+        timings=timings,
+        trajectory=trajectory,
+        decisions=decisions,
+    ).to_json()
 
 
 def _read_lines(path: Path) -> tuple[list[dict[str, Any]], int, int]:
     """Parse committed lines; returns (records, bytes committed, bytes of partial tail)."""
     if not path.exists():
         return [], 0, 0
-    data = path.read_bytes()
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ResultsError(f"cannot read {path}: {exc.strerror or exc}") from None
     end = data.rfind(b"\n") + 1  # committed prefix: up to and including the last newline
     records = []
     for lineno, line in enumerate(data[:end].splitlines(), start=1):
@@ -206,13 +184,12 @@ def _read_lines(path: Path) -> tuple[list[dict[str, Any]], int, int]:
             continue
         try:
             rec = json.loads(line)
-        except json.JSONDecodeError as exc:
+        except ValueError as exc:  # JSONDecodeError, or bytes that are not UTF-8
             raise ResultsError(
                 f"{path}:{lineno} is not valid JSON ({exc}); only the last line may be partial, "
                 "so this file was edited or corrupted"
-            ) from exc
-        if not isinstance(rec, dict):
-            raise ResultsError(f"{path}:{lineno} is not a JSON object")
+            ) from None
+        validate_record(rec, f"{path}:{lineno}")
         records.append(rec)
     return records, end, len(data) - end
 
@@ -228,21 +205,22 @@ def _latest_per_key(records: Iterable[dict[str, Any]]) -> dict[EpisodeKey, dict[
 
 
 def read_run(directory: Path) -> dict[str, Any]:
-    """The parsed ``run.json`` of a results directory."""
+    """The parsed ``run.json`` of a results directory, checked (:class:`RunModel`)."""
     path = Path(directory) / RUN_FILE
     if not path.exists():
         raise ResultsError(f"{path} does not exist; is {directory} a clipnav results directory?")
-    try:
-        run = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ResultsError(f"{path} is not valid JSON: {exc}") from exc
-    if not isinstance(run, dict) or run.get("format") != RUN_FORMAT:
+    run = read_json(path, ResultsError, "run.json")
+    expect_object(run, path, ResultsError, f"{RUN_FORMAT!r} file")
+    if run.get("format") != RUN_FORMAT:
         raise ResultsError(f"{path} is not a {RUN_FORMAT!r} file")
-    return run
+    check_version(run, RUN_VERSION, source=path, error=ResultsError)
+    validate(RunModel, run, source=path, error=ResultsError)
+    return dict(run)
 
 
 def read_records(directory: Path) -> list[dict[str, Any]]:
-    """Read-only: the latest record per episode; a partial last line is skipped, not cut."""
+    """Read-only: the latest record per episode, each checked; a partial last line is
+    skipped, not cut."""
     path = Path(directory) / EPISODES_FILE
     records, _, partial = _read_lines(path)
     if partial:
@@ -250,13 +228,22 @@ def read_records(directory: Path) -> list[dict[str, Any]]:
     return list(_latest_per_key(records).values())
 
 
+def read_episode_records(directory: Path) -> list[EpisodeRecord]:
+    """:func:`read_records` as :class:`EpisodeRecord` s."""
+    return [EpisodeRecord.from_json(r) for r in read_records(directory)]
+
+
 def _write_json_atomic(path: Path, value: Any) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(json.dumps(value, indent=2, sort_keys=True, default=_to_json_value) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(json.dumps(value, indent=2, sort_keys=True, default=_to_json_value) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 class ResultsStore:
@@ -264,7 +251,8 @@ class ResultsStore:
 
     Opening a new directory writes ``run.json``; opening one whose config matches resumes
     it; a different config raises :class:`ResultsError`. ``done_ids()`` is what the runner
-    skips: ok episodes, plus failed ones unless ``retry_failed``. Appends are thread-safe.
+    skips: ok episodes, plus failed ones unless ``retry_failed``; ``rerun`` keys (changed
+    episodes) are neither done nor refused a second ok record. Appends are thread-safe.
     """
 
     def __init__(
@@ -274,17 +262,22 @@ class ResultsStore:
         *,
         retry_failed: bool = False,
         ignored_keys: Sequence[str] = DEFAULT_IGNORED_KEYS,
+        rerun: Iterable[EpisodeKey] = (),
     ) -> None:
         self.directory = Path(directory)
         self.retry_failed = retry_failed
         self.ignored_keys = tuple(ignored_keys)
+        self.rerun: set[EpisodeKey] = set(rerun)
         try:
             self.config: dict[str, Any] = json.loads(canonical_json(run_config))
         except (TypeError, ValueError) as exc:
             raise ResultsError(f"run config must be JSON serialisable without NaN: {exc}") from exc
         self.fingerprint = fingerprint(self.config, self.ignored_keys)
         self._lock = threading.Lock()
-        self.directory.mkdir(parents=True, exist_ok=True)
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ResultsError(f"cannot make {self.directory}: {exc.strerror or exc}") from None
         self._open_run()
         self._latest = _latest_per_key(self._load_episodes())
 
@@ -315,15 +308,7 @@ class ResultsStore:
                 },
             )
             return
-        old = read_run(self.directory).get("config", {})
-        if fingerprint(old, self.ignored_keys) != self.fingerprint:
-            diff = "\n  ".join(config_diff(old, self.config, self.ignored_keys))
-            raise ResultsError(
-                f"{self.directory} holds results of a different run configuration "
-                f"(ignored keys: {list(self.ignored_keys)}); differing keys (stored -> new):\n"
-                f"  {diff}\n"
-                "Pick another --out directory, or rerun with the stored configuration to resume."
-            )
+        check_same_config(self.directory, self.config, self.ignored_keys)
 
     def _load_episodes(self) -> list[dict[str, Any]]:
         records, committed, partial = _read_lines(self.episodes_path)
@@ -338,26 +323,35 @@ class ResultsStore:
                 f.truncate(committed)
                 f.flush()
                 os.fsync(f.fileno())
-        for rec in records:
-            validate_record(rec)
         return records
 
-    def append(self, record: Mapping[str, Any]) -> None:
+    def append(self, record: EpisodeRecord | Mapping[str, Any]) -> None:
         """Validate and durably append one finished episode (write + flush + fsync)."""
-        validate_record(record)
-        key = episode_key(record)
-        line = canonical_json(dict(record)) + "\n"
+        raw = record.to_json() if isinstance(record, EpisodeRecord) else dict(record)
+        try:
+            value = json.loads(canonical_json(raw))  # numpy values as JSON; no NaN
+        except (TypeError, ValueError) as exc:
+            raise ResultsError(f"record {episode_key(raw)} is not JSON without NaN: {exc}") from None
+        validate_record(value)
+        key = episode_key(value)
+        line = canonical_json(value) + "\n"
         with self._lock:
             previous = self._latest.get(key)
-            if previous is not None and previous["status"] == "ok":
+            if previous is not None and previous["status"] == "ok" and key not in self.rerun:
                 raise ResultsError(
                     f"episode {key} already has an ok record in {self.episodes_path}; "
                     "the runner should skip done_ids()"
                 )
-            with open(self.episodes_path, "a", encoding="utf-8") as f:
-                f.write(line)
-                f.flush()
-                os.fsync(f.fileno())
+            try:
+                with open(self.episodes_path, "a", encoding="utf-8") as f:
+                    f.write(line)
+                    f.flush()
+                    os.fsync(f.fileno())
+            except OSError as exc:
+                raise ResultsError(
+                    f"cannot write {self.episodes_path}: {exc.strerror or exc}"
+                ) from None
+            self.rerun.discard(key)
             self._latest.pop(key, None)
             self._latest[key] = json.loads(line)
 
@@ -365,18 +359,38 @@ class ResultsStore:
         """All records, the latest per episode key, in the order they were written."""
         return list(self._latest.values())
 
+    def episode_records(self) -> list[EpisodeRecord]:
+        """:meth:`records` as :class:`EpisodeRecord` s."""
+        return [as_record(r) for r in self._latest.values()]
+
     def ok_records(self) -> list[dict[str, Any]]:
         return [r for r in self._latest.values() if r["status"] == "ok"]
 
     def done_ids(self) -> set[EpisodeKey]:
-        """Episode keys the runner should skip: ok ones, and failed ones unless retrying."""
+        """Episode keys the runner should skip: ok ones, and failed ones unless retrying;
+        never a key to rerun."""
         return {
             k
             for k, r in self._latest.items()
-            if r["status"] == "ok" or (r["status"] == "failed" and not self.retry_failed)
+            if k not in self.rerun
+            and (r["status"] == "ok" or (r["status"] == "failed" and not self.retry_failed))
         }
 
     def counts(self) -> dict[str, int]:
         """``{"ok": n, "failed": m}`` over the latest record per episode."""
         ok = len(self.ok_records())
         return {"ok": ok, "failed": len(self._latest) - ok}
+
+
+def check_same_config(
+    directory: Path, config: Mapping[str, Any], ignored_keys: Sequence[str] = DEFAULT_IGNORED_KEYS
+) -> None:
+    """ResultsError unless ``directory``'s run.json holds ``config`` (ignored keys aside)."""
+    old = read_run(directory).get("config", {})
+    if fingerprint(old, ignored_keys) != fingerprint(config, ignored_keys):
+        diff = "; ".join(config_diff(old, config, ignored_keys))
+        raise ResultsError(
+            f"{directory} holds results of a different run configuration "
+            f"(ignored keys: {list(ignored_keys)}); differing keys (stored -> new): {diff}. "
+            "Pick another --out directory, or rerun with the stored configuration to resume."
+        )

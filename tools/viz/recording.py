@@ -28,6 +28,7 @@ import numpy as np
 import rerun as rr
 from clipnav.navigator.base import NavigatorMaps
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.output import check_writable
 from clipnav.sim.robot import CAMERA_NAMES
 from clipnav.sim.scene import Scene
 from clipnav.tools.episodes.episode import Episode, SceneJob
@@ -70,22 +71,27 @@ class ObserverFactory:
     directory: Path
 
     def __call__(self, episode: Episode) -> RerunObserver:
+        self.directory.mkdir(parents=True, exist_ok=True)  # at the first episode
         return RerunObserver(episode_file(self.directory, episode))
 
 
 def observer_factory(directory: Path, jobs: Sequence[SceneJob] = ()) -> ObserverFactory:
     """For ``evaluate(observer_for=...)``: one recording per episode in ``directory``.
 
-    ``jobs`` (``SceneJob``s) are checked for episodes that would share a file; each
-    observer takes its scene from the env at reset."""
+    ``jobs`` (``SceneJob``s) are checked for episodes that would share a file, and
+    ``directory`` for being one that can be made (nothing is written until the first
+    episode); each observer takes its scene from the env at reset."""
     directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise ConfigError(f"--rerun-dir {directory} is a file; give a directory for recordings")
+    check_writable(directory, "--rerun-dir")
     owners: dict[Path, str] = {}
     for job in jobs:
         for e in job.episodes:
             path, who = episode_file(directory, e), f"{e.scene}/{e.id}"
             if owners.setdefault(path, who) != who:
                 raise ConfigError(f"episodes {owners[path]!r} and {who!r} would both write {path}")
-    directory.mkdir(parents=True, exist_ok=True)
+            check_writable(path, "--rerun-dir")
     return ObserverFactory(directory)
 
 

@@ -135,7 +135,9 @@ class TaskQueue:
         """Count a record a worker sent back; add ``worker_deaths`` if attempts died."""
         self._finished += 1
         deaths = self.deaths(task)
-        return {**record, "worker_deaths": deaths} if deaths else record
+        if not deaths:
+            return record
+        return replace(record, extra={**record.extra, "worker_deaths": deaths})
 
     def check_hopeless(self) -> None:
         """Raise when workers die on every episode (a systematic crash, not one episode)."""
