@@ -13,6 +13,7 @@ from typing import Any, Protocol
 
 import numpy as np
 from clipnav.sim.env import Observation, Stop, Waypoint
+from clipnav.sim.errors import ClipNavError
 from clipnav.sim.navmap import NavMap
 
 Action = Waypoint | Stop
@@ -26,9 +27,19 @@ class NavContext:
     rng: np.random.Generator
 
 
+FIXED_KEYS: tuple[str, ...] = ("step", "action", "pose", "waypoint", "stop_reason", "control")
+"""Keys of a decision record that are not the navigator's to set ("control" is the
+controller's outcome, added by the runner)."""
+
+
+class DecisionError(ClipNavError):
+    """A navigator's decision data would overwrite a fixed key of the record."""
+
+
 @dataclass
 class Decision:
-    """One decision's record; ``data`` holds navigator-specific fields (scores, SGS...)."""
+    """One decision's record; ``data`` holds navigator-specific fields (scores, SGS...),
+    never a key of :data:`FIXED_KEYS` (DecisionError)."""
 
     step: int
     action: str  # "waypoint" | "stop" | "backtrack"
@@ -37,7 +48,11 @@ class Decision:
     stop_reason: str | None = None
     data: dict[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        _check_data(self.data)
+
     def to_json(self) -> dict[str, Any]:
+        _check_data(self.data)
         out: dict[str, Any] = {
             "step": self.step,
             "action": self.action,
@@ -47,6 +62,15 @@ class Decision:
         }
         out.update(self.data)
         return out
+
+
+def _check_data(data: dict[str, Any]) -> None:
+    clash = sorted(set(data) & set(FIXED_KEYS))
+    if clash:
+        raise DecisionError(
+            f"decision data may not set the record's fixed keys {clash} (fixed: "
+            f"{list(FIXED_KEYS)}); give the navigator's fields other names"
+        )
 
 
 @dataclass(frozen=True)

@@ -103,7 +103,7 @@ def test_kill_and_resume_equals_an_uninterrupted_run(tmp_path):
     config = _config(tmp_path)
     whole = train(data, tmp_path / "whole", config, progress=False)
     train(data, tmp_path / "split", config, progress=False, stop_at=3)  # "killed" after 3
-    state = torch.load(tmp_path / "split" / "state.pt", weights_only=False)
+    state = torch.load(tmp_path / "split" / "state.pt", weights_only=True)
     assert state["state"]["step"] == 3
     resumed = train(data, tmp_path / "split", config, progress=False)
     assert whole["steps"] == resumed["steps"] == 6
@@ -112,7 +112,7 @@ def test_kill_and_resume_equals_an_uninterrupted_run(tmp_path):
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
     assert [v for _, v in state["state"]["losses"]] == [
         v
-        for _, v in torch.load(tmp_path / "whole" / "state.pt", weights_only=False)["state"][
+        for _, v in torch.load(tmp_path / "whole" / "state.pt", weights_only=True)["state"][
             "losses"
         ][:3]
     ]

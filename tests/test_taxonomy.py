@@ -25,16 +25,22 @@ def rec(
     visible: bool = False,
 ) -> dict[str, Any]:
     return {
+        **COMMON,
         "episode_id": "e",
         "split": split,
         "status": "ok",
+        "error": None,
         "metrics": {"success": success, "oracle_success": oracle or success},
         "stop_reason": reason,
         "stop": stop_block(distance, visible, 1.5),
     }
 
 
-FAILED = {"episode_id": "f", "split": "unseen", "status": "failed", "error": "boom"}
+COMMON: dict[str, Any] = {
+    "scene": "s", "navigator": "n", "trajectory": [], "decisions": [], "timings": {}, "seed": 0
+}  # fmt: skip
+FAILED = {**COMMON, "episode_id": "f", "split": "unseen", "status": "failed", "error": "boom",
+          "metrics": None}  # fmt: skip
 
 
 @pytest.mark.parametrize(

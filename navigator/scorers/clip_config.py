@@ -17,7 +17,9 @@ import open_clip
 import torch
 from clipnav.navigator.scorers.base import ScorerError
 from clipnav.navigator.scorers.precision import PRECISIONS, Precision
+from clipnav.navigator.scorers.run_dir import check_model_config
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.schema import read_json
 
 DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
     "a photo of a room",
@@ -105,6 +107,7 @@ def register_config_file(model_name: str) -> str:
         return model_name
     if not path.is_file():
         raise ClipModelError(f"model config file {model_name} does not exist")
+    check_model_config(read_json(path, ClipModelError, "model config"), path)
     open_clip.add_model_config(path)
     return path.stem
 

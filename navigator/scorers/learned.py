@@ -1,10 +1,6 @@
-"""A grounder trained here (``clipnav grounding-train``), loaded from its run directory.
-
-    RUN/model.json       open_clip model config
-    RUN/model.pt         open_clip-loadable state dict
-    RUN/card.json        what it was trained on (data, steps, validation numbers)
-    RUN/thresholds.json  navigation thresholds chosen for it on seen-style training
-                         scenes (``clipnav grounding-calibrate``); optional
+"""A grounder trained here (``clipnav grounding-train``), loaded from its run directory
+(:class:`~navigator.scorers.run_dir.RunDir`: model.json, model.pt, card.json and the
+optional thresholds.json, each checked when read).
 
 :func:`load_run_scorer` (``--clip-pretrained RUN``, through ``NavigatorFactory``) loads
 it as a :class:`~navigator.scorers.clip.ClipScorer` named ``learned:<run>``, so that
@@ -13,29 +9,37 @@ results never pass it off as CLIP.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from clipnav.navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.run_dir import PER_OBJECT, THRESHOLD_FIELDS, RunDir, RunDirError
 
 if TYPE_CHECKING:
     from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 
-MODEL_CONFIG = "model.json"
-CHECKPOINT = "model.pt"
-CARD = "card.json"
-THRESHOLDS = "thresholds.json"
-THRESHOLD_FIELDS: tuple[str, ...] = ("kgs_threshold", "ac_threshold", "sgs_threshold")
-"""The ClipNavConfig fields a run may store, one number each."""
-PER_OBJECT = "ac_thresholds"
-"""ClipNavConfig's per-object activity thresholds, stored as {object: threshold}; used with
---object-thresholds, and never with an explicit --ac-threshold."""
+MODEL_CONFIG = RunDir.MODEL_CONFIG
+CHECKPOINT = RunDir.CHECKPOINT
+CARD = RunDir.CARD
+THRESHOLDS = RunDir.THRESHOLDS
+LearnedRunError = RunDirError
+"""A directory is not a usable grounder run (the run directory's error)."""
 
-
-class LearnedRunError(ScorerError):
-    """A directory is not a usable grounder run."""
+__all__ = [
+    "CARD",
+    "CHECKPOINT",
+    "MODEL_CONFIG",
+    "PER_OBJECT",
+    "THRESHOLDS",
+    "THRESHOLD_FIELDS",
+    "LearnedRun",
+    "LearnedRunError",
+    "is_run_dir",
+    "load_run",
+    "load_run_scorer",
+    "run_clip_config",
+    "run_thresholds",
+]
 
 
 @dataclass(frozen=True)
@@ -49,50 +53,38 @@ class LearnedRun:
     card: dict[str, Any]
 
     @property
+    def files(self) -> RunDir:
+        return RunDir(self.directory)
+
+    @property
     def model_config(self) -> Path:
-        return self.directory / MODEL_CONFIG
+        return self.files.model_config
 
     @property
     def checkpoint(self) -> Path:
-        return self.directory / CHECKPOINT
+        return self.files.checkpoint
 
     @property
     def name(self) -> str:
-        return f"learned:{self.directory.name}"
+        return self.files.name
 
 
 def is_run_dir(path: str | Path) -> bool:
     return Path(path).expanduser().is_dir()
 
 
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        return dict(json.loads(path.read_text()))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise LearnedRunError(f"{path} is unreadable: {exc}") from None
-
-
 def load_run(directory: str | Path) -> LearnedRun:
-    """Read a run directory; LearnedRunError names what is missing and how to make it."""
-    d = Path(directory).expanduser()
-    missing = [f for f in (MODEL_CONFIG, CHECKPOINT) if not (d / f).is_file()]
-    if missing:
-        raise LearnedRunError(
-            f"{d} is not a grounder run: it lacks {', '.join(missing)}. Train one with "
-            "`clipnav grounding-train --data DATA --out RUN`"
-        )
-    thresholds: dict[str, Any] = {}
-    if (d / THRESHOLDS).is_file():
-        raw = _read_json(d / THRESHOLDS)
-        try:
-            thresholds = {k: float(raw[k]) for k in THRESHOLD_FIELDS if k in raw}
-            if PER_OBJECT in raw:
-                table = dict(raw[PER_OBJECT])
-                thresholds[PER_OBJECT] = tuple(sorted((str(k), float(v)) for k, v in table.items()))
-        except (TypeError, ValueError) as exc:
-            raise LearnedRunError(f"{d / THRESHOLDS} has a malformed threshold: {exc}") from None
-    card = _read_json(d / CARD) if (d / CARD).is_file() else {}
-    return LearnedRun(d, thresholds, card)
+    """Read a run directory, every file checked; RunDirError names what is missing or
+    malformed (the file and the field) and how to make it."""
+    run = RunDir(Path(directory).expanduser())
+    run.check()
+    raw = run.read_thresholds()
+    thresholds: dict[str, Any] = {
+        k: float(raw[k]) for k in THRESHOLD_FIELDS if raw.get(k) is not None
+    }
+    if PER_OBJECT in raw:
+        thresholds[PER_OBJECT] = tuple(sorted((k, float(v)) for k, v in raw[PER_OBJECT].items()))
+    return LearnedRun(run.path, thresholds, run.read_card())
 
 
 def run_clip_config(config: ClipConfig) -> tuple[ClipConfig, LearnedRun]:

@@ -13,9 +13,9 @@ from clipnav.tools.cli.console import print_result
 from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
 from clipnav.tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
 from clipnav.tools.cli.options import Options
-from clipnav.tools.episodes.episode import load_episodes, select_episodes
+from clipnav.tools.episodes.episode import Episode, EpisodeError
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
-from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
+from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir, check_output_file
 from clipnav.tools.evaluation.runner import run_episode
 from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
 from clipnav.tools.evaluation.worker import open_env
@@ -34,8 +34,9 @@ PARALLEL = Options(
 
 def cmd_run(a: argparse.Namespace) -> int:
     factory = NavigatorFactory(navigator_spec(a))
-    path = Path(a.episodes_file) if a.episodes_file else Path(a.scene) / "episodes.json"
-    [episode] = select_episodes(load_episodes(path), a.episode)
+    episode = one_episode(Path(a.scene), a.episodes_file, a.episode)
+    if a.rerun:
+        check_output_file(Path(a.rerun))
     scene, env, checker = open_env(Path(a.scene), factory)
     try:
         navigator = factory.for_scene(scene)
@@ -56,6 +57,19 @@ def cmd_run(a: argparse.Namespace) -> int:
     if a.rerun:
         print(f"wrote {a.rerun}; open it with `clipnav replay {a.rerun}`")
     return 0
+
+
+def one_episode(scene_dir: Path, episodes_file: str | None, episode_id: str) -> Episode:
+    """The episode ``episode_id`` of a scene's episodes (or of ``episodes_file``), checked
+    against the scene; EpisodeError naming the file for an id it does not have."""
+    [job] = jobs_from_scenes([scene_dir], None, Path(episodes_file) if episodes_file else None)
+    by_id = {e.id: e for e in job.episodes}
+    if episode_id not in by_id:
+        known = ", ".join(sorted(by_id)[:10])
+        raise EpisodeError(
+            f"{job.episodes_file}: unknown episode id {episode_id!r}; known ids include: {known}"
+        )
+    return by_id[episode_id]
 
 
 def cmd_eval(a: argparse.Namespace) -> int:

@@ -178,8 +178,6 @@ def add_import(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="convert a scan mesh (Matterport OBJ, habitat/HM3D GLB, OBJ/GLB/PLY/DAE) to a scene",
     )
     IMPORT.add(s)
-    s.add_argument(
-        "--force", dest="overwrite", action="store_true", help="the same as --overwrite"
-    )
+    s.add_argument("--force", dest="overwrite", action="store_true", help="the same as --overwrite")
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_import)

@@ -62,7 +62,8 @@ def jobs_from_scenes(
                 f"the scene {seen[d.resolve()]} is given twice (as {d}); give it once"
             )
         seen[d.resolve()] = d
-    jobs, names = [], {}
+    jobs: list[SceneJob] = []
+    names: dict[str, Path] = {}
     for i, d in enumerate(dirs):
         if episodes_files is not None:
             path = Path(episodes_files[i])

@@ -23,12 +23,12 @@ pose the best of the four views' scores, as the navigator compares them:
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.scorers.run_dir import RunDir
 from clipnav.sim.apartment.generate import SUFFIXES
 from clipnav.tools.episodes.apartment import ACTIVITIES, NAV_VERBS
 from clipnav.tools.grounding.evaluate import clip_score_fn, phrases_for
@@ -155,9 +155,7 @@ def layout_name(scene: str) -> str:
 
 
 def _trained_layouts(run: Path) -> set[str]:
-    card = Path(run) / "card.json"
-    scenes = json.loads(card.read_text()).get("data_scenes", []) if card.is_file() else []
-    return {layout_name(s) for s in scenes}
+    return {layout_name(s) for s in RunDir(Path(run)).read_card().get("data_scenes", [])}
 
 
 def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
@@ -165,6 +163,7 @@ def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     from clipnav.navigator.scorers.clip import ClipConfig
     from clipnav.navigator.scorers.learned import load_run_scorer
 
+    RunDir(Path(run)).check()  # its files, before the data is read
     data = load_data(Path(data_dir))
     trained = _trained_layouts(run)
     seen = sorted(n for n in data.scenes if layout_name(n) in trained)
@@ -185,7 +184,7 @@ def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     result = calibrate(clip_score_fn(scorer, data), data)
     result["data"] = str(Path(data_dir).resolve())
     result["scenes"] = sorted(data.scenes)
-    (Path(run) / "thresholds.json").write_text(json.dumps(result, indent=1) + "\n")
+    RunDir(Path(run)).write_thresholds(result)
     return result
 
 

@@ -9,7 +9,9 @@ from typing import Any
 
 import open_clip
 import torch
+from clipnav.navigator.scorers.run_dir import check_model_config
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.schema import read_json
 from clipnav.tools.grounding.config import DEFAULT_MODEL
 
 DEFAULT_CONFIG: dict[str, Any] = {
@@ -32,7 +34,7 @@ def model_config(model: str) -> tuple[str, dict[str, Any]]:
     if path.suffix == ".json":
         if not path.is_file():
             raise ConfigError(f"model config file {model} does not exist")
-        return path.stem, json.loads(path.read_text())
+        return path.stem, check_model_config(read_json(path, ConfigError, "model config"), path)
     cfg = open_clip.get_model_config(model)
     if cfg is None:
         raise ConfigError(

@@ -14,19 +14,15 @@ keeps each pixel's surface class), which is true for every caption. Step ``k`` d
 batch from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint continues
 exactly as an uninterrupted one.
 
-The run directory:
-
-    RUN/model.json    open_clip model config (load with --clip-model RUN/model.json)
-    RUN/model.pt      open_clip-loadable state dict (--clip-pretrained RUN/model.pt)
-    RUN/state.pt      training state for resuming (model, optimiser, step, losses)
-    RUN/card.json     data, steps, wall time, validation numbers
-    RUN/loss.png      the loss curve
+The run directory is :class:`~navigator.scorers.run_dir.RunDir` (model.json, model.pt,
+state.pt, card.json, loss.png). ``state.pt`` (model, optimiser, step, losses) holds
+tensors and plain values only and is read back with ``torch.load(weights_only=True)``:
+a file that holds anything else is refused, and nothing in it runs.
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import platform
@@ -40,6 +36,7 @@ import open_clip
 import torch
 import torch.nn.functional as F
 from clipnav.navigator.scorers.precision import training_autocast
+from clipnav.navigator.scorers.run_dir import RUN_FORMAT, RunDir
 from clipnav.sim.apartment.styles import COLOURS
 from clipnav.sim.errors import ClipNavError
 from clipnav.tools.grounding.captions import ViewContent, content_of, sample_caption
@@ -49,7 +46,6 @@ from clipnav.tools.grounding.model import build_model, image_size, model_config
 from clipnav.tools.grounding.shards import GroundingData, load_data
 from tqdm import tqdm
 
-RUN_FORMAT = "clipnav-grounder"
 COLOUR_WORDS: frozenset[str] = frozenset(w for c in COLOURS.values() for w in c.words)
 RECOLOUR_STREAM = 0xC010
 """Third word of the recolouring generator's seed (the batch stream stays as it was)."""
@@ -341,8 +337,21 @@ def tokenizer_for(cfg_file: Path, arch: str, init: str | None) -> Any:
     return open_clip.get_tokenizer(name)
 
 
-def _card_json(path: Path) -> dict[str, Any]:
-    return dict(json.loads(path.read_text())) if path.is_file() else {}
+def load_state(path: Path) -> dict[str, Any]:
+    """A training state written by :func:`train`, read so that nothing in the file runs
+    (``weights_only``: tensors and plain values); TrainError for any other file."""
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:  # noqa: BLE001 - unreadable in any way; torch's advice is unsafe
+        saved = None
+    keys = ("settings", "model", "optimizer", "state")
+    if not isinstance(saved, dict) or any(k not in saved for k in keys):
+        raise TrainError(
+            f"{path} is not a training state written by clipnav grounding-train: it could not "
+            "be read as tensors and plain values (it was refused without running anything "
+            "in it); use another --out, or delete it to start the run again"
+        )
+    return saved
 
 
 def train(
@@ -382,19 +391,21 @@ def train(
             "--repaint 0"
         )
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    run = RunDir(out)
     name, model_cfg = model_config(config.model)
-    cfg_file = out / "model.json"
+    cfg_file = run.model_config
     settings = {"config": asdict(config), "data": str(Path(data_dir).resolve())}
-    state_file = out / "state.pt"
+    state_file = run.state
     if state_file.is_file():
-        saved = torch.load(state_file, weights_only=False)
+        saved = load_state(state_file)
         if saved["settings"] != settings:
             raise TrainError(
                 f"{out} holds a run started with {saved['settings']}, not {settings}; "
                 "use another --out to start a new run"
             )
-    cfg_file.write_text(json.dumps(model_cfg, indent=1) + "\n")
+    previous = run.read_card()  # a malformed card stops the run before anything is written
+    out.mkdir(parents=True, exist_ok=True)
+    run.write_model_config(model_cfg)
     model: Any = build_model(cfg_file, name, config.init)
     optimizer = make_optimizer(model, config)
     state: dict[str, Any] = {"step": 0, "elapsed": 0.0, "losses": []}
@@ -429,12 +440,11 @@ def train(
     )
     checkpoint(state)
     model.eval()
-    _atomic_save(model.state_dict(), out / "model.pt")
+    _atomic_save(model.state_dict(), run.checkpoint)
     val = validate(model, tokenizer, data, val_idx) if len(val_idx) else {}
     from clipnav.tools.grounding.plots import plot_loss
 
-    plot_loss(state["losses"], out / "loss.png", title=f"{name} on {Path(data_dir).name}")
-    previous = _card_json(out / "card.json")
+    plot_loss(state["losses"], run.loss_plot, title=f"{name} on {Path(data_dir).name}")
     card = {
         "format": RUN_FORMAT,
         "kind": "learned",
@@ -460,5 +470,5 @@ def train(
     }
     if "thresholds" in previous:
         card["thresholds"] = previous["thresholds"]
-    (out / "card.json").write_text(json.dumps(card, indent=1) + "\n")
+    run.write_card(card)
     return card

@@ -143,7 +143,7 @@ def bench_memory(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
             record = worker.run(
                 EpisodeTask(Path(scene_dir), e, episode_seed(cfg.seed, e.scene, e.id))
             )
-            statuses[record["status"]] += 1
+            statuses[record.status] += 1
             if i + 1 in (n1, n2):
                 gc.collect()
                 rss.append(proc.memory_info().rss / 2**20)

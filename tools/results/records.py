@@ -32,6 +32,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
+import numpy as np
 from clipnav.sim.errors import ClipNavError
 from clipnav.sim.schema import (
     Finite,
@@ -83,7 +84,7 @@ class RecordModel(StrictOpen):
     error: str | None
     traceback: str | None = None
     instruction: str | None = None
-    metrics: dict[str, Finite | bool] | None
+    metrics: dict[str, Finite | bool | None] | None
     stop_reason: str | None = None
     stop: StopModel | None = None
     trajectory: list[Point2]
@@ -129,12 +130,12 @@ class EpisodeRecord:
         metrics: Mapping[str, float],
         stop_reason: str,
         stop: Mapping[str, Any],
-        trajectory: Sequence[Sequence[float]],
+        trajectory: Sequence[Sequence[float]] | np.ndarray,
         decisions: Sequence[Mapping[str, Any]],
         timings: Mapping[str, float],
     ) -> EpisodeRecord:
-        """The record of an episode that ran to its end; the trajectory is rounded to
-        0.1 mm, the episode's fingerprint stored."""
+        """The record of an episode that ran to its end; ``trajectory`` (K, 2) metres is
+        rounded to 0.1 mm, the episode's fingerprint stored."""
         return cls(
             scene=episode.scene,
             episode_id=episode.id,

@@ -331,7 +331,9 @@ class ResultsStore:
         try:
             value = json.loads(canonical_json(raw))  # numpy values as JSON; no NaN
         except (TypeError, ValueError) as exc:
-            raise ResultsError(f"record {episode_key(raw)} is not JSON without NaN: {exc}") from None
+            raise ResultsError(
+                f"record {episode_key(raw)} is not JSON without NaN: {exc}"
+            ) from None
         validate_record(value)
         key = episode_key(value)
         line = canonical_json(value) + "\n"

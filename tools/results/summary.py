@@ -20,10 +20,11 @@ from typing import Any
 
 from clipnav.sim.errors import ClipNavError
 from clipnav.tools.results.metrics import aggregate, rcs
+from clipnav.tools.results.records import EpisodeRecord, as_record
 from clipnav.tools.results.significance import paired_lines, wilson_interval
 from clipnav.tools.results.store import read_records, read_run
 from clipnav.tools.results.taxonomy import LABELS as OUTCOME_LABELS
-from clipnav.tools.results.taxonomy import OUTCOMES, Taxonomy, taxonomy_by_split
+from clipnav.tools.results.taxonomy import OUTCOMES, RecordLike, Taxonomy, taxonomy_by_split
 from clipnav.tools.results.taxonomy import rows as taxonomy_rows
 
 METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ne", "pl", "ndtw", "sdtw")
@@ -184,12 +185,12 @@ def _plain(rows: Sequence[Sequence[str]]) -> str:
     return "\n".join([_row(rows[0], widths), rule, *(_row(r, widths) for r in rows[1:])]) + "\n"
 
 
-def _stats(records: Sequence[Mapping[str, Any]]) -> SplitStats:
-    ok = [r["metrics"] for r in records if r["status"] == "ok"]
+def _stats(records: Sequence[EpisodeRecord]) -> SplitStats:
+    ok = [dict(r.metrics) for r in records if r.status == "ok" and r.metrics is not None]
     means = aggregate(ok)
     return SplitStats(
         count=means["count"],
-        failed=sum(1 for r in records if r["status"] == "failed"),
+        failed=sum(1 for r in records if r.status == "failed"),
         **{m: means[m] for m in METRICS},
         sr_ci95=wilson_interval(sum(bool(m["success"]) for m in ok), len(ok)),
     )
@@ -202,7 +203,7 @@ def clip_precision_of(run_config: Mapping[str, Any]) -> str | None:
 
 
 def summarize(
-    records: Sequence[Mapping[str, Any]],
+    records: Sequence[RecordLike],
     split_names: tuple[str, str] = ("seen", "unseen"),
     *,
     clip_precision: str | None = None,
@@ -214,9 +215,10 @@ def summarize(
     """
     if len(split_names) != 2 or split_names[0] == split_names[1]:
         raise SummaryError(f"split_names must be two different names, got {split_names!r}")
-    by_split: dict[str, list[Mapping[str, Any]]] = {}
-    for r in records:
-        by_split.setdefault(str(r["split"]), []).append(r)
+    typed = [as_record(r) for r in records]
+    by_split: dict[str, list[EpisodeRecord]] = {}
+    for r in typed:
+        by_split.setdefault(r.split, []).append(r)
     order = [s for s in split_names if s in by_split] + sorted(
         s for s in by_split if s not in split_names
     )
@@ -230,10 +232,10 @@ def summarize(
             rcs_values[m] = None if va is None or vb is None else rcs(va, vb)
     return Summary(
         splits=splits,
-        overall=_stats(records),
+        overall=_stats(typed),
         split_names=(split_names[0], split_names[1]),
         rcs=rcs_values,
-        taxonomy=taxonomy_by_split(records),
+        taxonomy=taxonomy_by_split(typed),
         clip_precision=clip_precision,
     )
 

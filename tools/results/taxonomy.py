@@ -25,6 +25,10 @@ from typing import Any
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
+from clipnav.tools.results.records import EpisodeRecord, as_record
+
+RecordLike = EpisodeRecord | Mapping[str, Any]
+"""A record, or its JSON object (checked when read: :meth:`EpisodeRecord.from_json`)."""
 
 OUTCOMES: tuple[str, ...] = (
     "success",
@@ -62,30 +66,31 @@ def stop_block(distance: float, visible: bool, radius: float) -> dict[str, Any]:
     }
 
 
-def has_stop_block(record: Mapping[str, Any]) -> bool:
+def has_stop_block(record: RecordLike) -> bool:
     """True for failed records and for ok records with a complete ``stop`` block."""
-    if record.get("status") != "ok":
+    r = as_record(record)
+    if r.status != "ok":
         return True
-    stop = record.get("stop")
-    return isinstance(stop, Mapping) and all(k in stop for k in STOP_KEYS)
+    return r.stop is not None and all(k in r.stop for k in STOP_KEYS)
 
 
-def outcome(record: Mapping[str, Any]) -> str:
+def outcome(record: RecordLike) -> str:
     """The record's outcome, one of :data:`OUTCOMES` (see the module docstring)."""
-    if record.get("status") == "failed":
+    r = as_record(record)
+    if r.status == "failed":
         return "failed"
-    if not has_stop_block(record):
-        missing = [k for k in STOP_KEYS if k not in (record.get("stop") or {})]
+    if not has_stop_block(r) or r.stop is None or r.metrics is None:
+        missing = [k for k in STOP_KEYS if k not in (r.stop or {})]
         raise TaxonomyError(
-            f"record {record.get('episode_id')!r} has no stop.{missing} (results written "
+            f"record {r.episode_id!r} has no stop.{missing} (results written "
             "before the failure taxonomy existed; re-run the evaluation)"
         )
-    metrics, stop = record["metrics"], record["stop"]
+    metrics, stop = r.metrics, r.stop
     if metrics["success"]:
         return "success"
     if stop["target_visible"] and stop["distance_to_target"] <= 2.0 * stop["success_radius"]:
         return "near_short"
-    reason = str(record.get("stop_reason"))
+    reason = str(r.stop_reason)
     if reason == "no_waypoint":
         return "no_waypoint"
     if reason not in BUDGET_REASONS:
@@ -110,12 +115,13 @@ class Taxonomy:
         return asdict(self)
 
 
-def taxonomy(records: Sequence[Mapping[str, Any]]) -> Taxonomy:
+def taxonomy(records: Sequence[RecordLike]) -> Taxonomy:
     """Outcome counts over ``records`` (every episode, failed ones included)."""
+    typed = [as_record(r) for r in records]
     counts = dict.fromkeys(OUTCOMES, 0)
-    for r in records:
+    for r in typed:
         counts[outcome(r)] += 1
-    dist = [float(r["stop"]["distance_to_target"]) for r in records if r.get("status") == "ok"]
+    dist = [float(r.stop["distance_to_target"]) for r in typed if r.status == "ok" and r.stop]
     return Taxonomy(
         count=len(records),
         counts=counts,
@@ -124,16 +130,17 @@ def taxonomy(records: Sequence[Mapping[str, Any]]) -> Taxonomy:
     )
 
 
-def taxonomy_by_split(records: Sequence[Mapping[str, Any]]) -> dict[str, Taxonomy] | None:
+def taxonomy_by_split(records: Sequence[RecordLike]) -> dict[str, Taxonomy] | None:
     """:func:`taxonomy` per split and ``"all"``; None when any ok record predates the
     ``stop`` block (old results: nothing to classify)."""
-    if not all(has_stop_block(r) for r in records):
+    typed = [as_record(r) for r in records]
+    if not all(has_stop_block(r) for r in typed):
         return None
-    by_split: dict[str, list[Mapping[str, Any]]] = {}
-    for r in records:
-        by_split.setdefault(str(r["split"]), []).append(r)
+    by_split: dict[str, list[RecordLike]] = {}
+    for r in typed:
+        by_split.setdefault(r.split, []).append(r)
     out = {name: taxonomy(rs) for name, rs in sorted(by_split.items())}
-    out["all"] = taxonomy(records)
+    out["all"] = taxonomy(typed)
     return out
 
 
