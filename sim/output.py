@@ -45,18 +45,19 @@ def check_writable(path: Path, what: str = "--out") -> None:
     the file system, no dangling link, the nearest existing parent is a directory this
     process may create entries in. Writes nothing."""
     path = Path(path)
+    anchor = _nearest_existing(path)
+    limit = _name_max(anchor if anchor.is_dir() else anchor.parent)
+    for part in path.parts:
+        size = len(part.encode("utf-8", "surrogateescape"))
+        if size > limit:
+            raise OutputError(
+                f"{what} {str(path)[:60]}...: the name {part[:24]}... is {size} bytes, longer "
+                f"than the file system allows ({limit})"
+            )
     if path.is_symlink() and not path.exists():
         raise OutputError(
             f"{what} {path} is a symbolic link to {os.readlink(path)}, which does not exist"
         )
-    anchor = _nearest_existing(path)
-    limit = _name_max(anchor if anchor.is_dir() else anchor.parent)
-    for part in path.parts:
-        if len(part.encode("utf-8", "surrogateescape")) > limit:
-            raise OutputError(
-                f"{what} {path}: the name {part[:24]}... is {len(part.encode())} bytes, longer "
-                f"than the file system allows ({limit})"
-            )
     if path.exists():
         return
     if not anchor.is_dir():

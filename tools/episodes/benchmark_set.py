@@ -96,6 +96,8 @@ class BenchmarkConfig:
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise ConfigError(f"episodes per scene must be >= 1, got {self.episodes}")
+        if not self.seen_seeds and not self.unseen_seeds:
+            raise ConfigError("a benchmark needs scenes: --seen and --unseen are both 0")
         if set(self.seen_seeds) & set(self.unseen_seeds):
             raise ConfigError("seen and unseen seeds must differ")
 

@@ -58,6 +58,7 @@ def check_out_dir(out: Path, what: str = "--out") -> None:
     """A results directory may be new or an existing directory, never a file; it must be
     possible to make it there (:func:`sim.output.check_writable`). Writes nothing."""
     out = Path(out)
+    check_writable(out, what)  # first: names too long for the file system, dangling links
     if out.exists() and not out.is_dir():
         raise ConfigError(f"{what} {out} is a file; give a directory for the results")
     for parent in out.parents:
@@ -65,7 +66,6 @@ def check_out_dir(out: Path, what: str = "--out") -> None:
             if not parent.is_dir():
                 raise ConfigError(f"{what} {out}: {parent} is a file, not a directory")
             break
-    check_writable(out, what)
     if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
         raise ConfigError(f"{what} {out}: cannot write in it (permission denied or read-only)")
 

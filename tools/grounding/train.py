@@ -354,6 +354,20 @@ def load_state(path: Path) -> dict[str, Any]:
     return saved
 
 
+def _resumed(run: RunDir, settings: dict[str, Any]) -> dict[str, Any] | None:
+    """The saved training state of ``run`` (None for a new run); TrainError when it is
+    not a state this code wrote, or a run started with other settings."""
+    if not run.state.is_file():
+        return None
+    saved = load_state(run.state)
+    if saved["settings"] != settings:
+        raise TrainError(
+            f"{run.path} holds a run started with {saved['settings']}, not {settings}; "
+            "use another --out to start a new run"
+        )
+    return saved
+
+
 def train(
     data_dir: Path,
     out: Path,
@@ -372,6 +386,11 @@ def train(
     if config.threads is not None:
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
+    out = Path(out)
+    run = RunDir(out)
+    settings = {"config": asdict(config), "data": str(Path(data_dir).resolve())}
+    saved = _resumed(run, settings)  # before the data is read: a bad state stops it all
+    previous = run.read_card()  # a malformed card stops the run before anything is written
     data = load_data(Path(data_dir))
     train_idx = data.split_indices("train")
     val_idx = data.split_indices("val")
@@ -390,26 +409,15 @@ def train(
             "grounding-data kept them: render it again into a new --out, or train with "
             "--repaint 0"
         )
-    out = Path(out)
-    run = RunDir(out)
     name, model_cfg = model_config(config.model)
     cfg_file = run.model_config
-    settings = {"config": asdict(config), "data": str(Path(data_dir).resolve())}
     state_file = run.state
-    if state_file.is_file():
-        saved = load_state(state_file)
-        if saved["settings"] != settings:
-            raise TrainError(
-                f"{out} holds a run started with {saved['settings']}, not {settings}; "
-                "use another --out to start a new run"
-            )
-    previous = run.read_card()  # a malformed card stops the run before anything is written
     out.mkdir(parents=True, exist_ok=True)
     run.write_model_config(model_cfg)
     model: Any = build_model(cfg_file, name, config.init)
     optimizer = make_optimizer(model, config)
     state: dict[str, Any] = {"step": 0, "elapsed": 0.0, "losses": []}
-    if state_file.is_file():
+    if saved is not None:
         model.load_state_dict(saved["model"])
         optimizer.load_state_dict(saved["optimizer"])
         state = saved["state"]
