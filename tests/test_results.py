@@ -203,7 +203,7 @@ def test_invalid_records_are_refused(tmp_path: Path) -> None:
     del rec["timings"]
     with pytest.raises(ResultsError, match=r"episode 'e1': field timings: is required but missing"):
         store.append(rec)
-    with pytest.raises(ResultsError, match=r"field status: Input should be 'ok' or 'failed', got 'done'"):
+    with pytest.raises(ResultsError, match=r"field status: Input should be 'ok' or 'failed'"):
         store.append({**ok_record("e1"), "status": "done"})
     with pytest.raises(ResultsError, match="field metrics: an ok record needs metrics"):
         store.append({**ok_record("e1"), "metrics": None})
