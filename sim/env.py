@@ -17,9 +17,9 @@ from typing import Any
 import mujoco
 import numpy as np
 from clipnav.sim.control import ControlConfig, DriveResult, RobotHandles, drive_to
-from clipnav.sim.errors import ConfigError, ControlError, NavMapError
+from clipnav.sim.errors import ConfigError, ControlError, NavMapCacheError, NavMapError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapCacheError, NavMapConfig
+from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
 from clipnav.sim.render import CameraRig, RenderConfig, Views
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, load_scene

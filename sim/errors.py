@@ -25,3 +25,7 @@ class NavMapError(ClipNavError):
 
 class ControlError(ClipNavError):
     """The controller was asked for something it cannot do."""
+
+
+class NavMapCacheError(NavMapError):
+    """A navmap cache file is unreadable (not an .npz, truncated, keys missing)."""

@@ -22,7 +22,7 @@ from pathlib import Path
 import mujoco
 import networkx as nx
 import numpy as np
-from clipnav.sim.errors import NavMapError
+from clipnav.sim.errors import NavMapCacheError, NavMapError
 from clipnav.sim.geometry import polyline_length
 from clipnav.sim.occupancy import (
     NAVMAP_FORMAT_VERSION,
@@ -38,10 +38,6 @@ NAVMAP_FILE = "navmap.npz"
 """The cached map in a scene directory (written by NavEnv and the scan importer)."""
 
 __all__ = ["NAVMAP_FORMAT_VERSION", "Bounds", "NavMap", "NavMapConfig", "model_fingerprint"]
-
-
-class NavMapCacheError(NavMapError):
-    """A navmap cache file is unreadable (not an .npz, truncated, keys missing)."""
 
 
 # ----------------------------------------------------------------------------- the map
@@ -127,8 +123,8 @@ class NavMap:
         return cls(grid.occupied, grid.origin, config, grid.fingerprint)
 
     def save(self, path: Path | str) -> None:
-        """Write an ``.npz`` cache (occupancy, origin, config, fingerprint): to a temporary
-        file beside ``path``, renamed over it (a reader never sees half a cache)."""
+        """Write an ``.npz`` cache (occupancy, origin, config, fingerprint) beside ``path``,
+        then renamed over it (a reader never sees half a cache)."""
         path = Path(path)
         tmp = path.with_name(f".{path.name}.{os.getpid()}.writing")
         try:

@@ -31,6 +31,7 @@ from clipnav.tools.evaluation.backends.queue import (
 from clipnav.tools.evaluation.backends.ray import describe_actor_death, import_ray
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
 from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, pending_tasks
+from clipnav.tools.results.records import EpisodeRecord
 
 from tests.scenes import house_episodes, write_house
 from tests.worker_kill import EXIT_CODE, KillWorkers
@@ -132,6 +133,9 @@ def test_a_scene_that_cannot_open_stops_the_run_with_its_own_error(
 
 
 # ------------------------------------------------------------------ bookkeeping
+DONE = EpisodeRecord(scene="s", episode_id="e", split="seen", navigator="n", status="ok", seed=0)
+
+
 def test_task_queue_prefers_the_workers_scene_and_retries_first(
     house: tuple[Path, NavEnv],
 ) -> None:
@@ -144,12 +148,10 @@ def test_task_queue_prefers_the_workers_scene_and_retries_first(
     assert q.worker_died(a, "exit code 9") is None  # requeued as attempt 2 ...
     retry = q.take(Path("/elsewhere"))
     assert retry == replace(a, attempt=2)  # ... and handed out before anything else
-    assert q.finished(retry, {"status": "ok"})["worker_deaths"] == ["exit code 9"]
+    assert q.finished(retry, DONE).extra["worker_deaths"] == ["exit code 9"]
     failed = q.worker_died(retry, "killed by signal SIGKILL (exit code -9)")
-    assert (
-        failed is not None and failed["status"] == "failed" and failed["episode_id"] == a.episode.id
-    )
-    assert "(exit code 9; killed by signal SIGKILL (exit code -9))" in failed["error"]
+    assert failed is not None and failed.status == "failed" and failed.episode_id == a.episode.id
+    assert "(exit code 9; killed by signal SIGKILL (exit code -9))" in str(failed.error)
     assert [q.take(), q.take(), q.take()] == [c, d, None]
 
 
@@ -164,7 +166,7 @@ def test_workers_that_die_on_every_episode_stop_the_run(house: tuple[Path, NavEn
     with pytest.raises(WorkerDiedError, match=r"first 3 episodes and finished none \(last: kill"):
         q.check_hopeless()
     q = TaskQueue(tasks, max_attempts=1, navigator="random")
-    q.finished(tasks[3], {"status": "ok"})  # one episode finished: deaths are per episode
+    q.finished(tasks[3], DONE)  # one episode finished: deaths are per episode
     for t in tasks[:3]:
         q.worker_died(t, "exit code 1")
     q.check_hopeless()

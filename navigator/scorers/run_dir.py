@@ -40,6 +40,8 @@ RUN_FORMAT = "clipnav-grounder"
 RUN_VERSION = 1
 THRESHOLD_FIELDS: tuple[str, ...] = ("kgs_threshold", "ac_threshold", "sgs_threshold")
 """The ClipNavConfig fields a run may store, one number each."""
+STATE_KEYS: tuple[str, ...] = ("settings", "model", "optimizer", "state")
+"""What a training state holds (tools.grounding.train)."""
 PER_OBJECT = "ac_thresholds"
 """ClipNavConfig's per-object activity thresholds, stored as {object: threshold}."""
 
@@ -170,6 +172,24 @@ class RunDir:
         expect_object(data, self.thresholds, RunDirError, "thresholds file")
         validate(ThresholdsModel, data, source=self.thresholds, error=RunDirError)
         return dict(data)
+
+    def read_state(self) -> dict[str, Any]:
+        """The training state (``state.pt``), read so that nothing in the file runs
+        (``torch.load(weights_only=True)``: tensors and plain values); RunDirError for a
+        file that holds anything else, or lacks what ``grounding-train`` writes."""
+        import torch  # only training reads it
+
+        try:
+            saved = torch.load(self.state, map_location="cpu", weights_only=True)
+        except Exception:  # noqa: BLE001 - unreadable in any way; torch's advice is unsafe
+            saved = None
+        if not isinstance(saved, dict) or any(k not in saved for k in STATE_KEYS):
+            raise RunDirError(
+                f"{self.state} is not a training state written by clipnav grounding-train: it "
+                "could not be read as tensors and plain values (it was refused without "
+                "running anything in it); use another --out, or delete it to start again"
+            )
+        return saved
 
     def write_model_config(self, config: dict[str, Any]) -> None:
         _write(self.model_config, check_model_config(config, self.model_config))

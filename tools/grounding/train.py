@@ -337,29 +337,12 @@ def tokenizer_for(cfg_file: Path, arch: str, init: str | None) -> Any:
     return open_clip.get_tokenizer(name)
 
 
-def load_state(path: Path) -> dict[str, Any]:
-    """A training state written by :func:`train`, read so that nothing in the file runs
-    (``weights_only``: tensors and plain values); TrainError for any other file."""
-    try:
-        saved = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception:  # noqa: BLE001 - unreadable in any way; torch's advice is unsafe
-        saved = None
-    keys = ("settings", "model", "optimizer", "state")
-    if not isinstance(saved, dict) or any(k not in saved for k in keys):
-        raise TrainError(
-            f"{path} is not a training state written by clipnav grounding-train: it could not "
-            "be read as tensors and plain values (it was refused without running anything "
-            "in it); use another --out, or delete it to start the run again"
-        )
-    return saved
-
-
 def _resumed(run: RunDir, settings: dict[str, Any]) -> dict[str, Any] | None:
     """The saved training state of ``run`` (None for a new run); TrainError when it is
     not a state this code wrote, or a run started with other settings."""
     if not run.state.is_file():
         return None
-    saved = load_state(run.state)
+    saved = run.read_state()
     if saved["settings"] != settings:
         raise TrainError(
             f"{run.path} holds a run started with {saved['settings']}, not {settings}; "

@@ -109,7 +109,8 @@ class EpisodeRecord:
     error: str | None = None
     traceback: str | None = None
     instruction: str | None = None
-    metrics: Mapping[str, float] | None = None
+    metrics: Mapping[str, Any] | None = None
+    """metric name -> value (floats; ``success`` 1.0 or 0.0)"""
     stop_reason: str | None = None
     stop: Mapping[str, Any] | None = None
     trajectory: Sequence[Sequence[float]] = ()
