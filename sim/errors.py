@@ -29,3 +29,7 @@ class ControlError(ClipNavError):
 
 class NavMapCacheError(NavMapError):
     """A navmap cache file is unreadable (not an .npz, truncated, keys missing)."""
+
+
+class MissingDependencyError(ClipNavError, ImportError):
+    """An optional dependency is not installed; the message says what to install."""

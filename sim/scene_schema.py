@@ -66,7 +66,7 @@ class DoorModel(Strict):
 class SceneModel(Strict):
     format: Literal["clipnav-scene"]
     version: int = 1
-    name: Name
+    name: Annotated[str, Field(min_length=1, max_length=120)]
     source: str
     bounds: Annotated[list[Point2], Field(min_length=2, max_length=2)]
     rooms: list[RoomModel] = []

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import clipnav.tools.evaluation.worker as worker_mod
+import clipnav.tools.evaluation.prepare as prepare_mod
 import pytest
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.env import EnvConfig, NavEnv
@@ -13,7 +13,7 @@ from clipnav.sim.scene import load_scene
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_scenes
 from clipnav.tools.evaluation.runner import run_episode as real_run_episode
 from clipnav.tools.results.report import finish_run
-from clipnav.tools.results.store import ResultsError
+from clipnav.tools.results.store import ResultsError, fingerprint
 from PIL import Image
 
 from tests.scenes import house_episodes, write_house
@@ -48,6 +48,24 @@ def test_random_walk_run_writes_records_summary_and_plots(house: Path, tmp_path:
             assert im.width >= 400 and im.height >= 300
 
 
+def test_results_made_under_other_metric_conventions_do_not_resume(
+    house: Path, tmp_path: Path
+) -> None:
+    jobs = jobs_from_scenes([house], "house_000")
+    evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
+    run = json.loads((tmp_path / "r" / "run.json").read_text())
+    assert run["config"]["metrics"] == {
+        "success": "distance < radius",
+        "ndtw_threshold_m": 3.0,
+        "ndtw_points": "steps of 0.25 m",
+    }
+    del run["config"]["metrics"]  # as written before the conventions were recorded
+    run["fingerprint"] = fingerprint(run["config"])
+    (tmp_path / "r" / "run.json").write_text(json.dumps(run))
+    with pytest.raises(ResultsError, match="metrics"):
+        evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
+
+
 def test_same_seed_same_results(house: Path, tmp_path: Path) -> None:
     jobs = jobs_from_scenes([house])
     a = evaluate(jobs, RANDOM, tmp_path / "a", progress=False).records()
@@ -68,13 +86,13 @@ def test_resume_after_kill_skips_finished_and_loses_none(
             raise KeyboardInterrupt  # the process is killed mid-episode
         return real_run_episode(env, navigator, episode, checker, **kw)
 
-    monkeypatch.setattr(worker_mod, "run_episode", killed_on_second)
+    monkeypatch.setattr(prepare_mod, "run_episode", killed_on_second)
     jobs = jobs_from_scenes([house])
     with pytest.raises(KeyboardInterrupt):
         evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
     first = (tmp_path / "r" / "episodes.jsonl").read_text().splitlines()
     assert [json.loads(x)["episode_id"] for x in first] == ["house_000"]
-    monkeypatch.setattr(worker_mod, "run_episode", real_run_episode)
+    monkeypatch.setattr(prepare_mod, "run_episode", real_run_episode)
     calls.clear()
     store = evaluate(jobs, RANDOM, tmp_path / "r", progress=False)
     assert sorted(r["episode_id"] for r in store.records()) == ["house_000", "house_001"]
@@ -89,7 +107,7 @@ def test_failing_episode_is_recorded_and_run_goes_on(
             raise RuntimeError("simulated controller crash")
         return real_run_episode(env, navigator, episode, checker, **kw)
 
-    monkeypatch.setattr(worker_mod, "run_episode", fail_first)
+    monkeypatch.setattr(prepare_mod, "run_episode", fail_first)
     store = evaluate(jobs_from_scenes([house]), RANDOM, tmp_path / "r", progress=False)
     by_id = {r["episode_id"]: r for r in store.records()}
     assert by_id["house_000"]["status"] == "failed"

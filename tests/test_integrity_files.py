@@ -153,7 +153,7 @@ TOO_LATE: dict[str, Case] = {
     "id too long for a file name": episode_case(
         "id", "h" * 121, ["(episodes[1])", "field id", "at most 120 bytes"]
     ),  # fmt: skip
-    "id with a slash": episode_case("id", "a/b", ["episode 'a/b'", "must not contain '/'"]),
+    "id with a comma": episode_case("id", "a,b", ["episode 'a,b'", "must not contain ','"]),
 }
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from clipnav.navigator.scorers.run_dir import PER_OBJECT, THRESHOLD_FIELDS, RunDir, RunDirError
+from clipnav.navigator.scorers.weights import weights_kind
 
 if TYPE_CHECKING:
     from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
@@ -70,7 +71,8 @@ class LearnedRun:
 
 
 def is_run_dir(path: str | Path) -> bool:
-    return Path(path).expanduser().is_dir()
+    """Whether ``path`` names a grounder run directory (:func:`~.weights.weights_kind`)."""
+    return weights_kind(path) == "run"
 
 
 def load_run(directory: str | Path) -> LearnedRun:

@@ -1,8 +1,9 @@
 """The schema of an episodes file, checked strictly (:mod:`sim.schema`).
 
 An episode id must be usable as a results key, in ``--episodes ID,ID`` and in a file
-name (recordings are ``<scene>__<id>.rrd``): non-empty, no surrounding spaces, no ``,``,
-``/``, ``\\`` or control characters, at most :data:`MAX_ID_BYTES` bytes of UTF-8.
+name (recordings are ``<scene>__<id>.rrd``, other characters than ``[A-Za-z0-9._-]`` made
+``_``): non-empty, no surrounding spaces, no ``,`` (it separates ids in ``--episodes``) or
+control characters, at most :data:`MAX_ID_BYTES` bytes of UTF-8.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ DEFAULT_SUCCESS_RADIUS = 1.5
 MAX_ID_BYTES = 120
 """An episode id's longest UTF-8 encoding: ``<scene>__<id>.rrd`` must fit a file name
 (255 bytes) with a scene name as long."""
-FORBIDDEN_IN_IDS = ",/\\"
+FORBIDDEN_IN_IDS = ","
 
 
 class EpisodeError(ClipNavError):

@@ -35,9 +35,10 @@ from clipnav.tools.evaluation.backends.local import run_local
 from clipnav.tools.evaluation.backends.ray import run_ray
 from clipnav.tools.evaluation.preflight import Unnavigable, preflight, scene_directory
 from clipnav.tools.evaluation.runner import ObserverFor, RunnerConfig
-from clipnav.tools.evaluation.tasks import ParallelConfig, Record, pending_tasks
+from clipnav.tools.evaluation.tasks import EpisodeTask, ParallelConfig, Record, pending_tasks
 from clipnav.tools.evaluation.worker import EpisodeWorker
 from clipnav.tools.results.lock import RunLock
+from clipnav.tools.results.metrics import METRIC_CONVENTIONS
 from clipnav.tools.results.resume import changed_keys, check_unchanged
 from clipnav.tools.results.store import ResultsStore, check_same_config, read_records
 from tqdm import tqdm
@@ -98,13 +99,15 @@ def run_config(
     jobs: Sequence[SceneJob],
     parallel: ParallelConfig = ParallelConfig(),
 ) -> dict[str, Any]:
-    """What identifies a run: navigator settings and seed (episode choice may grow).
-    ``workers`` is recorded but ignored by the fingerprint (it does not change results)."""
+    """What identifies a run: navigator settings, seed and how metrics are computed
+    (episode choice may grow). ``workers`` is recorded but ignored by the fingerprint
+    (it does not change results)."""
     serial = parallel.backend == "serial"
     return {
         "navigator": {"name": spec.navigator, **spec.to_json()},
         "seed": seed,
         "runner": dict(RunnerConfig().__dict__),
+        "metrics": dict(METRIC_CONVENTIONS),
         "workers": {
             "backend": parallel.backend,
             "count": parallel.workers,
@@ -238,25 +241,35 @@ def _run(
     tasks = pending_tasks(jobs, seed, skip | {r.key for r in offmap})
     bar.reset(total=len(tasks))
     try:
-        if parallel.backend == "serial":
-            if factory is None:
-                raise ConfigError("the serial backend needs a navigator factory")
-            worker = EpisodeWorker(
-                factory,
-                observer_for,
-                max_open_scenes=parallel.max_open_scenes,
-            )
-            try:
-                for task in tasks:
-                    record(worker.run(task))
-            finally:
-                worker.close()
-        elif parallel.backend == "local":
-            run_local(tasks, spec, parallel, record, observer_for=observer_for)
-        else:
-            run_ray(tasks, spec, parallel, record, observer_for=observer_for)
+        _run_tasks(tasks, spec, parallel, record, factory, observer_for)
     finally:
         bar.close()
+
+
+def _run_tasks(
+    tasks: list[EpisodeTask],
+    spec: NavigatorSpec,
+    parallel: ParallelConfig,
+    record: Callable[[Record], None],
+    factory: NavigatorFactory | None,
+    observer_for: ObserverFor | None,
+) -> None:
+    """Run ``tasks`` on ``parallel``'s backend, handing each record to ``record``;
+    the serial backend runs them here, with ``factory``."""
+    if parallel.backend == "local":
+        run_local(tasks, spec, parallel, record, observer_for=observer_for)
+        return
+    if parallel.backend == "ray":
+        run_ray(tasks, spec, parallel, record, observer_for=observer_for)
+        return
+    worker = EpisodeWorker(
+        factory or NavigatorFactory(spec), observer_for, max_open_scenes=parallel.max_open_scenes
+    )
+    try:
+        for task in tasks:
+            record(worker.run(task))
+    finally:
+        worker.close()
 
 
 def _report_resume(
