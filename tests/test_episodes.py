@@ -52,7 +52,8 @@ def test_unknown_id_names_the_nearest_known_ids() -> None:
     with pytest.raises(EpisodeError) as e:
         select_episodes(eps, "s_01l")
     assert str(e.value) == (
-        "unknown episode id 's_01l' (12 episodes); nearest known ids: s_001, s_010, s_011"
+        "unknown episode id 's_01l' in the episodes file (12 episodes); nearest known ids: "
+        "s_001, s_010, s_011"
     )
     with pytest.raises(EpisodeError, match=r"'x': there are no episodes in f\.json"):
         episode_by_id([], "x", "f.json")
@@ -71,7 +72,8 @@ def test_missing_field_is_named(tmp_path: Path) -> None:
         json.dumps({"format": "clipnav-episodes", "version": 1, "scene": "s", "episodes": [d]})
     )
     with pytest.raises(
-        EpisodeError, match=r"episodes\[0\]: episode 's_000' lacks the field 'point'"
+        EpisodeError,
+        match=r"e.json: episode 's_000' \(episodes\[0\]\): field goal.point: is required but",
     ):
         load_episodes(tmp_path / "e.json")
 

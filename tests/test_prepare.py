@@ -50,10 +50,10 @@ def test_the_worker_records_what_a_prepared_run_records(
     d, episodes = house
     spec = NavigatorSpec(navigator="random", random_steps=3)
     with prepare_episode(spec, d) as p:
-        direct = p.run(episodes[1], seed=7).record()
+        direct = p.run(episodes[1], seed=7).record().to_json()
     worker = EpisodeWorker(NavigatorFactory(spec))
     try:
-        via_worker = worker.run(EpisodeTask(d, episodes[1], 7))
+        via_worker = worker.run(EpisodeTask(d, episodes[1], 7)).to_json()
     finally:
         worker.close()
     direct.pop("timings"), via_worker.pop("timings")
@@ -93,4 +93,4 @@ def test_an_instruction_whose_nc_names_no_landmark_runs(
     with prepare_episode(spec, d) as p:
         record = p.run(episode, seed=0).record()
         assert p.navigator.breakdown.keyphrases == ("enter the kitchen", "clean the sink")  # type: ignore[attr-defined]
-    assert record["status"] == "ok" and record["decisions"]
+    assert record.status == "ok" and record.decisions

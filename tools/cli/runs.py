@@ -16,6 +16,7 @@ from clipnav.tools.evaluation.preflight import (
     UNNAVIGABLE,
     check_on_map,
     check_out_dir,
+    check_output_file,
     run_episode_of,
 )
 from clipnav.tools.evaluation.prepare import prepare_episode
@@ -37,6 +38,8 @@ def cmd_run(a: argparse.Namespace) -> int:
     spec = navigator_spec(a)
     episodes_file = Path(a.episodes_file) if a.episodes_file else None
     episode = run_episode_of(Path(a.scene), a.episode, episodes_file)
+    if a.rerun:
+        check_output_file(Path(a.rerun))
     with prepare_episode(spec, Path(a.scene)) as prepared:
         check_on_map(episode, prepared.env.navmap, Path(a.scene))
         observer = RerunObserver(Path(a.rerun), prepared.scene) if a.rerun else None
@@ -57,7 +60,8 @@ def cmd_eval(a: argparse.Namespace) -> int:
         jobs = jobs_from_scenes([Path(s) for s in a.scene], a.episodes, a.episodes_file)
     check_out_dir(Path(a.out))
     observer_for = observer_factory(Path(a.rerun_dir), jobs) if a.rerun_dir else None
-    store = evaluate(
+    report: list[str] = []
+    evaluate(
         jobs,
         spec,
         Path(a.out),
@@ -66,10 +70,12 @@ def cmd_eval(a: argparse.Namespace) -> int:
         observer_for=observer_for,
         parallel=PARALLEL.build(a),
         retry_failed=a.retry_failed,
+        rerun_changed=a.rerun_changed,
         unnavigable=a.unnavigable,
         log=lambda line: print(line, file=sys.stderr),
+        after=lambda store: report.append(finish_run(store, jobs)),
     )
-    print(finish_run(store, jobs))
+    print(report[0])
     return 0
 
 
@@ -120,6 +126,12 @@ def add_eval(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--retry-failed",
         action="store_true",
         help="on resume, run the episodes recorded as errors again",
+    )
+    s.add_argument(
+        "--rerun-changed",
+        action="store_true",
+        help="on resume, run again episodes whose episode or scene changed since recorded "
+        "(default: refuse the run)",
     )
     s.add_argument(
         "--unnavigable",
