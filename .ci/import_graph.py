@@ -4,6 +4,9 @@
   also those inside functions and under TYPE_CHECKING), nor among the folders of tools/
   (cli, episodes, evaluation, results, viz, perf: each folder only imports those below);
 - sim/ imports neither navigator/ nor tools/; navigator/ does not import tools/;
+- navigator/ in layers, each importing only the layers below it: base.py (the navigator
+  protocol), instructions/ and scorers/ (none of these imports another) | mapping/ |
+  policies/ | spec.py (so mapping/ never imports policies/: policies over mapping);
 - only tools/viz/ imports rerun; only tools/evaluation/backends/ray.py imports ray.
 
 Prints the module graph's size and any violation; exits 1 on a violation.
@@ -19,6 +22,13 @@ import networkx as nx
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("sim", "navigator", "tools")
+NAVIGATOR_LAYERS: tuple[tuple[str, ...], ...] = (
+    ("base", "instructions", "scorers"),
+    ("mapping",),
+    ("policies",),
+    ("spec",),
+)
+"""navigator/'s parts, lowest first: a part imports only parts of lower layers (and itself)."""
 
 
 def module_name(path: Path) -> str:
@@ -30,6 +40,17 @@ def folder(module: str) -> str:
     """``tools.evaluation.backends.local`` -> ``tools.evaluation``; other packages whole."""
     parts = module.split(".")
     return ".".join(parts[:2]) if parts[0] == "tools" and len(parts) >= 2 else parts[0]
+
+
+def navigator_layer(module: str) -> tuple[str, int] | None:
+    """``navigator.mapping.planning`` -> ``("mapping", 1)``; None outside navigator's parts."""
+    parts = module.split(".")
+    if parts[0] != "navigator" or len(parts) < 2:
+        return None
+    for rank, layer in enumerate(NAVIGATOR_LAYERS):
+        if parts[1] in layer:
+            return parts[1], rank
+    return None
 
 
 def _local(name: str) -> str:
@@ -68,6 +89,12 @@ def main() -> int:
             problems.append(f"{a} imports {b} (sim/ imports neither navigator/ nor tools/)")
         if a.startswith("navigator") and b.startswith("tools"):
             problems.append(f"{a} imports {b} (navigator/ does not import tools/)")
+        la, lb = navigator_layer(a), navigator_layer(b)
+        if la and lb and la[0] != lb[0] and la[1] <= lb[1]:
+            problems.append(
+                f"{a} imports {b} (navigator/ {la[0]} may import only lower layers of "
+                f"{NAVIGATOR_LAYERS})"
+            )
     # a package's __init__ importing its submodules is not a circle of concepts
     plain = graph.subgraph(n for n in graph if modules[n].name != "__init__.py")
     cycles = [sorted(c) for c in nx.strongly_connected_components(plain) if len(c) > 1]

@@ -28,10 +28,10 @@ def main() -> None:
     a = p.parse_args()
     gl.configure()
     import numpy as np
+    from clipnav.navigator.mapping.waypoints import WaypointChooser
     from clipnav.navigator.scorers.base import GroundingScorer
     from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
     from clipnav.navigator.scorers.semantic import SemanticScorer
-    from clipnav.navigator.waypoints import WaypointChooser
     from clipnav.sim.apartment import ApartmentConfig, generate_apartment
     from clipnav.sim.control import drive_to
     from clipnav.sim.env import EnvConfig, NavEnv

@@ -33,10 +33,11 @@ def main() -> None:
     clip = ClipScorer.load(ClipConfig(pretrained=None, threads=a.threads))  # before GL
     import numpy as np
     from clipnav.navigator.base import NavContext, Navigator
-    from clipnav.navigator.policies import ClipNav, ClipNavConfig
+    from clipnav.navigator.policies.clip_nav import ClipNav
+    from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+    from clipnav.navigator.policies.value_map import ValueMapNavigator
     from clipnav.navigator.scorers.base import GroundingScorer
     from clipnav.navigator.scorers.semantic import SemanticScorer
-    from clipnav.navigator.value_nav import ValueMapNavigator
     from clipnav.sim.apartment import ApartmentConfig, generate_apartment
     from clipnav.sim.env import STOP, EnvConfig, NavEnv
     from clipnav.sim.robot import RobotConfig

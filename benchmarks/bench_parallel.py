@@ -35,7 +35,7 @@ def main() -> None:
     gl.configure()
     if a.scorer == "clip":
         import open_clip  # noqa: F401 - before any GL context (see tools.evaluation.worker.open_env)
-    from clipnav.navigator.policies import ClipNavConfig
+    from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
     from clipnav.navigator.spec import NavigatorSpec
     from clipnav.tools.evaluation.evaluate import jobs_from_benchmark, jobs_from_scenes
     from clipnav.tools.evaluation.tasks import ParallelConfig

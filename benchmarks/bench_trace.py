@@ -109,7 +109,7 @@ def apartment_scene(directory: Path, seed: int, style: str) -> tuple[Any, Any]:
 
 def thinking_walk() -> type:
     """RandomWalk that sleeps ``think`` seconds before each decision (like CLIP would)."""
-    from clipnav.navigator.policies import RandomWalk, RandomWalkConfig
+    from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
 
     class Thinking(RandomWalk):
         def __init__(self, config: RandomWalkConfig, think: float) -> None:
@@ -132,7 +132,7 @@ def main() -> None:
     p.add_argument("--think", type=float, default=0.0, help="seconds per decision")
     a = p.parse_args()
     gl.configure()
-    from clipnav.navigator.policies import RandomWalkConfig
+    from clipnav.navigator.policies.random_walk import RandomWalkConfig
     from clipnav.sim.env import EnvConfig, NavEnv
     from clipnav.sim.robot import RobotConfig
     from clipnav.tools.evaluation.runner import StepObserver, run_episode

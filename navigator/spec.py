@@ -14,10 +14,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from clipnav.navigator.base import Navigator
-from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
+from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.scorers.precision import Precision, resolve_precision
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.scene import Scene
 

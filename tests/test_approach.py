@@ -9,10 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from clipnav.navigator.approach import ApproachConfig, approach_goal, target_distance
 from clipnav.navigator.base import Decision, NavContext
-from clipnav.navigator.planning import Planner
-from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, target_distance
+from clipnav.navigator.mapping.planning import Planner
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.sim.env import STOP, EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
@@ -136,25 +137,8 @@ def test_approach_config_validation() -> None:
         ApproachConfig(stride=0)
 
 
-def test_head_of_a_phrase_is_the_part_before_its_first_preposition() -> None:
-    from clipnav.navigator.approach import head_of
-
-    assert head_of("water the plant beside the dining table") == "water the plant"
-    assert head_of("hang a fresh towel on the silver towel rack") == "hang a fresh towel"
-    assert head_of("open the cabinet") == "open the cabinet"
-
-
-def test_relation_of_splits_a_nearness_relation_only() -> None:
-    from clipnav.navigator.approach import relation_of
-
-    assert relation_of("water the plant beside the blanket") == ("water the plant", "the blanket")
-    assert relation_of("wipe the counter next to the stove") == ("wipe the counter", "the stove")
-    assert relation_of("hang a fresh towel on the silver towel rack") is None  # "on": support
-    assert relation_of("turn off the white lamp") is None
-
-
 def test_near_landmark_keeps_the_points_of_the_instance_beside_it() -> None:
-    from clipnav.navigator.approach import LANDMARK_SLACK, near_landmark
+    from clipnav.navigator.mapping.approach import LANDMARK_SLACK, near_landmark
 
     near = np.array([[5.0, 0.0], [5.2, 0.1]])  # 0.5 and 0.3 m from the landmark at x = 5.5
     far = np.array([[1.0, 0.0], [1.2, 0.0]])

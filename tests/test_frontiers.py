@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from clipnav.navigator.frontiers import Frontier, frontier_clusters, frontier_mask
+from clipnav.navigator.mapping.frontiers import Frontier, frontier_clusters, frontier_mask
 from clipnav.sim.errors import ConfigError
 
 

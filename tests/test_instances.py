@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from clipnav.navigator.instances import InstanceConfig, Instances, ordinal_of
+from clipnav.navigator.mapping.instances import InstanceConfig, Instances, ordinal_of
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.navmap import NavMap
 

@@ -15,7 +15,7 @@ from clipnav.navigator.instructions import (
     shorten,
     split_instruction,
 )
-from clipnav.navigator.llm import LLMError
+from clipnav.navigator.instructions.llm import LLMError
 from clipnav.sim.errors import ClipNavError, ConfigError
 from clipnav.sim.scene import ROOM_TYPES
 

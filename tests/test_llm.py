@@ -1,4 +1,4 @@
-"""OpenAI-compatible LLM breakdown against a local http.server (navigator/llm.py)."""
+"""OpenAI-compatible LLM breakdown against a local http.server (navigator/instructions/llm.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,13 @@ from typing import Any
 
 import pytest
 from clipnav.navigator.instructions import break_down
-from clipnav.navigator.llm import PROMPT, LLMConfig, LLMError, break_into_steps, parse_steps
+from clipnav.navigator.instructions.llm import (
+    PROMPT,
+    LLMConfig,
+    LLMError,
+    break_into_steps,
+    parse_steps,
+)
 from clipnav.sim.errors import ConfigError
 
 KEY = "sk-test-SECRET-0123456789"

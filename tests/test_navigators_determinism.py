@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 from clipnav.navigator.base import Navigator
-from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
+from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
 from clipnav.navigator.scorers.semantic import SemanticScorer
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, load_scene

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 import torch
 from clipnav.navigator.base import NavContext
-from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.env import EnvConfig, NavEnv, Observation

@@ -8,8 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
-from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
-from clipnav.navigator.waypoints import WaypointChooser, WaypointConfig
+from clipnav.navigator.mapping.waypoints import WaypointChooser, WaypointConfig
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
 from clipnav.sim.env import STOP, EnvConfig, NavEnv, Waypoint
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D

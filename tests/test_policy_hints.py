@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
 from clipnav.navigator.instructions import NavHint
-from clipnav.navigator.policies import ClipNav, ClipNavConfig, preferred_view
+from clipnav.navigator.policies.clip_nav import ClipNav, preferred_view
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.sim.env import EnvConfig, NavEnv, Waypoint
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.robot import CAMERA_NAMES, RobotConfig

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 from typing import Any
 
-import clipnav.navigator.policies as policies
+import clipnav.navigator.policies.clip_nav as policies
 import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
-from clipnav.navigator.planning import Planner
-from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.mapping.planning import Planner
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 
 from tests.grids import corridor

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from clipnav.navigator.policies import ClipNavConfig
-from clipnav.navigator.thresholds import activity_threshold, named_object
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.thresholds import activity_threshold, named_object
 from clipnav.sim.errors import ConfigError
 from clipnav.tools.grounding.calibrate import MIN_OBJECT_CASES, best_threshold, object_thresholds
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import rerun as rr
 from clipnav.navigator.base import Decision, NavContext
-from clipnav.navigator.policies import RandomWalk, RandomWalkConfig
+from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
 from clipnav.sim.env import STOP, EnvConfig, NavEnv, Observation, Waypoint
 from clipnav.sim.errors import ClipNavError, ConfigError
 from clipnav.sim.geometry import Pose2D

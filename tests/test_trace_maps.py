@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.value_map import ValueMapNavigator
 from clipnav.navigator.scorers.semantic import SemanticScorer
-from clipnav.navigator.value_nav import ValueMapNavigator
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import load_scene, write_scene_dir

@@ -9,8 +9,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from clipnav.navigator.llm import ENV_BASE_URL, ENV_MODEL
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.instructions.llm import ENV_BASE_URL, ENV_MODEL
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer, ClipWeightsError
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.env import EnvConfig, NavEnv

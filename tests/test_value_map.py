@@ -7,9 +7,9 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from clipnav.navigator.coverage import ExploredMap, footprints, view_confidence
-from clipnav.navigator.projection import CameraModel, back_project
-from clipnav.navigator.value_map import ValueMap
+from clipnav.navigator.mapping.coverage import ExploredMap, footprints, view_confidence
+from clipnav.navigator.mapping.projection import CameraModel, back_project
+from clipnav.navigator.mapping.value_grid import ValueMap
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
@@ -72,7 +72,7 @@ def test_value_goes_to_the_cells_the_scored_view_shows(env: NavEnv) -> None:
 
 
 def test_fusion_weighs_by_confidence() -> None:
-    from clipnav.navigator.coverage import Footprint
+    from clipnav.navigator.mapping.coverage import Footprint
 
     vm = ValueMap((1, 2), ["p"])
     vm.update([Footprint(np.array([0, 1]), np.array([1.0, 0.5]))], np.array([[0.8]]))

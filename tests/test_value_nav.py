@@ -8,10 +8,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.navigator.spec import NavigatorSpec
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from clipnav.sim.apartment import ApartmentConfig, generate_apartment
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError

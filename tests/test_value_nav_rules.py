@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
-from clipnav.navigator.frontiers import beyond_frontier
-from clipnav.navigator.instances import InstanceConfig, Instances
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.mapping.frontiers import beyond_frontier
+from clipnav.navigator.mapping.instances import InstanceConfig, Instances
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
 from clipnav.navigator.scorers.semantic import SemanticScorer
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NavMap, NavMapConfig

@@ -8,8 +8,10 @@ import math
 import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
-from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
-from clipnav.navigator.waypoints import SHORT_STEP, WaypointChooser
+from clipnav.navigator.mapping.waypoints import SHORT_STEP, WaypointChooser
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
 from clipnav.sim.env import Observation, Waypoint
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NavMap, NavMapConfig

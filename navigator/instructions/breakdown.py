@@ -1,7 +1,7 @@
 """The breakdown: NC, AC, keyphrases and navigator hints of one instruction.
 
 Keyphrases come from the rules of :mod:`~.phrases` ("prepositions", "steps") or from a chat
-model (``"llm"``, :mod:`navigator.llm`); hints always come from the rules (with "llm",
+model (``"llm"``, :mod:`navigator.instructions.llm`); hints always come from the rules (with "llm",
 only stop hints, after the last keyphrase). Consecutive
 duplicate keyphrases are dropped, and every keyphrase has at most ``max_words`` words.
 
@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Literal, get_args
 
 from clipnav.navigator.instructions.hints import NavHint
+from clipnav.navigator.instructions.llm import LLMConfig, break_into_steps
 from clipnav.navigator.instructions.phrases import (
     DEFAULT_MAX_WORDS,
     Piece,
@@ -27,7 +28,6 @@ from clipnav.navigator.instructions.phrases import (
     split_long,
 )
 from clipnav.navigator.instructions.split import InstructionError, split_instruction
-from clipnav.navigator.llm import LLMConfig, break_into_steps
 from clipnav.sim.errors import ConfigError
 
 BreakdownMethod = Literal["prepositions", "steps", "llm"]

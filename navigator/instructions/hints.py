@@ -4,7 +4,7 @@
 camera image could match (or, for a stop, say what to do at one), so the breakdown takes
 them out of the keyphrases and returns them as :class:`NavHint` values, each tied to the
 keyphrase that is current when it applies. Each navigator documents what it does with
-them (:mod:`navigator.policies`).
+them (:mod:`navigator.policies.clip_nav`).
 """
 
 from __future__ import annotations

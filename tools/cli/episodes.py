@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.tools.cli.options import Options
 from clipnav.tools.episodes.apartment import EpisodeGenConfig
 from clipnav.tools.episodes.breakdown_report import build_report, format_report, read_instructions

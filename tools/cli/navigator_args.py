@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.errors import ConfigError

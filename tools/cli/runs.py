@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from clipnav.navigator.policies import ClipNav
+from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.spec import NavigatorFactory
 from clipnav.tools.cli.console import print_result
 from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, get_args
 
-from clipnav.navigator.llm import LLMConfig, chat
+from clipnav.navigator.instructions.llm import LLMConfig, chat
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.env import EnvConfig, scene_navmap
 from clipnav.sim.errors import ConfigError, SceneError

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.sim.apartment.generate import SUFFIXES
 from clipnav.tools.episodes.apartment import ACTIVITIES, NAV_VERBS
 from clipnav.tools.grounding.evaluate import clip_score_fn, phrases_for

@@ -155,7 +155,7 @@ def load_scorer(cfg: BenchConfig) -> Any:
 def bench_render(env: Any, cfg: BenchConfig) -> dict[str, Any]:
     """CameraRig.render vs a bare mujoco.Renderer loop; and whether re-renders repeat."""
     import mujoco
-    from clipnav.navigator.waypoints import WaypointChooser
+    from clipnav.navigator.mapping.waypoints import WaypointChooser
     from clipnav.sim.control import drive_to
 
     model, data, rig = env.model, env.data, env.rig
@@ -249,7 +249,8 @@ def bench_decision(env: Any, scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
     """A whole decision (render + ClipNav.act) vs render + encode_image of the views."""
     import torch
     from clipnav.navigator.base import NavContext
-    from clipnav.navigator.policies import ClipNav, ClipNavConfig
+    from clipnav.navigator.policies.clip_nav import ClipNav
+    from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
     from clipnav.sim.env import Observation
 
     nav = ClipNav(scorer, ClipNavConfig(max_steps=10 * cfg.repeats + 10, sequence=True))

@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.precision import Precision
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.tools.episodes.episode import SceneJob, load_episodes

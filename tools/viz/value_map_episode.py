@@ -23,9 +23,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--ac-threshold", type=float, default=0.1)
     a = p.parse_args(argv)
     gl.configure()
-    from clipnav.navigator.policies import ClipNavConfig
+    from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+    from clipnav.navigator.policies.value_map import ValueMapNavigator
     from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
-    from clipnav.navigator.value_nav import ValueMapNavigator
     from clipnav.tools.episodes.episode import load_episodes
     from clipnav.tools.evaluation.runner import run_episode
     from clipnav.tools.evaluation.tasks import episode_seed

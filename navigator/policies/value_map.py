@@ -4,16 +4,16 @@ Per decision (thresholds, budget, breakdown and approach distance come from the
 :class:`~navigator.policies.ClipNavConfig` it is given): score every phrase of the
 instruction (keyphrases and activity) on the four views with any
 :class:`~navigator.scorers.base.GroundingScorer`; project the scores onto the navmap
-cells each view shows (:mod:`navigator.value_map`) and mark those cells explored
-(:mod:`navigator.coverage`). Keyphrases advance and the activity stops the episode with
-CLIP-Nav's thresholds (:mod:`navigator.policies`), the stop preceded by an approach
-toward the grounded points (:mod:`navigator.approach`); a target that is no longer
+cells each view shows (:mod:`navigator.mapping.value_grid`) and mark those cells explored
+(:mod:`navigator.mapping.coverage`). Keyphrases advance and the activity stops the episode with
+CLIP-Nav's thresholds (:mod:`navigator.policies.clip_nav`), the stop preceded by an approach
+toward the grounded points (:mod:`navigator.mapping.approach`); a target that is no longer
 grounded on arrival is dropped, and one where the last keyphrase (the room) was not
 grounded near it or near the robot is ignored (``context_gate``). A keyphrase with an
 ordinal ("the second bedroom") counts only at the instance of that rank by distance from
-the start (:mod:`navigator.instances`, ``count_ordinals``): until it is seen, the other
+the start (:mod:`navigator.mapping.instances`, ``count_ordinals``): until it is seen, the other
 instances' values are masked out of the guide, and afterwards out of the context gate.
-Otherwise the robot heads for the frontier (:mod:`navigator.frontiers`) of highest utility
+Otherwise the robot heads for the frontier (:mod:`navigator.mapping.frontiers`) of highest utility
 
     u(f) = V(f) + context_weight * max_{earlier keyphrases} V'(f)
            + gain_weight * min(A(f), max_gain) - distance_weight * d(f)
@@ -21,7 +21,7 @@ Otherwise the robot heads for the frontier (:mod:`navigator.frontiers`) of highe
 with ``V(f)`` the current phrase's best value within ``value_radius`` of the frontier
 cell, ``A(f)`` its opening (unexplored navigable square metres behind it) and ``d(f)``
 its path cost (metres, longer near walls), one straight line-of-sight segment of at most
-``step`` metres per decision (:mod:`navigator.planning`), aimed up to ``overshoot``
+``step`` metres per decision (:mod:`navigator.mapping.planning`), aimed up to ``overshoot``
 metres past the frontier into the unseen space behind it. Earlier keyphrases (usually the
 room) keep pulling toward where they were seen while the object is searched. With no
 frontier left the robot goes to the best-valued cell it has not stood near.
@@ -33,17 +33,17 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from clipnav.navigator.approach import ApproachConfig, approach_goal, grounded_points
 from clipnav.navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
-from clipnav.navigator.coverage import ExploredMap, footprints
-from clipnav.navigator.frontiers import Frontier, beyond_frontier, frontier_clusters
-from clipnav.navigator.instances import Ordinals
 from clipnav.navigator.instructions import break_down
-from clipnav.navigator.llm import LLMConfig
-from clipnav.navigator.planning import Planner
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.instructions.llm import LLMConfig
+from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, grounded_points
+from clipnav.navigator.mapping.coverage import ExploredMap, footprints
+from clipnav.navigator.mapping.frontiers import Frontier, beyond_frontier, frontier_clusters
+from clipnav.navigator.mapping.instances import Ordinals
+from clipnav.navigator.mapping.planning import Planner
+from clipnav.navigator.mapping.value_grid import ValueMap
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.base import GroundingScorer
-from clipnav.navigator.value_map import ValueMap
 from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D

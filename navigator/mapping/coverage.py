@@ -1,10 +1,10 @@
 """What the cameras have seen of the navigable map: view footprints and the explored map.
 
 A view's *footprint* is the set of navmap cells its columns' free-space rays pass over
-(:func:`navigator.projection.free_ranges`), each with a confidence that is highest at the
+(:func:`navigator.mapping.projection.free_ranges`), each with a confidence that is highest at the
 image centre and falls to 0 at its edges, ``cos^2(theta / (hfov / 2) * pi / 2)`` for a
 column at ``theta`` from the optical axis (VLFM, Yokoyama et al. 2024). The explored map
-is the union of all footprints so far; it drives frontiers (:mod:`navigator.frontiers`)
+is the union of all footprints so far; it drives frontiers (:mod:`navigator.mapping.frontiers`)
 and the exploration memory of CLIP-Nav (prefer waypoints near unexplored navigable space).
 """
 
@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from clipnav.navigator.projection import CameraModel, free_ranges, ray_cells, view_heading
+from clipnav.navigator.mapping.projection import CameraModel, free_ranges, ray_cells, view_heading
 from clipnav.navigator.scorers.base import ScorerError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NavMap

@@ -2,7 +2,7 @@
 
 CLIP-Nav, per decision: score the current keyphrase on the four views (the Keyphrase
 Grounding Score, KGS); the best view is the "CLIP-chosen image"; drive to the rule's
-waypoint in it (:mod:`navigator.waypoints`), falling back to the next-best view when a
+waypoint in it (:mod:`navigator.mapping.waypoints`), falling back to the next-best view when a
 view has none. A chosen KGS at or above ``kgs_threshold`` moves on to the next keyphrase;
 after the last one is grounded the agent is in the activity phase: the Activity Component
 (AC) guides the view choice and its best score at or above ``ac_threshold`` stops the
@@ -29,20 +29,20 @@ the same way for every scorer, so thresholds mean the same for CLIP and the orac
 Continuous-space options (all off by default, which is the paper's method):
 
 - ``approach``: when the activity is grounded, drive toward its points (from depth, see
-  :mod:`navigator.approach`) until within ``approach_distance`` of them, then STOP.
+  :mod:`navigator.mapping.approach`) until within ``approach_distance`` of them, then STOP.
 - ``memory``: exploration memory. The cameras' footprints mark the navmap explored
-  (:mod:`navigator.coverage`); among the views whose KGS is within ``tie_margin`` of the
+  (:mod:`navigator.mapping.coverage`); among the views whose KGS is within ``tie_margin`` of the
   best, and among each view's candidate waypoints, the one with the most unexplored
   navigable space within ``gain_radius`` wins (not only "not near a visited node";
-  :mod:`navigator.memory`).
+  :mod:`navigator.mapping.memory`).
 - ``confirm_landmark``: an activity with a nearness relation ("water the plant beside the
-  blanket", :func:`~navigator.approach.relation_of`) counts as grounded only in a view where
-  its head ("water the plant") and its landmark ("the blanket") each reach
+  blanket", :func:`~navigator.instructions.relations.relation_of`) counts as grounded only
+  in a view where its head ("water the plant") and its landmark ("the blanket") each reach
   ``ac_threshold``; approach then drives to the head's points nearest the landmark. A
   category-level grounder otherwise stops at whichever plant it sees first.
 - ``rank_ordinals``: a keyphrase with an ordinal ("walk into the second bedroom") counts
   only at the instance of that rank among those seen, ranked by geodesic distance from the
-  start as the episodes count (:class:`~navigator.instances.Ordinals`, as the value map);
+  start as the episodes count (:class:`~navigator.mapping.instances.Ordinals`, as the value map);
   a view that grounds an instance of the wrong rank scores 0 for the view choice, so the
   robot looks elsewhere instead of entering the first bedroom again.
 """
@@ -53,20 +53,19 @@ from dataclasses import asdict
 from typing import Any
 
 import numpy as np
-from clipnav.navigator.anchor import AnchorTrail
-from clipnav.navigator.approach import ApproachConfig, approach_goal, grounded_points, relation_of
 from clipnav.navigator.base import Action, Decision, NavContext, decision
-from clipnav.navigator.clip_nav_config import ClipNavConfig as ClipNavConfig  # re-exported
-from clipnav.navigator.coverage import ExploredMap, footprints
-from clipnav.navigator.instances import Ordinals
 from clipnav.navigator.instructions import NavHint, break_down
-from clipnav.navigator.llm import LLMConfig
-from clipnav.navigator.memory import most_unexplored
-from clipnav.navigator.planning import Planner
-from clipnav.navigator.random_walk import RandomWalk as RandomWalk  # re-exported: navigator.spec
-from clipnav.navigator.random_walk import RandomWalkConfig as RandomWalkConfig
+from clipnav.navigator.instructions.llm import LLMConfig
+from clipnav.navigator.instructions.relations import relation_of
+from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, grounded_points
+from clipnav.navigator.mapping.coverage import ExploredMap, footprints
+from clipnav.navigator.mapping.instances import Ordinals
+from clipnav.navigator.mapping.memory import most_unexplored
+from clipnav.navigator.mapping.planning import Planner
+from clipnav.navigator.mapping.waypoints import WaypointChooser
+from clipnav.navigator.policies.anchor import AnchorTrail
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.base import GroundingScorer
-from clipnav.navigator.waypoints import WaypointChooser
 from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.robot import CAMERA_NAMES
 

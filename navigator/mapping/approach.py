@@ -13,7 +13,8 @@ approach goal is the navigable cell geodesically nearest the robot among those w
 target points. The robot drives there (re-reading the points whenever the activity is
 still grounded) and stops on arrival, or at once when no closer navigable point exists.
 
-Nearness relations ("water the plant beside the blanket", :func:`relation_of`): a pixel
+Nearness relations ("water the plant beside the blanket",
+:func:`~navigator.instructions.relations.relation_of`): a pixel
 grounder given the landmark keeps, of the head's points, those about as near the landmark's
 points as the nearest one (the plant beside the blanket, not the one across the room).
 """
@@ -23,8 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from clipnav.navigator.instructions import segments
-from clipnav.navigator.projection import CameraModel, back_project
+from clipnav.navigator.instructions.relations import head_of
+from clipnav.navigator.mapping.projection import CameraModel, back_project
 from clipnav.navigator.scorers.base import GroundingScorer, PixelGrounder
 from clipnav.sim.env import Observation
 from clipnav.sim.errors import ConfigError
@@ -52,25 +53,8 @@ class ApproachConfig:
             raise ConfigError(f"stride must be >= 1 pixel, got {self.stride}")
 
 
-NEAR_PREPOSITIONS: frozenset[str] = frozenset(
-    {"beside", "besides", "next to", "near", "near to", "by", "close to", "alongside"}
-)
-"""Prepositions of a nearness relation between an activity's object and a landmark."""
 LANDMARK_SLACK = 0.5
 """Metres: head points this much farther from the landmark than the nearest one still count."""
-
-
-def relation_of(phrase: str) -> tuple[str, str] | None:
-    """(head, landmark) of a nearness relation: "water the plant beside the blanket" ->
-    ("water the plant", "the blanket"); None when the phrase has none."""
-    parts = segments(phrase)
-    if len(parts) < 2 or parts[0][0] is not None:
-        return None
-    prep, words = parts[1]
-    head = " ".join(parts[0][1])
-    if prep not in NEAR_PREPOSITIONS or not words or not head.strip():
-        return None
-    return head, " ".join(words)
 
 
 def grounded_points(
@@ -113,13 +97,6 @@ def near_landmark(points: np.ndarray, landmark: np.ndarray) -> np.ndarray:
     ``landmark`` (both (N, 2) XY)."""
     d, _ = cKDTree(landmark).query(points)
     return points[d <= d.min() + LANDMARK_SLACK]
-
-
-def head_of(phrase: str) -> str:
-    """The words of ``phrase`` before its first preposition (the whole phrase if none)."""
-    parts = segments(phrase)
-    head = " ".join(parts[0][1]) if parts and parts[0][0] is None else ""
-    return head if head.strip() else phrase
 
 
 def target_distance(navmap: NavMap, points: np.ndarray) -> np.ndarray:

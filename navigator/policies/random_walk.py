@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from clipnav.navigator.base import Action, Decision, NavContext, decision
-from clipnav.navigator.waypoints import WaypointChooser, WaypointConfig
+from clipnav.navigator.mapping.waypoints import WaypointChooser, WaypointConfig
 from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.errors import ConfigError
 

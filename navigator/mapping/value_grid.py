@@ -2,7 +2,7 @@
 
 VLFM (Yokoyama et al., "VLFM: Vision-Language Frontier Maps for Zero-Shot Semantic
 Navigation", ICRA 2024), on the navmap grid: a view scoring ``s`` for a phrase writes
-``s`` into each cell of its footprint (:mod:`navigator.coverage`) with that cell's
+``s`` into each cell of its footprint (:mod:`navigator.mapping.coverage`) with that cell's
 confidence ``c`` (highest at the image centre). A cell seen again fuses old and new by
 confidence,
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from clipnav.navigator.coverage import Footprint
+from clipnav.navigator.mapping.coverage import Footprint
 from clipnav.sim.errors import ConfigError
 
 

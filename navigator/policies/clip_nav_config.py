@@ -1,4 +1,4 @@
-"""The configuration of CLIP-Nav and Seq CLIP-Nav (:mod:`navigator.policies`): every
+"""The configuration of CLIP-Nav and Seq CLIP-Nav (:mod:`navigator.policies.clip_nav`): every
 threshold, window, budget and continuous-space option, checked when it is made."""
 
 from __future__ import annotations
@@ -6,9 +6,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from clipnav.navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod
-from clipnav.navigator.projection import CameraModel
-from clipnav.navigator.thresholds import activity_threshold
-from clipnav.navigator.waypoints import WaypointConfig
+from clipnav.navigator.mapping.projection import CameraModel
+from clipnav.navigator.mapping.waypoints import WaypointConfig
+from clipnav.navigator.policies.thresholds import activity_threshold
 from clipnav.sim.errors import ConfigError
 
 
@@ -30,7 +30,7 @@ class ClipNavConfig:
     ac_threshold: float = 0.6
     ac_thresholds: tuple[tuple[str, float], ...] = ()
     """per-object activity thresholds, (object name, threshold): an activity naming one of
-    them stops at its threshold, any other at ac_threshold (navigator/thresholds.py; a
+    them stops at its threshold, any other at ac_threshold (navigator/policies/thresholds.py; a
     grounder run stores them: --object-thresholds)"""
     max_steps: int = 20
     """decision budget"""
@@ -48,7 +48,7 @@ class ClipNavConfig:
     max_backtracks: int = 3
     backtrack_to_anchor: bool = False
     """Seq: backtrack to where the last keyphrase was grounded once its SGS is lost
-    (navigator/anchor.py) instead of the paper's rule"""
+    (navigator/policies/anchor.py) instead of the paper's rule"""
     approach: bool = False
     """drive toward the grounded activity before STOP (needs depth)"""
     approach_distance: float = 1.0

@@ -1,13 +1,13 @@
 """Exploration memory's choice: among near-best views, the waypoint that opens the most
-unexplored navigable space (CLIP-Nav's ``memory`` option, :mod:`navigator.policies`)."""
+unexplored navigable space (CLIP-Nav's ``memory`` option, :mod:`navigator.policies.clip_nav`)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
 import numpy as np
-from clipnav.navigator.coverage import ExploredMap
-from clipnav.navigator.waypoints import WaypointChooser
+from clipnav.navigator.mapping.coverage import ExploredMap
+from clipnav.navigator.mapping.waypoints import WaypointChooser
 from clipnav.sim.geometry import Pose2D
 
 
