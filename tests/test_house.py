@@ -1,4 +1,5 @@
-"""The Matterport .house parser of sim/house.py on a tiny hand-written house."""
+"""The Matterport .house records and parser (sim/importer/house.py, house_parser.py) on a
+tiny hand-written house."""
 
 from __future__ import annotations
 
@@ -7,15 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from clipnav.sim.house import (
+from clipnav.sim.importer.house import (
     REGION_LABELS,
     ROOM_TYPE_OF_LABEL,
     HouseError,
-    load_house,
     object_id,
-    parse_house,
     room_id,
 )
+from clipnav.sim.importer.house_parser import load_house, parse_house
 
 from tests import scan_fixtures as fx
 

@@ -14,9 +14,9 @@ import pytest
 import trimesh
 from clipnav.sim.control import ControlConfig, RobotHandles, drive_to
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.house import HouseError
 from clipnav.sim.importer import ImportConfig, ImportSummary, ScanImportError, import_scene
 from clipnav.sim.importer.collision import rectangles
+from clipnav.sim.importer.house import HouseError
 from clipnav.sim.importer.levels import TriangleStats, detect_levels
 from clipnav.sim.navmap import NavMap
 from clipnav.sim.render import CameraRig

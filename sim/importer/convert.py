@@ -23,7 +23,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from clipnav.sim.errors import ConfigError, NavMapError
-from clipnav.sim.house import House, load_house
 from clipnav.sim.importer.collision import boxes_of, collision_grid
 from clipnav.sim.importer.config import ImportConfig
 from clipnav.sim.importer.decimate import decimate
@@ -36,6 +35,8 @@ from clipnav.sim.importer.hm3d import (
     parse_semantic_txt,
     semantic_scene,
 )
+from clipnav.sim.importer.house import House
+from clipnav.sim.importer.house_parser import load_house
 from clipnav.sim.importer.levels import (
     Level,
     TriangleStats,

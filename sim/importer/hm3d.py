@@ -10,8 +10,9 @@ frame of ``<id>.basis.glb``.
 Derived here, in the importer's frame (Z up, floor at z = 0):
 
 - objects (``obj_<instanceID>``): axis-aligned box of the object's semantic triangles,
-  its room ``room_<regionID>``; structural categories (:data:`sim.house.STRUCTURAL_CATEGORIES`)
-  are not objects, their triangles belong to their region's room;
+  its room ``room_<regionID>``; structural categories
+  (:data:`sim.importer.house.STRUCTURAL_CATEGORIES`) are not objects, their triangles
+  belong to their region's room;
 - rooms (``room_<regionID>``): floor outline = convex hull in x, y of the region's
   upward-facing triangles near its lowest ones (:func:`_floor_outline`); the type is
   guessed from the objects in it (:data:`ROOM_OF_CATEGORY`: HM3D regions carry no room
@@ -28,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from clipnav.sim.house import STRUCTURAL_CATEGORIES, object_id, room_id
 from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.house import STRUCTURAL_CATEGORIES, object_id, room_id
 from clipnav.sim.importer.levels import Level
 from clipnav.sim.importer.mesh import UP_ROTATIONS, Surface, UpAxis, compact, read_scene
 from clipnav.sim.importer.semantics import numbered_names

@@ -16,8 +16,8 @@ from __future__ import annotations
 from collections import Counter
 
 import numpy as np
-from clipnav.sim.house import House, HouseObject, HouseRegion, object_id, room_id
 from clipnav.sim.importer.errors import ScanImportError
+from clipnav.sim.importer.house import House, HouseObject, HouseRegion, object_id, room_id
 from clipnav.sim.importer.levels import Level, level_of_height
 from clipnav.sim.importer.mesh import Surface, compact
 from clipnav.sim.scene import Door, Room, SceneObject

@@ -33,7 +33,8 @@ from typing import Any
 
 import numpy as np
 from clipnav.sim.geometry import Pose2D, polyline_length, wrap_angle
-from clipnav.sim.house import House, HouseError, load_house, object_id, room_id
+from clipnav.sim.importer.house import House, HouseError, object_id, room_id
+from clipnav.sim.importer.house_parser import load_house
 from clipnav.tools.episodes.episode import Episode, EpisodeError, Goal, save_episodes
 
 REVERIE_RADIUS = 3.0
