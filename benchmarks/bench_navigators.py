@@ -39,9 +39,10 @@ def main() -> None:
     from clipnav.navigator.scorers.base import GroundingScorer
     from clipnav.navigator.scorers.semantic import SemanticScorer
     from clipnav.sim.apartment import ApartmentConfig, generate_apartment
-    from clipnav.sim.env import STOP, EnvConfig, NavEnv
+    from clipnav.sim.env import EnvConfig, NavEnv
     from clipnav.sim.robot import RobotConfig
     from clipnav.sim.scene import load_scene
+    from clipnav.sim.types import STOP
 
     policy = ClipNavConfig(max_steps=a.decisions, ac_threshold=1.0)  # never stops early
     rows: list[tuple[str, float, float]] = []

@@ -23,8 +23,8 @@ _PUBLIC = {
     "NavEnv": "clipnav.sim.env",
     "EnvConfig": "clipnav.sim.env",
     "load_scene": "clipnav.sim.scene",
-    "Waypoint": "clipnav.sim.env",
-    "STOP": "clipnav.sim.env",
+    "Waypoint": "clipnav.sim.types",
+    "STOP": "clipnav.sim.types",
     "NavigatorSpec": "clipnav.navigator.spec",
     "make_navigator": "clipnav.navigator.spec",
     "evaluate": "clipnav.tools.evaluation.evaluate",
@@ -44,8 +44,9 @@ __all__ = [
 
 if TYPE_CHECKING:
     from clipnav.navigator.spec import NavigatorSpec, make_navigator
-    from clipnav.sim.env import STOP, EnvConfig, NavEnv, Waypoint
+    from clipnav.sim.env import EnvConfig, NavEnv
     from clipnav.sim.scene import load_scene
+    from clipnav.sim.types import STOP, Waypoint
     from clipnav.tools.evaluation.evaluate import evaluate
 
 

@@ -9,13 +9,13 @@ it never sees the goal.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
-from clipnav.sim.env import Observation, Stop, Waypoint
-from clipnav.sim.navmap import NavMap
+from clipnav.sim.types import Action, Observation
 
-Action = Waypoint | Stop
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 
 @dataclass

@@ -2,8 +2,9 @@
 
 ``reset(*, seed=None, options=None) -> (obs, info)`` and
 ``step(action) -> (obs, reward, terminated, truncated, info)`` follow the Gymnasium
-contract (without depending on gymnasium). An action is a :class:`Waypoint` (drive there
-under physics with :func:`sim.control.drive_to`) or :data:`STOP` (end the episode).
+contract (without depending on gymnasium). An action is a :class:`~sim.types.Waypoint` (drive
+there under physics with :func:`sim.control.drive_to`) or :data:`~sim.types.STOP` (end the
+episode); the action and observation types live in :mod:`sim.types` (no mujoco).
 All randomness comes from ``self.np_random``, seeded by ``reset(seed=...)``.
 """
 
@@ -20,9 +21,10 @@ from clipnav.sim.control import ControlConfig, DriveResult, RobotHandles, drive_
 from clipnav.sim.errors import ConfigError, ControlError, NavMapError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
-from clipnav.sim.render import CameraRig, RenderConfig, Views
+from clipnav.sim.render import CameraRig, RenderConfig
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, load_scene
+from clipnav.sim.types import Action, Observation, Stop, Waypoint
 
 """File name of the navmap cache inside a scene directory."""
 
@@ -69,48 +71,6 @@ class EnvConfig:
                 f"control.max_yaw_rate={self.control.max_yaw_rate} rad/s exceeds the robot's "
                 f"actuator limit robot.max_yaw_rate={self.robot.max_yaw_rate} rad/s"
             )
-
-
-@dataclass(frozen=True)
-class Waypoint:
-    """Action: drive to (x, y), metres, world frame."""
-
-    x: float
-    y: float
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.x) and math.isfinite(self.y)):
-            raise ControlError(f"Waypoint needs finite metres, got ({self.x!r}, {self.y!r})")
-
-    @property
-    def xy(self) -> np.ndarray:
-        return np.array([self.x, self.y], dtype=np.float64)
-
-
-class Stop:
-    """Action: end the episode here. Use the singleton :data:`STOP`."""
-
-    _instance: Stop | None = None
-
-    def __new__(cls) -> Stop:
-        if cls._instance is None:
-            cls._instance = super().__new__(cls)
-        return cls._instance
-
-    def __repr__(self) -> str:
-        return "STOP"
-
-
-STOP = Stop()
-Action = Waypoint | Stop
-
-
-@dataclass
-class Observation:
-    """The four camera views and the robot's pose (x, y metres; yaw radians)."""
-
-    views: Views
-    pose: Pose2D
 
 
 class NavEnv:

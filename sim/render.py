@@ -9,6 +9,7 @@ import numpy as np
 from clipnav.sim.errors import RenderError
 from clipnav.sim.gl import INSTALL_HINT, ensure_offscreen
 from clipnav.sim.robot import CAMERA_NAMES, RobotConfig
+from clipnav.sim.types import Views
 
 
 @dataclass(frozen=True)
@@ -16,19 +17,6 @@ class RenderConfig:
     """fast: no shadows and no multisampling (10x faster in software rendering)."""
 
     fast: bool = True
-
-
-@dataclass
-class Views:
-    """One render of the four cameras, in ``CAMERA_NAMES`` order.
-
-    rgb: (4, H, W, 3) uint8. depth: (4, H, W) float32 metres, or None.
-    segmentation: (4, H, W) int32 geom ids (-1 background), or None.
-    """
-
-    rgb: np.ndarray
-    depth: np.ndarray | None = None
-    segmentation: np.ndarray | None = None
 
 
 class CameraRig:

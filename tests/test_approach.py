@@ -15,11 +15,12 @@ from clipnav.navigator.mapping.planning import Planner
 from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
-from clipnav.sim.env import STOP, EnvConfig, NavEnv
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D, distance_to_box
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+from clipnav.sim.types import STOP
 
 ROBOT = RobotConfig(width=64, height=64, depth=True, segmentation=True)
 CABINET = ((8.55, 0.75, 0.6), (0.5, 1.0, 1.2))  # centre, size: at the corridor's end

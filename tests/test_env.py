@@ -8,12 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from clipnav.sim.control import ControlConfig
-from clipnav.sim.env import STOP, EnvConfig, NavEnv, Observation, Stop, Waypoint
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError, ControlError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, SceneMeta, load_scene, write_scene_dir
+from clipnav.sim.types import STOP, Observation, Stop, Waypoint
 
 # Four tall boxes, one in each direction from the origin, named for the camera that
 # should see them with the robot at yaw 0.

@@ -17,11 +17,11 @@ from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 from clipnav.navigator.spec import NavigatorSpec
-from clipnav.sim.env import EnvConfig, NavEnv, Observation
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError, SceneError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.render import Views
 from clipnav.sim.scene import load_scene
+from clipnav.sim.types import Observation, Views
 from clipnav.tools.episodes.episode import SceneJob, save_episodes
 from clipnav.tools.evaluation.backends.queue import (
     TaskQueue,

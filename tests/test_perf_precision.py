@@ -106,7 +106,7 @@ def test_rows_are_present_and_computed() -> None:
         assert 0.0 < fid[p]["max_score_diff"] < 0.05
         assert 0.0 <= fid[p]["agreement"] <= 1.0
     # the agreement is the hand definition applied to the scorers' own scores
-    from clipnav.sim.render import Views
+    from clipnav.sim.types import Views
 
     s = precision_scorers(fp32)
     scores = {p: np.stack([s[p].score(Views(rgb=x), KEYPHRASES) for x in renders]) for p in s}

@@ -12,12 +12,12 @@ from clipnav.navigator.mapping.waypoints import WaypointChooser, WaypointConfig
 from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
-from clipnav.sim.env import STOP, EnvConfig, NavEnv, Waypoint
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.render import Views
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import load_scene
+from clipnav.sim.types import STOP, Views, Waypoint
 
 from tests.scenes import write_house
 

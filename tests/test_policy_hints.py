@@ -10,10 +10,11 @@ from clipnav.navigator.base import NavContext
 from clipnav.navigator.instructions import NavHint
 from clipnav.navigator.policies.clip_nav import ClipNav, preferred_view
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
-from clipnav.sim.env import EnvConfig, NavEnv, Waypoint
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.robot import CAMERA_NAMES, RobotConfig
 from clipnav.sim.scene import load_scene
+from clipnav.sim.types import Waypoint
 
 from tests.scenes import write_house
 from tests.test_policies import ScriptedScorer

@@ -18,7 +18,7 @@ from clipnav.navigator.scorers.precision import (
     resolve_precision,
 )
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.render import Views
+from clipnav.sim.types import Views
 
 from tests.tiny_clip import TINY_CLIP_CONFIG
 

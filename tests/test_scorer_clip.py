@@ -19,7 +19,7 @@ from clipnav.navigator.scorers.clip import (
     ClipWeightsError,
 )
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.render import Views
+from clipnav.sim.types import Views
 from PIL import Image
 
 from tests.tiny_clip import TINY_CLIP_CONFIG

@@ -11,9 +11,10 @@ from clipnav.navigator.scorers import GroundingScorer, ScorerError
 from clipnav.navigator.scorers import semantic as semantic_module
 from clipnav.navigator.scorers.semantic import GeomLabel, SemanticScorer
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.render import CameraRig, Views
+from clipnav.sim.render import CameraRig
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Room, Scene, SceneMeta, SceneObject, load_scene, write_scene_dir
+from clipnav.sim.types import Views
 
 # Robot at the origin facing +x. Front: a wall with a white towel rack on it; left (+y): a
 # blue towel; back (-x): a red towel; right: nothing but floor, ceiling and far walls.

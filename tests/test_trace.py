@@ -18,11 +18,12 @@ import pytest
 import rerun as rr
 from clipnav.navigator.base import Decision, NavContext
 from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
-from clipnav.sim.env import STOP, EnvConfig, NavEnv, Observation, Waypoint
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ClipNavError, ConfigError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.robot import CAMERA_NAMES, CAMERA_YAW_OFFSETS, RobotConfig
 from clipnav.sim.scene import Room, SceneMeta, SceneObject, load_scene, write_scene_dir
+from clipnav.sim.types import STOP, Observation, Waypoint
 from clipnav.tools.episodes.episode import Episode, Goal, SceneJob
 from clipnav.tools.evaluation.runner import EpisodeResult, run_episode
 from clipnav.tools.evaluation.success import SuccessChecker

@@ -12,9 +12,9 @@ from clipnav.navigator.mapping.waypoints import SHORT_STEP, WaypointChooser
 from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
-from clipnav.sim.env import Observation, Waypoint
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NavMap, NavMapConfig
+from clipnav.sim.types import Observation, Waypoint
 
 from tests.test_policies import ScriptedScorer
 

@@ -22,16 +22,19 @@ points as the nearest one (the plant beside the blanket, not the one across the 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from clipnav.navigator.instructions.relations import head_of
 from clipnav.navigator.mapping.projection import CameraModel, back_project
 from clipnav.navigator.scorers.base import GroundingScorer, PixelGrounder
-from clipnav.sim.env import Observation
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.navmap import NavMap
+from clipnav.sim.types import Observation
 from scipy import ndimage
 from scipy.spatial import cKDTree
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 
 @dataclass(frozen=True)

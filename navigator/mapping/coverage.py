@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from clipnav.navigator.mapping.projection import CameraModel, free_ranges, ray_cells, view_heading
 from clipnav.navigator.scorers.base import ScorerError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.navmap import NavMap
 from scipy import ndimage
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 
 @dataclass(frozen=True)

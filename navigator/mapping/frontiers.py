@@ -12,11 +12,14 @@ an unseen room opens much, a pocket behind a chair leg little.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.navmap import NavMap
 from scipy import ndimage
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 
 @dataclass(frozen=True)

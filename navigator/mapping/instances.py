@@ -17,13 +17,15 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from clipnav.navigator.instructions.vocabulary import ORDINAL_WORDS
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.navmap import NavMap
 from scipy import ndimage
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 
 def ordinal_of(phrase: str) -> int | None:

@@ -16,12 +16,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D, wrap_angle
-from clipnav.sim.navmap import NavMap
 from clipnav.sim.robot import CAMERA_YAW_OFFSETS
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 SHORT_STEP = 0.3
 """Metres: the nearest a waypoint may be when no view has one ``min_distance`` away (a

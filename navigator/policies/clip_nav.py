@@ -53,7 +53,7 @@ from dataclasses import asdict
 from typing import Any
 
 import numpy as np
-from clipnav.navigator.base import Action, Decision, NavContext, decision
+from clipnav.navigator.base import Decision, NavContext, decision
 from clipnav.navigator.instructions import NavHint, break_down
 from clipnav.navigator.instructions.llm import LLMConfig
 from clipnav.navigator.instructions.relations import relation_of
@@ -66,8 +66,8 @@ from clipnav.navigator.mapping.waypoints import WaypointChooser
 from clipnav.navigator.policies.anchor import AnchorTrail
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.base import GroundingScorer
-from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.robot import CAMERA_NAMES
+from clipnav.sim.types import STOP, Action, Observation, Waypoint
 
 
 class ClipNav:

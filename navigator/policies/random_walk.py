@@ -5,10 +5,10 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from clipnav.navigator.base import Action, Decision, NavContext, decision
+from clipnav.navigator.base import Decision, NavContext, decision
 from clipnav.navigator.mapping.waypoints import WaypointChooser, WaypointConfig
-from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.types import STOP, Action, Observation, Waypoint
 
 
 @dataclass(frozen=True)

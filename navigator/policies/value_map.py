@@ -30,10 +30,10 @@ frontier left the robot goes to the best-valued cell it has not stood near.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from clipnav.navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
+from clipnav.navigator.base import Decision, NavContext, NavigatorMaps, decision
 from clipnav.navigator.instructions import break_down
 from clipnav.navigator.instructions.llm import LLMConfig
 from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, grounded_points
@@ -44,12 +44,14 @@ from clipnav.navigator.mapping.planning import Planner
 from clipnav.navigator.mapping.value_grid import ValueMap
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.base import GroundingScorer
-from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.navmap import NavMap
 from clipnav.sim.robot import CAMERA_NAMES
+from clipnav.sim.types import STOP, Action, Observation, Waypoint
 from scipy import ndimage
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 
 @dataclass(frozen=True)

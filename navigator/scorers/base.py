@@ -24,13 +24,11 @@ so that g = 0.5 always means "as much evidence for the phrase as for the referen
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
-
-if TYPE_CHECKING:  # sim.render imports mujoco, which must wait for sim.gl.configure()
-    from clipnav.sim.render import Views
+from clipnav.sim.types import Views
 
 
 class ScorerError(ClipNavError):

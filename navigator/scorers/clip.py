@@ -25,7 +25,7 @@ import hashlib
 from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import open_clip
@@ -52,9 +52,7 @@ from clipnav.navigator.scorers.precision import (
     probe_cpu,
     resolve_precision,
 )
-
-if TYPE_CHECKING:
-    from clipnav.sim.render import Views
+from clipnav.sim.types import Views
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from clipnav.navigator.scorers.base import ScorerError, check_phrases
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.types import Views
 
-if TYPE_CHECKING:  # sim.scene and sim.render import mujoco (after sim.gl.configure())
-    from clipnav.sim.render import Views
+if TYPE_CHECKING:  # sim.scene imports mujoco (after sim.gl.configure())
     from clipnav.sim.scene import Scene
 
 COLOR_WORDS: frozenset[str] = frozenset(

@@ -9,8 +9,9 @@ from typing import Any
 
 import numpy as np
 from clipnav.navigator.base import NavContext, Navigator, NavigatorMaps
-from clipnav.sim.env import NavEnv, Stop
+from clipnav.sim.env import NavEnv
 from clipnav.sim.errors import ConfigError, NavMapError
+from clipnav.sim.types import Stop
 from clipnav.tools.episodes.episode import Episode
 from clipnav.tools.evaluation.success import SuccessChecker
 from clipnav.tools.results.metrics import episode_metrics

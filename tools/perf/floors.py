@@ -217,7 +217,7 @@ def bench_clip(scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
     batches = [rng.integers(0, 256, (4, h, w, 3), dtype=np.uint8) for _ in range(cfg.repeats + 1)]
     ready = [scorer.preprocess(b) for b in batches]  # [4, 3, h, w] each
     phrases = ["the kitchen sink", "clean the sink"]
-    from clipnav.sim.render import Views
+    from clipnav.sim.types import Views
 
     def ours(i: int) -> None:
         scorer.score(Views(rgb=batches[i]), phrases)
@@ -251,7 +251,7 @@ def bench_decision(env: Any, scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
     from clipnav.navigator.base import NavContext
     from clipnav.navigator.policies.clip_nav import ClipNav
     from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
-    from clipnav.sim.env import Observation
+    from clipnav.sim.types import Observation
 
     nav = ClipNav(scorer, ClipNavConfig(max_steps=10 * cfg.repeats + 10, sequence=True))
     nav.reset(INSTRUCTION, NavContext(env.navmap, np.random.default_rng(cfg.seed)))

@@ -106,7 +106,7 @@ def _fidelity(
     scorers: Mapping[str, Any], renders: Sequence[np.ndarray], phrases: Sequence[str]
 ) -> dict[str, dict[str, float]]:
     """Cosine to fp32 and chosen-view agreement with fp32 for each scorer."""
-    from clipnav.sim.render import Views
+    from clipnav.sim.types import Views
 
     emb: dict[str, np.ndarray] = {}
     scores: dict[str, np.ndarray] = {}
@@ -140,7 +140,7 @@ def _timings(
 ) -> dict[str, dict[str, float]]:
     """Per precision: ms of score() on 4 unseen views and of the fp32 floor, paired."""
     import torch
-    from clipnav.sim.render import Views
+    from clipnav.sim.types import Views
 
     h, w = image_size
     rng = np.random.default_rng(seed)
