@@ -12,10 +12,26 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+from clipnav.sim.errors import ConfigError
 from clipnav.sim.types import Action, Observation
 
 if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
     from clipnav.sim.navmap import NavMap
+
+
+@dataclass(frozen=True)
+class Requirements:
+    """What a navigator needs from the run before it exists (its policy class answers from
+    its config): cameras rendering ``depth`` and ``segmentation``, and the torch CPU
+    ``threads`` a worker process gives it."""
+
+    depth: bool = False
+    segmentation: bool = False
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.threads, int) or self.threads < 1:
+            raise ConfigError(f"threads must be an int >= 1, got {self.threads!r}")
 
 
 @dataclass
@@ -88,7 +104,14 @@ class Navigator(Protocol):
     def act(self, obs: Observation) -> tuple[Action, Decision]: ...
 
     @property
-    def needs_segmentation(self) -> bool: ...
+    def needs_segmentation(self) -> bool:
+        """Whether the cameras must render segmentation (its scorer reads it)."""
+        ...
+
+    @property
+    def needs_depth(self) -> bool:
+        """Whether the cameras must render depth."""
+        ...
 
 
 def decision(

@@ -1,8 +1,9 @@
 """Build navigators from one frozen spec, the same for `clipnav run`, `eval` and `demo`.
 
 A :class:`NavigatorSpec` answers what a run needs to know before any navigator exists
-(does it load CLIP, must the cameras render segmentation, how many torch threads) and is
-the results-file fingerprint (:meth:`NavigatorSpec.to_json`). Its fields are the
+(does it load CLIP; :attr:`NavigatorSpec.requirements`: must the cameras render depth or
+segmentation, how many torch threads, as the navigator's policy class answers from its
+config) and is the results-file fingerprint (:meth:`NavigatorSpec.to_json`). Its fields are the
 command-line options of the navigator (``tools/cli/options.py`` reads their docs).
 """
 
@@ -13,11 +14,13 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
-from clipnav.navigator.base import Navigator
+from clipnav.navigator.base import Navigator, Requirements
 from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
-from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
+from clipnav.navigator.policies.value_map import ValueMapNavigator
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
+from clipnav.navigator.scorers import SCORERS, ScorerName
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.scorers.precision import Precision, resolve_precision
 from clipnav.sim.errors import ConfigError
@@ -27,9 +30,7 @@ if TYPE_CHECKING:  # open_clip (torch) loads on first use only
     from clipnav.navigator.scorers.clip import ClipScorer
 
 NavigatorName = Literal["random", "clip-nav", "seq-clip-nav", "value-map"]
-ScorerName = Literal["clip", "semantic"]
 NAVIGATORS: tuple[str, ...] = get_args(NavigatorName)
-SCORERS: tuple[str, ...] = get_args(ScorerName)
 
 
 @dataclass(frozen=True)
@@ -76,22 +77,18 @@ class NavigatorSpec:
         return self.navigator != "random" and self.scorer == "clip"
 
     @property
-    def needs_segmentation(self) -> bool:
-        """Whether the cameras must render segmentation (the semantic oracle reads it)."""
-        return self.navigator != "random" and self.scorer == "semantic"
+    def random_config(self) -> RandomWalkConfig:
+        """The random walk's config: ``random_steps`` and the waypoint rule."""
+        return RandomWalkConfig(steps=self.random_steps, waypoints=self.clipnav.waypoints)
 
     @property
-    def needs_depth(self) -> bool:
-        """Whether the cameras must render depth (value map, approach, memory)."""
-        c = self.clipnav
-        return self.navigator == "value-map" or (
-            self.navigator != "random" and (c.approach or c.memory)
-        )
-
-    @property
-    def threads(self) -> int:
-        """Torch CPU threads a worker process gives this navigator (1 unless set)."""
-        return self.clip_threads or 1
+    def requirements(self) -> Requirements:
+        """What the navigator needs rendered (depth, segmentation) and its torch threads
+        (``clip_threads``, else 1), as its policy class answers from its config."""
+        if self.navigator == "random":
+            return RandomWalk.requirements(self.random_config, self.clip_threads)
+        policy = ValueMapNavigator if self.navigator == "value-map" else ClipNav
+        return policy.requirements(self.policy_config, self.scorer, self.clip_threads)
 
     def resolved(self) -> NavigatorSpec:
         """This spec with ``clip_precision`` ``auto`` decided for this machine's CPU, so
@@ -139,7 +136,7 @@ class NavigatorSpec:
     def to_json(self) -> dict[str, Any]:
         """The settings that matter for this navigator (the results-file fingerprint)."""
         d = asdict(self)
-        d["clipnav"] = asdict(self.policy_config)
+        d["clipnav"] = self.policy_config.flat()
         if self.navigator == "random":
             return {
                 "navigator": "random",
@@ -209,9 +206,7 @@ class NavigatorFactory:
     def for_scene(self, scene: Scene) -> Navigator:
         spec = self.spec
         if spec.navigator == "random":
-            return RandomWalk(
-                RandomWalkConfig(steps=spec.random_steps, waypoints=spec.clipnav.waypoints)
-            )
+            return RandomWalk(spec.random_config)
         if spec.navigator == "value-map":
             return ValueMapNavigator(self.scorer_for(scene), spec.policy_config, spec.valuemap)
         return self.clip_nav(scene)

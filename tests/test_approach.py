@@ -13,7 +13,7 @@ from clipnav.navigator.base import Decision, NavContext
 from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, target_distance
 from clipnav.navigator.mapping.planning import Planner
 from clipnav.navigator.policies.clip_nav import ClipNav
-from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig, ContinuousConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
@@ -93,7 +93,8 @@ def test_clip_nav_approaches_the_grounded_cabinet_before_stopping(
     env: NavEnv, distance: float
 ) -> None:
     scorer = SemanticScorer.from_scene(env.scene)
-    config = ClipNavConfig(ac_threshold=0.1, approach=True, approach_distance=distance)
+    options = ContinuousConfig(approach=True, approach_distance=distance)
+    config = ClipNavConfig(ac_threshold=0.1, continuous=options)
     nav = ClipNav(scorer, config)
     start = Pose2D(0.6, 0.75, 0.0)
     assert cabinet_distance(start.xy) > 7.0
@@ -182,7 +183,8 @@ def test_confirm_landmark_approaches_the_cabinet_beside_the_lamp(
 ) -> None:
     env = two_cabinets
     scorer = SemanticScorer.from_scene(env.scene)
-    config = ClipNavConfig(ac_threshold=0.1, approach=True, confirm_landmark=confirm)
+    options = ContinuousConfig(approach=True, confirm_landmark=confirm)
+    config = ClipNavConfig(ac_threshold=0.1, continuous=options)
     nav = ClipNav(scorer, config)
     instruction = "Walk down the hallway and open the cabinet beside the lamp."
     decisions = drive(env, nav, Pose2D(0.6, 0.9, 0.0), instruction, 20)

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 from clipnav.navigator.base import Navigator
 from clipnav.navigator.policies.clip_nav import ClipNav
-from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig, ContinuousConfig
 from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
-from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
+from clipnav.navigator.policies.value_map import ValueMapNavigator
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.robot import RobotConfig
@@ -28,7 +29,9 @@ NAVIGATORS: dict[str, Callable[[Scene], Navigator]] = {
     "clip-nav": lambda s: ClipNav(SemanticScorer.from_scene(s), ClipNavConfig(max_steps=4)),
     "seq-clip-nav+options": lambda s: ClipNav(
         SemanticScorer.from_scene(s),
-        ClipNavConfig(max_steps=4, sequence=True, approach=True, memory=True),
+        ClipNavConfig(
+            max_steps=4, sequence=True, continuous=ContinuousConfig(approach=True, memory=True)
+        ),
     ),
     "value-map": lambda s: ValueMapNavigator(
         SemanticScorer.from_scene(s), ClipNavConfig(max_steps=4), ValueMapConfig()

@@ -190,10 +190,13 @@ def test_parallel_config_is_validated() -> None:
     assert ParallelConfig().backend == "serial" and ParallelConfig(workers=1).backend == "serial"
     assert ParallelConfig(workers=3).backend == "local"
     assert ParallelConfig(ray_address="auto").backend == "ray"
-    assert ParallelConfig().threads(RANDOM.threads) == 1
-    assert ParallelConfig().threads(replace(RANDOM, clip_threads=2).threads) == 2
+    assert ParallelConfig().threads(RANDOM.requirements.threads) == 1
+    assert ParallelConfig().threads(replace(RANDOM, clip_threads=2).requirements.threads) == 2
     assert (
-        ParallelConfig(threads_per_worker=3).threads(replace(RANDOM, clip_threads=2).threads) == 3
+        ParallelConfig(threads_per_worker=3).threads(
+            replace(RANDOM, clip_threads=2).requirements.threads
+        )
+        == 3
     )
     with pytest.raises(ConfigError, match="workers must be"):
         ParallelConfig(workers=0)

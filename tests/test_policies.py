@@ -11,7 +11,9 @@ from clipnav.navigator.base import NavContext
 from clipnav.navigator.mapping.waypoints import WaypointChooser, WaypointConfig
 from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_state import Mode
 from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
+from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
@@ -31,7 +33,7 @@ def env(tmp_path_factory: pytest.TempPathFactory) -> Iterator[NavEnv]:
         yield e
 
 
-class ScriptedScorer:
+class ScriptedScorer(GroundingScorer):
     """A test double, not a grounding model: returns queued (4, n) score rows in order."""
 
     name = "scripted-test-double"
@@ -195,7 +197,7 @@ def test_seq_clip_nav_backtracks_when_the_trail_is_lost(env: NavEnv) -> None:
     assert actions == ["waypoint", "waypoint", "waypoint", "backtrack"]
     assert isinstance(action, Waypoint)  # one node back, along the planner's path
     assert (action.x, action.y) == pytest.approx((3.0, 1.0), abs=0.06)
-    assert d.data["backtracks"] == 1 and (3.0, 2.0) in nav.excluded
+    assert d.data["backtracks"] == 1 and (3.0, 2.0) in nav.state.excluded
     # back at (3, 1): the abandoned node is not chosen again
     _, d = nav.act(obs_at(env, POSES[2]))
     assert d.action == "waypoint" and np.hypot(d.waypoint[0] - 3.0, d.waypoint[1] - 2.0) >= 0.6
@@ -227,7 +229,8 @@ def test_seq_clip_nav_backtracks_around_a_wall_not_through_it(env: NavEnv) -> No
             legs.append((action.x, action.y))
     assert len(legs) >= 2 and legs[0][1] > 1.4  # by the door, in straight legs
     assert legs[-1] == pytest.approx((3.0, 0.7), abs=0.06)
-    assert d.action == "waypoint" and nav.returning is None  # arrived: navigating again
+    assert d.action == "waypoint" and nav.state.mode is Mode.EXPLORE  # arrived: on again
+    assert nav.state.return_to is None
 
 
 def test_seq_clip_nav_does_not_backtrack_before_anything_was_grounded(env: NavEnv) -> None:

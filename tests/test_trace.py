@@ -110,6 +110,7 @@ class ScriptedNavigator:
 
     name = "scripted"
     needs_segmentation = False
+    needs_depth = False
 
     def config_dict(self) -> dict[str, Any]:
         return {"navigator": self.name}

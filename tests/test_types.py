@@ -13,6 +13,7 @@ from clipnav.sim.errors import ControlError
 
 POLICY_MODULES = (
     "clipnav.navigator.base",
+    "clipnav.navigator.policies.base",
     "clipnav.navigator.policies.clip_nav",
     "clipnav.navigator.policies.value_map",
     "clipnav.navigator.policies.random_walk",

@@ -8,9 +8,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from clipnav.navigator.base import Requirements
 from clipnav.navigator.policies.clip_nav import ClipNav
-from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
-from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig, ContinuousConfig
+from clipnav.navigator.policies.value_map import ValueMapNavigator
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.apartment import ApartmentConfig, generate_apartment
@@ -88,11 +90,12 @@ def test_value_map_succeeds_where_clip_nav_fails(env: NavEnv) -> None:
 
 def test_spec_builds_it_with_depth() -> None:
     spec = NavigatorSpec(navigator="value-map", scorer="semantic")
-    assert spec.needs_depth and spec.needs_segmentation
+    assert spec.requirements == Requirements(depth=True, segmentation=True, threads=1)
     assert "valuemap" in spec.to_json()
     assert "valuemap" not in NavigatorSpec(navigator="clip-nav").to_json()
-    assert not NavigatorSpec(navigator="clip-nav").needs_depth
-    assert NavigatorSpec(navigator="seq-clip-nav", clipnav=ClipNavConfig(memory=True)).needs_depth
+    assert not NavigatorSpec(navigator="clip-nav").requirements.depth
+    memory = ClipNavConfig(continuous=ContinuousConfig(memory=True))
+    assert NavigatorSpec(navigator="seq-clip-nav", clipnav=memory).requirements.depth
 
 
 def test_config_errors_name_the_value() -> None:

@@ -9,7 +9,8 @@ from clipnav.navigator.base import NavContext
 from clipnav.navigator.mapping.frontiers import beyond_frontier
 from clipnav.navigator.mapping.instances import InstanceConfig, Instances
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
-from clipnav.navigator.policies.value_map import ValueMapConfig, ValueMapNavigator
+from clipnav.navigator.policies.value_map import ValueMapNavigator
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
@@ -27,11 +28,10 @@ def navigator(instruction: str, config: ValueMapConfig) -> ValueMapNavigator:
 @pytest.mark.parametrize(("overshoot", "x"), [(1.0, 5.95), (0.0, 4.95)])
 def test_the_robot_drives_past_the_frontier_into_unseen_space(overshoot: float, x: float) -> None:
     nav = navigator("Go to the kitchen.", ValueMapConfig(step=10.0, overshoot=overshoot))
-    nav.explored.seen[:, :50] = True  # seen up to x = 5 m: the frontier is column 49
-    assert nav._planner is not None
+    nav.state.explored.seen[:, :50] = True  # seen up to x = 5 m: the frontier is column 49
     nav._planner.plan_from(np.array([1.0, 0.55]))
     data: dict[str, object] = {}
-    wp = nav._explore(Pose2D(1.0, 0.55, 0.0), data)
+    wp = nav._frontier_waypoint(Pose2D(1.0, 0.55, 0.0), data)
     assert data["goal"] == pytest.approx([4.95, 0.45])  # the frontier's cell centre
     assert wp is not None and wp[0] == pytest.approx(x)
 
@@ -41,11 +41,13 @@ def test_an_ordinal_keyphrase_guides_away_from_instances_of_the_wrong_rank() -> 
         "Walk into the second bedroom, then make the bed.",
         ValueMapConfig(context_weight=0.0),
     )
-    assert nav.keyphrases[0] == "walk into the second bedroom" and nav.ordinals.of == {0: 2}
-    nav.values.value[nav.values.index(nav.keyphrases[0])] = 1.0
-    start = nav.navmap.cell_to_world(np.argwhere(np.ones((10, 100), bool)))[:, 0]
-    inst = Instances(nav.navmap, start.reshape(10, 100), InstanceConfig(merge_radius=1.0))
-    nav.ordinals.instances[0] = inst
+    s = nav.state
+    assert nav.keyphrases[0] == "walk into the second bedroom" and s.ordinals.of == {0: 2}
+    s.values.value[s.values.index(nav.keyphrases[0])] = 1.0
+    navmap = nav.episode.navmap
+    start = navmap.cell_to_world(np.argwhere(np.ones((10, 100), bool)))[:, 0]
+    inst = Instances(navmap, start.reshape(10, 100), InstanceConfig(merge_radius=1.0))
+    s.ordinals.instances[0] = inst
     first = inst.add(np.array([[6.0, 0.5]]))
     guide = nav.guide()
     assert guide[5, 60] == 0.0 and guide[5, 20] == 1.0  # one bedroom seen: not the second
@@ -60,7 +62,7 @@ def test_without_ordinal_counting_no_instances_are_kept() -> None:
         "Walk into the second bedroom, then make the bed.",
         ValueMapConfig(count_ordinals=False),
     )
-    assert nav.ordinals.of == {}
+    assert nav.state.ordinals.of == {}
 
 
 def test_negative_overshoot_is_refused() -> None:
@@ -75,21 +77,22 @@ def test_the_overshoot_never_aims_behind_a_wall() -> None:
     config = ValueMapConfig(step=10.0, overshoot=1.0)
     nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), config)
     nav.reset("Go to the kitchen.", NavContext(navmap, np.random.default_rng(0)))
-    nav.explored.seen[:, :50] = True
-    assert nav._planner is not None
+    seen = nav.state.explored.seen
+    seen[:, :50] = True
     nav._planner.plan_from(np.array([1.0, 0.55]))
     beyond = beyond_frontier(
-        navmap, nav.explored.seen, nav._planner.distance, (5, 49), np.array([1.0, 0.55]), 1.0
+        navmap, seen, nav._planner.distance, (5, 49), np.array([1.0, 0.55]), 1.0
     )
     assert beyond is not None and beyond[1] < 53  # on this side of the wall
 
 
 def test_while_approaching_only_the_same_target_may_replace_it() -> None:
     nav = navigator("Go to the kitchen and open the fridge.", ValueMapConfig(retarget_radius=1.5))
-    assert nav._same_target(np.array([[6.0, 0.5]]))  # nothing approached yet
-    nav.target = np.array([[2.0, 0.4], [2.0, 0.6]])
-    assert nav._same_target(np.array([[3.0, 0.5], [3.4, 0.5]]))  # 1.2 m: seen again
-    assert not nav._same_target(np.array([[6.0, 0.5]]))  # another view's grounding
+    s, radius = nav.state, nav.config.retarget_radius
+    assert s.may_retarget(np.array([[6.0, 0.5]]), radius)  # nothing approached yet
+    s.target = np.array([[2.0, 0.4], [2.0, 0.6]])
+    assert s.may_retarget(np.array([[3.0, 0.5], [3.4, 0.5]]), radius)  # 1.2 m: seen again
+    assert not s.may_retarget(np.array([[6.0, 0.5]]), radius)  # another view's grounding
 
 
 def test_confirm_ratio_must_be_a_fraction() -> None:
@@ -101,18 +104,19 @@ def test_confirm_ratio_must_be_a_fraction() -> None:
 @pytest.mark.parametrize("confirmed", [True, False])
 def test_on_arrival_an_unconfirmed_target_is_rejected_not_stopped_at(confirmed: bool) -> None:
     nav = navigator("Go to the kitchen and open the fridge.", ValueMapConfig())
-    assert nav._planner is not None
     here = Pose2D(5.0, 0.5, 0.0)
     nav._planner.plan_from(here.xy)
-    nav.target = np.array([[5.6, 0.5], [5.6, 0.6]])  # 0.6 m away: within the approach distance
-    nav.step = 3
+    nav.state.target = np.array([[5.6, 0.5], [5.6, 0.6]])  # 0.6 m away: within reach
+    # the activity's best score now: at its threshold, or below confirm_ratio x it
+    ac = np.full(4, nav.ac_threshold if confirmed else 0.5 * nav.ac_threshold)
     data: dict[str, object] = {}
-    out = nav._approach(here, data, confirmed)
+    out = nav._continue_approach(here, 3, ac, data)
     if confirmed:
         assert out is not None and out[1].stop_reason == "activity_grounded"
+        assert out[1].step == 3
     else:  # the activity fell below confirm_ratio x its threshold up close: explore on
-        assert out is None and nav.target is None and data["rejected_target"] is True
-        assert nav._was_rejected(np.array([[5.6, 0.55]]))
+        assert out is None and nav.state.target is None and data["rejected_target"] is True
+        assert nav.state.was_rejected(np.array([[5.6, 0.55]]))
 
 
 def test_the_activity_stops_at_its_objects_threshold() -> None:

@@ -3,9 +3,11 @@
 CLIP-Nav (Dorbala et al., 2022) splits a REVERIE instruction into a Navigation Component
 (NC, where to go) and an Activity Component (AC, what to do there), then breaks the NC into
 short keyphrases that CLIP scores one at a time. Modules: :mod:`~.split` (NC/AC),
-:mod:`~.phrases` (the rule-based keyphrase methods), :mod:`~.hints` (directions that CLIP
-cannot see, for the navigator), :mod:`~.landmarks` (the rooms, objects and levels a text
-names), :mod:`~.quality` (how well a method keeps them), :mod:`~.breakdown` (all together).
+:mod:`~.segments` (a clause cut at its prepositions), :mod:`~.phrases` (the rule-based
+keyphrase methods), :mod:`~.llm` (the LLM method's endpoint), :mod:`~.hints` (directions
+that CLIP cannot see, for the navigator), :mod:`~.landmarks` (the rooms, objects and levels
+a text names), :mod:`~.relations` (an activity's head and landmark), :mod:`~.quality` (how
+well a method keeps them), :mod:`~.breakdown` (all together).
 
 There is no parser-based method: no English tagging or parsing model is an official package
 on PyPI (spaCy's and Stanza's models and NLTK's tagger data are downloaded from elsewhere at
@@ -22,7 +24,8 @@ from clipnav.navigator.instructions.breakdown import (
 )
 from clipnav.navigator.instructions.hints import HINT_KINDS, HintError, HintKind, NavHint
 from clipnav.navigator.instructions.landmarks import find_landmarks
-from clipnav.navigator.instructions.phrases import DEFAULT_MAX_WORDS, segments, shorten
+from clipnav.navigator.instructions.phrases import DEFAULT_MAX_WORDS, shorten
+from clipnav.navigator.instructions.segments import segments
 from clipnav.navigator.instructions.split import (
     EMPTY_MESSAGE,
     InstructionError,

@@ -23,10 +23,10 @@ from clipnav.navigator.instructions.phrases import (
     Piece,
     by_prepositions,
     by_steps,
-    has_content,
     route_pieces,
     split_long,
 )
+from clipnav.navigator.instructions.segments import has_content
 from clipnav.navigator.instructions.split import InstructionError, split_instruction
 from clipnav.sim.errors import ConfigError
 

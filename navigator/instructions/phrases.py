@@ -29,6 +29,12 @@ from dataclasses import dataclass
 
 from clipnav.navigator.instructions.hints import HintKind, take_hints
 from clipnav.navigator.instructions.landmarks import is_landmark_word
+from clipnav.navigator.instructions.segments import (
+    has_content,
+    preposition_at,
+    segments,
+    trim_conjunctions,
+)
 from clipnav.navigator.instructions.split import (
     POLITE_END,
     InstructionError,
@@ -39,24 +45,17 @@ from clipnav.navigator.instructions.split import (
 from clipnav.navigator.instructions.vocabulary import (
     ACTIVITY_VERBS,
     DETERMINERS,
-    FILLERS,
     FUNCTION_WORDS,
     LINK_PARTICIPLES,
     NAVIGATION_VERBS,
     PARTICLES,
     PREPOSITION_WORDS,
-    PREPOSITIONS,
-    PRONOUNS,
     RELATION,
     ROOM_WORDS,
     STOP_VERBS,
 )
 
 DEFAULT_MAX_WORDS = 6
-# "on the right", "to your left", "on the left hand side": a side, not a place to go.
-_DIRECTION_TAIL = re.compile(
-    r"^(?:on|to|at) (?:the |your )?(?:left|right)(?: (?:hand )?side)?(?= |$)"
-)
 _PREP_ALT = "|".join(sorted((re.escape(p) for p in RELATION if p != "with"), key=len, reverse=True))
 _LINKS = "|".join(sorted(LINK_PARTICIPLES))
 # (pattern, replacement) applied in order to the whole NC.
@@ -100,16 +99,6 @@ _CORE_PREPOSITIONS = frozenset([
     "towards", "onto", "for", "near", "beside", "behind", "under", "above", "below",
     "between", "across", "along", "around", "via", "within", "down", "up",
 ])  # fmt: skip
-_NO_CONTENT = (
-    NAVIGATION_VERBS
-    | ACTIVITY_VERBS
-    | PARTICLES
-    | FUNCTION_WORDS
-    | FILLERS
-    | PRONOUNS
-    | STOP_VERBS
-    | {"side", "hand", "far", "way", "going", "walking", "all"}
-)
 
 
 @dataclass(frozen=True)
@@ -124,78 +113,12 @@ class Piece:
             raise InstructionError(f"a piece is a phrase or a hint, got {self!r}")
 
 
-def has_content(words: list[str]) -> bool:
-    """Whether some word is more than a verb, direction, pronoun or function word."""
-    return any(w not in _NO_CONTENT for w in words)
-
-
-def _preposition_at(words: list[str], i: int) -> tuple[str, ...] | None:
-    for prep in PREPOSITIONS:
-        if tuple(words[i : i + len(prep)]) == prep:
-            return prep
-    return None
-
-
-def segments(clause: str) -> list[tuple[str | None, list[str]]]:
-    """Cut one clause at prepositions: [(None, head words), (prep, noun phrase words), ...].
-
-    A preposition does not cut while the phrase so far has no content word ("walk into",
-    "turn left into", "go down"), nor when it only gives a side ("on the right", "to your
-    left"), which stays with the phrase it qualifies. Conjunctions at either end of a piece
-    and pieces that name only a pronoun ("in it") are dropped.
-    """
-    words = words_of(clause)
-    out: list[tuple[str | None, list[str]]] = [(None, [])]
-    i = 0
-    while i < len(words):
-        prep = _preposition_at(words, i)
-        if prep is not None and has_content(out[-1][1]):
-            rest = words[i:]
-            tail = _DIRECTION_TAIL.match(" ".join(rest))
-            n_tail = len(tail.group(0).split()) if tail else 0
-            if tail and (len(rest) == n_tail or rest[n_tail] != "of"):
-                out[-1][1].extend(rest[:n_tail])
-                i += n_tail
-                continue
-            out.append((" ".join(prep), []))
-            i += len(prep)
-            continue
-        out[-1][1].append(words[i])
-        i += 1
-    cleaned: list[tuple[str | None, list[str]]] = []
-    for p, ws in out:
-        for k, part in enumerate(_conjuncts(ws) if p is not None else [ws]):
-            part = _trim_conjunctions(part)
-            if p is None or (part and not all(w in PRONOUNS for w in part)):
-                cleaned.append((p if k == 0 else "and", part))
-    return cleaned
-
-
-def _conjuncts(words: list[str]) -> list[list[str]]:
-    """A noun phrase cut at "and"/"or" before a determiner ("the hall and a room")."""
-    out: list[list[str]] = [[]]
-    for k, w in enumerate(words):
-        if w in ("and", "or") and k + 1 < len(words) and words[k + 1] in DETERMINERS:
-            out.append([])
-        else:
-            out[-1].append(w)
-    return out
-
-
-def _trim_conjunctions(words: list[str]) -> list[str]:
-    while words and words[-1] in ("and", "or", "then"):
-        words = words[:-1]
-    while words and words[0] in ("and", "or", "then"):
-        words = words[1:]
-    return words
-
-
 def _cut_points(words: list[str]) -> list[int]:
     """Word indices where a preposition starts after some content (never inside "next to")."""
     cuts: list[int] = []
     j = 1
     while j < len(words):
-        prep = _preposition_at(words, j)
+        prep = preposition_at(words, j)
         if prep is not None and has_content(words[:j]):
             cuts.append(j)
             j += len(prep)
@@ -276,7 +199,7 @@ def split_long(phrase: str, max_words: int) -> list[str]:
     if not cuts:
         return [shorten(" ".join(words), max_words)]
     j = cuts[-1]
-    head, tail = words[:j], _trim_conjunctions(words[j:])
+    head, tail = words[:j], trim_conjunctions(words[j:])
     return split_long(" ".join(head), max_words) + split_long(" ".join(tail), max_words)
 
 
@@ -324,7 +247,7 @@ def route_pieces(nc: str) -> Iterator[tuple[list[Piece], list[str]]]:
 def _stop_landmark(words: list[str]) -> str:
     """The noun phrase a stop clause names ("in front of the fireplace" -> "the
     fireplace"), or ""."""
-    prep = _preposition_at(words, 0)
+    prep = preposition_at(words, 0)
     rest = words[len(prep) :] if prep else words
     first = segments(" ".join(rest))[0][1] if rest else []
     return " ".join(tidy(first)) if has_content(first) else ""
@@ -358,7 +281,7 @@ def _step_text(prep: str, words: list[str]) -> str:
 
 def _head_step(head: list[str]) -> str:
     """A head that starts with a preposition ("in the kitchen", after "stop") as a step."""
-    prep = _preposition_at(head, 0)
+    prep = preposition_at(head, 0)
     if prep is None:
         return " ".join(head)
     return _step_text(" ".join(prep), head[len(prep) :])

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from clipnav.navigator.instructions.phrases import segments
+from clipnav.navigator.instructions.segments import segments
 
 NEAR_PREPOSITIONS: frozenset[str] = frozenset(
     {"beside", "besides", "next to", "near", "near to", "by", "close to", "alongside"}

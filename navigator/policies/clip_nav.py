@@ -1,9 +1,9 @@
-"""The policies: random walk, CLIP-Nav and Seq CLIP-Nav (Dorbala et al.), in continuous space.
+"""CLIP-Nav and Seq CLIP-Nav (Dorbala et al.), in continuous space.
 
 CLIP-Nav, per decision: score the current keyphrase on the four views (the Keyphrase
 Grounding Score, KGS); the best view is the "CLIP-chosen image"; drive to the rule's
-waypoint in it (:mod:`navigator.mapping.waypoints`), falling back to the next-best view when a
-view has none. A chosen KGS at or above ``kgs_threshold`` moves on to the next keyphrase;
+waypoint in it (:mod:`navigator.mapping.waypoints`), falling back to the next-best view
+when a view has none. A chosen KGS at or above ``kgs_threshold`` moves on to the next keyphrase;
 after the last one is grounded the agent is in the activity phase: the Activity Component
 (AC) guides the view choice and its best score at or above ``ac_threshold`` stops the
 episode (``stop_after_last_keyphrase=False`` lets the AC stop it at any time); the step
@@ -21,18 +21,21 @@ the keyphrases): with ``follow_hints``, on the first decision of a keyphrase CLI
 the view a turn or straight hint of that keyphrase names first (:func:`preferred_view`);
 without an AC, the stop landmark of the last stop hint is the phrase that stops the episode
 (:attr:`~navigator.instructions.Breakdown.stop_phrase`). Level hints are not used (the
-scenes have one level). The random walk ignores hints: it is the baseline.
+scenes have one level). The random walk (:mod:`navigator.policies.random_walk`) ignores
+hints: it is the baseline.
 
 Scores come from a :class:`~navigator.scorers.base.GroundingScorer`, normalised to [0, 1]
 the same way for every scorer, so thresholds mean the same for CLIP and the oracle.
 
-Continuous-space options (all off by default, which is the paper's method):
+Continuous-space options (``continuous``, a
+:class:`~navigator.policies.clip_nav_config.ContinuousConfig`; all off by default, which is
+the paper's method):
 
 - ``approach``: when the activity is grounded, drive toward its points (from depth, see
   :mod:`navigator.mapping.approach`) until within ``approach_distance`` of them, then STOP.
 - ``memory``: exploration memory. The cameras' footprints mark the navmap explored
-  (:mod:`navigator.mapping.coverage`); among the views whose KGS is within ``tie_margin`` of the
-  best, and among each view's candidate waypoints, the one with the most unexplored
+  (:mod:`navigator.mapping.coverage`); among the views whose KGS is within ``tie_margin`` of
+  the best, and among each view's candidate waypoints, the one with the most unexplored
   navigable space within ``gain_radius`` wins (not only "not near a visited node";
   :mod:`navigator.mapping.memory`).
 - ``confirm_landmark``: an activity with a nearness relation ("water the plant beside the
@@ -42,36 +45,55 @@ Continuous-space options (all off by default, which is the paper's method):
   category-level grounder otherwise stops at whichever plant it sees first.
 - ``rank_ordinals``: a keyphrase with an ordinal ("walk into the second bedroom") counts
   only at the instance of that rank among those seen, ranked by geodesic distance from the
-  start as the episodes count (:class:`~navigator.mapping.instances.Ordinals`, as the value map);
-  a view that grounds an instance of the wrong rank scores 0 for the view choice, so the
+  start as the episodes count (:class:`~navigator.mapping.instances.Ordinals`, as the value
+  map); a view that grounds an instance of the wrong rank scores 0 for the view choice, so the
   robot looks elsewhere instead of entering the first bedroom again.
+- ``backtrack_to_anchor`` (Seq): back to where the last keyphrase was grounded once its
+  SGS is lost, instead of the paper's rule (:mod:`navigator.policies.anchor`).
+
+Per decision, after the budget check (:class:`~navigator.policies.base.InstructionPolicy`),
+:meth:`ClipNav._decide` takes the first of its modes that acts: check the activity (STOP,
+or start approaching it), continue an approach, continue a return, else choose a view
+(and from it backtrack, or advance to the next keyphrase).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from clipnav.navigator.base import Decision, NavContext, decision
-from clipnav.navigator.instructions import NavHint, break_down
+from clipnav.navigator.base import NavContext
+from clipnav.navigator.instructions import NavHint
 from clipnav.navigator.instructions.llm import LLMConfig
 from clipnav.navigator.instructions.relations import relation_of
 from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, grounded_points
 from clipnav.navigator.mapping.coverage import ExploredMap, footprints
 from clipnav.navigator.mapping.instances import Ordinals
-from clipnav.navigator.mapping.memory import most_unexplored
 from clipnav.navigator.mapping.planning import Planner
 from clipnav.navigator.mapping.waypoints import WaypointChooser
 from clipnav.navigator.policies.anchor import AnchorTrail
+from clipnav.navigator.policies.base import NOT_RESET, InstructionPolicy, NavmapCache
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_state import (
+    ClipNavState,
+    Look,
+    MapTools,
+    Mode,
+    Outcome,
+    Point,
+    choose_view,
+    return_leg,
+)
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.sim.robot import CAMERA_NAMES
-from clipnav.sim.types import STOP, Action, Observation, Waypoint
+from clipnav.sim.types import Observation
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 
-class ClipNav:
-    """CLIP-Nav; with ``config.sequence`` it is Seq CLIP-Nav."""
+class ClipNav(InstructionPolicy):
+    """CLIP-Nav; with ``config.sequence`` it is Seq CLIP-Nav (see the module docstring)."""
 
     def __init__(
         self,
@@ -79,302 +101,240 @@ class ClipNav:
         config: ClipNavConfig = ClipNavConfig(),
         llm: LLMConfig | None = None,
     ) -> None:
-        self.scorer = scorer
-        self.config = config
-        self.llm = llm
+        super().__init__(scorer, config, llm)
         self.name = "seq-clip-nav" if config.sequence else "clip-nav"
-        self._chooser: WaypointChooser | None = None
-        self._planner: Planner | None = None
-        self._navmap_id: int | None = None
+        self._maps = NavmapCache(self._map_tools)
+        self._state: ClipNavState | None = None
+
+    @staticmethod
+    def _needs_depth(policy: ClipNavConfig) -> bool:
+        return policy.continuous.needs_depth
+
+    def config_dict(self) -> dict[str, Any]:
+        return {"navigator": self.name, "scorer": self.scorer.name, **self.policy.flat()}
 
     @property
-    def needs_segmentation(self) -> bool:
-        return self.scorer.needs_segmentation
+    def state(self) -> ClipNavState:
+        """This episode's state; RuntimeError before :meth:`reset`."""
+        if self._state is None:
+            raise RuntimeError(NOT_RESET)
+        return self._state
 
     @property
     def _anchored(self) -> bool:
-        return self.config.sequence and self.config.backtrack_to_anchor
+        return self.policy.sequence and self.policy.continuous.backtrack_to_anchor
 
-    @property
-    def needs_depth(self) -> bool:
-        return self.config.approach or self.config.memory or self.config.rank_ordinals
-
-    def config_dict(self) -> dict[str, Any]:
-        return {"navigator": self.name, "scorer": self.scorer.name, **asdict(self.config)}
-
-    def reset(self, instruction: str, context: NavContext) -> None:
-        if self._chooser is None or self._navmap_id != id(context.navmap):
-            self._chooser = WaypointChooser(context.navmap, self.config.waypoints)
-            needs_planner = (
-                self.config.approach or self.config.sequence or self.config.rank_ordinals
-            )
-            self._planner = Planner(context.navmap) if needs_planner else None
-            self._navmap_id = id(context.navmap)
-        self.navmap = context.navmap
-        self.explored = ExploredMap(context.navmap) if self.config.memory else None
-        self.target: np.ndarray | None = None  # approach: (N, 2) points of the activity
-        self.trail: AnchorTrail | None = None  # backtrack_to_anchor: since the last advance
-        self.returning: tuple[float, float] | None = None  # driving back to this node or anchor
-        begin_episode = getattr(self.scorer, "begin_episode", None)
-        if callable(begin_episode):  # scorers with per-episode caches (CLIP's images)
-            begin_episode()
-        bd = break_down(
-            instruction,
-            method=self.config.breakdown,
-            max_words=self.config.max_words,
-            llm=self.llm,
+    def _map_tools(self, navmap: NavMap) -> MapTools:
+        c = self.policy.continuous
+        plans = c.approach or self.policy.sequence or c.rank_ordinals
+        return MapTools(
+            WaypointChooser(navmap, self.policy.waypoints), Planner(navmap) if plans else None
         )
-        self.breakdown = bd
-        self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
-        self.activity: str = bd.stop_phrase
-        self.ordinals = Ordinals(self.keyphrases, self.config.rank_ordinals)
-        self._start_distance: np.ndarray | None = None
-        self.relation = relation_of(self.activity) if self.config.confirm_landmark else None
-        self.ac_threshold = self.config.activity_threshold(self.activity)
-        # confirm_landmark: the head ("water the plant") and the landmark ("the blanket"),
-        # each at its object's activity threshold (as with one ac_threshold for both)
-        self.relation_thresholds = np.array(
-            [self.config.activity_threshold(p) for p in self.relation or ()]
+
+    def _start(self, context: NavContext) -> None:
+        self._tools = self._maps.get(context.navmap)
+        c = self.policy.continuous
+        relation = relation_of(self.activity) if c.confirm_landmark else None
+        self._state = ClipNavState(
+            explored=ExploredMap(context.navmap) if c.memory else None,
+            ordinals=Ordinals(self.keyphrases, c.rank_ordinals),
+            relation=relation,
+            # the head ("water the plant") and the landmark ("the blanket"), each at its
+            # object's activity threshold (as with one ac_threshold for both)
+            relation_thresholds=np.array(
+                [self.policy.activity_threshold(p) for p in relation or ()]
+            ),
         )
-        self.hinted = -1  # the last keyphrase whose hint view was tried
-        self.k = 0  # == len(keyphrases): every keyphrase grounded, the activity phase
-        self.step = 0
-        self.nodes: list[tuple[tuple[float, float], float]] = []  # (position, chosen KGS)
-        self.since_advance = 0  # nodes since the keyphrase last changed
-        self.best_sgs = 0.0
-        self.visited: list[tuple[float, float]] = []
-        self.excluded: list[tuple[float, float]] = []
-        self.backtracks = 0
 
-    @property
-    def phrase(self) -> str:
-        """The phrase that guides the view choice now: a keyphrase, then the activity."""
-        return self.keyphrases[self.k] if self.k < len(self.keyphrases) else self.activity
-
-    def act(self, obs: Observation) -> tuple[Action, Decision]:
-        if self._chooser is None:
-            raise RuntimeError("call reset() before act()")
-        cfg = self.config
-        pose = obs.pose
-        here = (pose.x, pose.y)
-        step = self.step
-        self.step += 1
-        in_activity = self.k >= len(self.keyphrases)
-        data: dict[str, Any] = {
-            "keyphrase_index": self.k,
+    def _decision_data(self) -> dict[str, Any]:
+        return {
+            "keyphrase_index": self.episode.k,
             "keyphrase": self.phrase,
             "activity": self.activity,
-            "backtracks": self.backtracks,
+            "backtracks": self.state.backtracks,
             "ac_threshold": self.ac_threshold,
         }
-        if step >= cfg.max_steps:
-            return STOP, decision(step, "stop", pose, stop_reason="budget", data=data)
+
+    def _decide(self, obs: Observation, step: int, data: dict[str, Any]) -> Outcome:
+        look = self._look(obs, step, data)
+        return (
+            self._check_activity(look)
+            or self._continue_approach(look)
+            or self._continue_return(look)
+            or self._choose_view(look)
+        )
+
+    # ---- the modes
+
+    def _look(self, obs: Observation, step: int, data: dict[str, Any]) -> Look:
+        """Score the phrases on the views; mark what the cameras see (memory); the
+        distances from the start on the first decision (ordinals)."""
+        s, navmap = self.state, self.episode.navmap
         phrases = [self.phrase, self.activity]
-        if self.trail is not None:
-            phrases.append(self.trail.phrase)
-        if self.relation is not None:
-            phrases.extend(self.relation)
+        if s.trail is not None:
+            phrases.append(s.trail.phrase)
+        if s.relation is not None:
+            phrases.extend(s.relation)
         scores = self.scorer.score(obs.views, phrases)  # [4 views, 2 to 5]
-        kgs, ac = scores[:, 0], scores[:, 1]
+        ac = scores[:, 1]
         data.update(
-            kgs=[float(v) for v in kgs],
+            kgs=[float(v) for v in scores[:, 0]],
             ac_scores=[float(v) for v in ac],
             ac_score=float(ac.max()),
         )
         grounded = ac >= self.ac_threshold
-        if self.relation is not None:
-            both = (scores[:, -2:] >= self.relation_thresholds).all(axis=1)
+        if s.relation is not None:
+            both = (scores[:, -2:] >= s.relation_thresholds).all(axis=1)
             data["landmark_views"] = [CAMERA_NAMES[v] for v in np.flatnonzero(both)]
             grounded &= both
-        if self.explored is not None:
-            self.explored.update(
-                footprints(obs.views.depth, pose, cfg.camera, self.navmap, stride=4)
+        if s.explored is not None:
+            camera = self.policy.camera
+            s.explored.update(footprints(obs.views.depth, obs.pose, camera, navmap, stride=4))
+        if s.ordinals.of and s.start_distance is None:
+            planner = self._planner
+            planner.plan_from(obs.pose.xy)
+            s.start_distance = planner.distance.copy()
+        return Look(obs, step, data, scores, grounded)
+
+    def _check_activity(self, look: Look) -> Outcome | None:
+        """The activity grounded where it may stop the episode: STOP, or with approach
+        start (or re-aim) the approach toward its points."""
+        may_stop = self.episode.in_activity or not self.policy.stop_after_last_keyphrase
+        if not (may_stop and look.grounded.any()):
+            return None
+        s, ac = self.state, look.scores[:, 1]
+        view = int(np.argmax(np.where(look.grounded, ac, -np.inf)))
+        look.data["chosen_view"] = CAMERA_NAMES[view]
+        if not self.policy.continuous.approach:
+            return look.outcome("stop", stop="activity_grounded")
+        landmark = None if s.relation is None else s.relation[1]
+        s.approach(
+            grounded_points(
+                look.obs, view, self.activity, self.scorer, self.policy.camera, 2, landmark
             )
-        if self.ordinals.of and self._start_distance is None:
-            assert self._planner is not None
-            self._planner.plan_from(pose.xy)
-            self._start_distance = self._planner.distance.copy()
-        if (in_activity or not cfg.stop_after_last_keyphrase) and grounded.any():
-            view = int(np.argmax(np.where(grounded, ac, -np.inf)))
-            data["chosen_view"] = CAMERA_NAMES[view]
-            if not cfg.approach:
-                return STOP, decision(
-                    step, "stop", pose, stop_reason="activity_grounded", data=data
-                )
-            landmark = None if self.relation is None else self.relation[1]
-            self.target = grounded_points(
-                obs, view, self.activity, self.scorer, cfg.camera, stride=2, landmark=landmark
-            )
-        if self.target is not None:
-            return self._approach(step, pose, data)
-        if self.returning is not None:
-            back = self._return_step(pose)
-            if back is not None:
-                return Waypoint(*back), decision(step, "backtrack", pose, waypoint=back, data=data)
-        self.visited.append(here)
-        prefer = None
-        if cfg.follow_hints and self.hinted != self.k:
-            prefer = preferred_view(self.breakdown.hints, self.k)
-            self.hinted = self.k
-            if prefer is not None:
-                data["hint_view"] = CAMERA_NAMES[prefer]
-        counted = None
-        if not in_activity and self.k in self.ordinals.of:
-            kgs, counted = self._rank_views(obs, kgs, data)
-        chosen, wp = self._choose(pose, kgs, prefer if counted is None else counted)
+        )
+        return None
+
+    def _continue_approach(self, look: Look) -> Outcome | None:
+        """Drive toward the activity's points; STOP within reach or when no closer."""
+        s = self.state
+        if s.mode is not Mode.APPROACH or s.target is None:
+            return None
+        planner = self._planner
+        planner.plan_from(look.pose.xy)
+        config = ApproachConfig(distance=self.policy.continuous.approach_distance)
+        goal = approach_goal(self.episode.navmap, planner.distance, s.target, look.pose.xy, config)
+        wp = None if goal is None else planner.waypoint_to(goal, 2.5)
         if wp is None:
-            return STOP, decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
+            return look.outcome("stop", stop="activity_grounded")
+        return look.outcome("approach", wp)
+
+    def _continue_return(self, look: Look) -> Outcome | None:
+        """The next leg back to the node or anchor; None once there (or stuck)."""
+        if self.state.mode is not Mode.RETURN:
+            return None
+        back = self._return_leg(look.here)
+        return None if back is None else look.outcome("backtrack", back)
+
+    def _choose_view(self, look: Look) -> Outcome:
+        """The best view's waypoint (the hint's view first, ranked views with ordinals);
+        from the new node Seq may backtrack, else the keyphrase may advance."""
+        s, episode = self.state, self.episode
+        s.visited.append(look.here)
+        prefer = self._hint_view(look.data)
+        kgs, counted = look.scores[:, 0], None
+        if not episode.in_activity and episode.k in s.ordinals.of:
+            kgs, counted = self._rank_views(look.obs, kgs, look.data)
+        prefer = prefer if counted is None else counted
+        chosen, wp = choose_view(
+            s, self._tools.chooser, look.pose, kgs, prefer, self.policy.continuous
+        )
+        if wp is None:
+            return look.outcome("stop", stop="no_waypoint")
         chosen_kgs = float(kgs[chosen])
-        data["chosen_view"] = CAMERA_NAMES[chosen]
-        self.nodes.append((here, chosen_kgs))
-        self.since_advance += 1
-        if self.trail is not None:
-            if self.trail.lost(here, float(scores[:, 2].max()), cfg.sgs_window, cfg.sgs_threshold):
-                back = self._start_return(data)
-                if back is not None:
-                    self.excluded.append(wp)
-                    return Waypoint(*back), decision(
-                        step, "backtrack", pose, waypoint=back, data=data
-                    )
-        elif cfg.sequence and not self._anchored:
-            back_to = self._sequence_check(data)
+        look.data["chosen_view"] = CAMERA_NAMES[chosen]
+        s.nodes.append((look.here, chosen_kgs))
+        s.since_advance += 1
+        back = self._backtrack(look)
+        if back is not None:
+            s.excluded.append(wp)
+            return look.outcome("backtrack", back)
+        if chosen_kgs >= self.policy.kgs_threshold and counted in (None, chosen):
+            self._advance(look)
+        return look.outcome("waypoint", wp)
+
+    def _backtrack(self, look: Look) -> Point | None:
+        """Seq: the first leg back when the trail is lost (the anchor's, or the paper's
+        SGS rule), else None."""
+        s, cfg = self.state, self.policy
+        if s.trail is not None:
+            score = float(look.scores[:, 2].max())
+            if s.trail.lost(look.here, score, cfg.sgs_window, cfg.sgs_threshold):
+                leave = s.anchor_backtrack(cfg.max_backtracks, look.data)
+                return None if leave is None else self._return_leg(leave)
+            return None
+        if cfg.sequence and not self._anchored:
+            back_to = s.sgs_backtrack(cfg, look.data)
             if back_to is not None:
                 # drive back along the planner's path, never straight through a wall
-                self.returning = back_to
-                back = self._return_step_from(here)
-                if back is not None:
-                    self.excluded.append(wp)
-                    return Waypoint(*back), decision(
-                        step, "backtrack", pose, waypoint=back, data=data
-                    )
-        if not in_activity and chosen_kgs >= cfg.kgs_threshold and counted in (None, chosen):
-            if self._anchored:
-                self.trail = AnchorTrail(position=here, phrase=self.phrase)
-            self.k += 1
-            self.since_advance = 0
-            self.best_sgs = 0.0
-            data["advanced_to"] = self.k
-        return Waypoint(*wp), decision(step, "waypoint", pose, waypoint=wp, data=data)
+                s.begin_return(back_to)
+                return self._return_leg(look.here)
+        return None
+
+    def _advance(self, look: Look) -> None:
+        """The chosen view grounds the keyphrase: on to the next (never in the activity
+        phase); with backtrack_to_anchor its node becomes the anchor."""
+        if self.episode.in_activity:
+            return
+        s = self.state
+        if self._anchored:
+            s.trail = AnchorTrail(position=look.here, phrase=self.phrase)
+        look.data["advanced_to"] = self.advance()
+        s.since_advance = 0
+        s.best_sgs = 0.0
+
+    # ---- helpers of the modes
+
+    @property
+    def _planner(self) -> Planner:
+        planner = self._tools.planner
+        if planner is None:  # built whenever a mode that plans is on
+            raise RuntimeError("CLIP-Nav plans only with approach, sequence or rank_ordinals")
+        return planner
+
+    def _hint_view(self, data: dict[str, Any]) -> int | None:
+        """On a keyphrase's first decision with follow_hints: the view its hint names."""
+        s, k = self.state, self.episode.k
+        if not self.policy.follow_hints or s.hinted == k:
+            return None
+        prefer = preferred_view(self.breakdown.hints, k)
+        s.hinted = k
+        if prefer is not None:
+            data["hint_view"] = CAMERA_NAMES[prefer]
+        return prefer
 
     def _rank_views(
         self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]
     ) -> tuple[np.ndarray, int | None]:
         """rank_ordinals: (KGS with the views that ground an instance of the wrong rank
         set to 0, the view whose grounding counts or None)."""
-        assert self._start_distance is not None
-        cfg = self.config
+        s, cfg = self.state, self.policy
+        if s.start_distance is None:  # set by the first decision's look
+            raise RuntimeError("rank_ordinals needs the distances from the start")
         out = kgs.copy()
         for view in np.argsort(-kgs, kind="stable"):
             if kgs[view] < cfg.kgs_threshold:
                 break
             points = grounded_points(obs, int(view), self.phrase, self.scorer, cfg.camera, 2)
-            if self.ordinals.counts(self.k, points, self.navmap, self._start_distance, data):
+            navmap = self.episode.navmap
+            if s.ordinals.counts(self.episode.k, points, navmap, s.start_distance, data):
                 return out, int(view)
             out[view] = 0.0
         data["wrong_rank_views"] = [CAMERA_NAMES[v] for v in np.flatnonzero(out < kgs)]
         return out, None
 
-    def _start_return(self, data: dict[str, Any]) -> tuple[float, float] | None:
-        """backtrack_to_anchor: exclude the trail, head back to its anchor."""
-        assert self.trail is not None
-        if self.backtracks >= self.config.max_backtracks:
-            return None
-        self.excluded.extend(self.trail.nodes[1:])  # the anchor itself stays allowed
-        self.trail.nodes.clear()
-        self.backtracks += 1
-        data["backtracks"] = self.backtracks
-        self.returning = self.trail.position
-        return self._return_step_from(self.nodes[-1][0])
-
-    def _return_step(self, pose: Any) -> tuple[float, float] | None:
-        return self._return_step_from((pose.x, pose.y))
-
-    def _return_step_from(self, here: tuple[float, float]) -> tuple[float, float] | None:
-        """The next straight segment of the planner's path back to ``self.returning`` (the
-        anchor, or the node Seq CLIP-Nav backtracks to); None (and the return ends) when
-        the robot is there or the path cannot be driven."""
-        assert self._planner is not None and self.returning is not None
-        goal = np.asarray(self.returning)
-        if float(np.linalg.norm(goal - np.asarray(here))) < 0.3:
-            self.returning = None
-            return None
-        self._planner.plan_from(np.asarray(here))
-        cell = self.navmap.world_to_cell(self.navmap.nearest_free(goal))
-        wp = self._planner.waypoint_to((int(cell[0]), int(cell[1])), 2.5)
-        if wp is None:
-            self.returning = None
-        return wp
-
-    def _approach(self, step: int, pose: Any, data: dict[str, Any]) -> tuple[Action, Decision]:
-        """Drive toward the activity's points; STOP within reach or when no closer."""
-        assert self._planner is not None and self.target is not None
-        self._planner.plan_from(pose.xy)
-        config = ApproachConfig(distance=self.config.approach_distance)
-        goal = approach_goal(self.navmap, self._planner.distance, self.target, pose.xy, config)
-        wp = None if goal is None else self._planner.waypoint_to(goal, 2.5)
-        if wp is None:
-            return STOP, decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
-        return Waypoint(*wp), decision(step, "approach", pose, waypoint=wp, data=data)
-
-    def _choose(
-        self, pose: Any, kgs: np.ndarray, prefer: int | None = None
-    ) -> tuple[int, tuple[float, float] | None]:
-        """Best-scoring view that has a waypoint (the ``prefer`` view first), avoiding
-        visited and excluded nodes; when no view has one, allow visited nodes, then
-        anything, then nearer waypoints (never a dead stop while the map has a way out).
-        With memory and no
-        preferred view, the most unexplored space among near-ties."""
-        assert self._chooser is not None
-        order = [int(v) for v in np.argsort(-kgs, kind="stable")]
-        if prefer is not None:
-            order = [prefer] + [v for v in order if v != prefer]
-        elif self.explored is not None:
-            found = most_unexplored(
-                self._chooser,
-                self.explored,
-                pose,
-                kgs,
-                order,
-                self.visited + self.excluded,
-                gain_radius=self.config.gain_radius,
-                tie_margin=self.config.tie_margin,
-            )
-            if found[1] is not None:
-                return found
-        for avoid in (self.visited + self.excluded, self.excluded, []):
-            for view in order:
-                wp = self._chooser.best(pose, view, avoid=avoid)
-                if wp is not None:
-                    return view, wp
-        return self._chooser.way_out(pose, order) or (-1, None)
-
-    def _sequence_check(self, data: dict[str, Any]) -> tuple[float, float] | None:
-        """Seq CLIP-Nav: SGS over the last n nodes of the current keyphrase. Backtrack k
-        nodes when it falls below the threshold after having reached it (the trail was
-        found and then lost), excluding the abandoned branch; else None."""
-        cfg = self.config
-        n = min(cfg.sgs_window, self.since_advance)
-        sgs = float(np.mean([s for _, s in self.nodes[-n:]]))
-        data["sgs"] = sgs
-        if n < cfg.sgs_window:
-            return None
-        if sgs >= cfg.sgs_threshold:
-            self.best_sgs = max(self.best_sgs, sgs)
-            return None
-        if (
-            self.best_sgs < cfg.sgs_threshold
-            or len(self.nodes) <= cfg.backtrack_nodes
-            or self.backtracks >= cfg.max_backtracks
-        ):
-            return None
-        back_to = self.nodes[-1 - cfg.backtrack_nodes][0]
-        self.excluded.extend(p for p, _ in self.nodes[-cfg.backtrack_nodes :])
-        del self.nodes[-(cfg.backtrack_nodes + 1) :]  # back_to is added again on arrival
-        self.since_advance = max(0, self.since_advance - cfg.backtrack_nodes - 1)
-        self.backtracks += 1
-        self.best_sgs = 0.0
-        data["backtracks"] = self.backtracks
-        return back_to
+    def _return_leg(self, here: Point) -> Point | None:
+        return return_leg(self.state, self._planner, self.episode.navmap, here)
 
 
 _HINT_VIEWS = {"left": "left", "right": "right", "around": "back", "ahead": "front"}

@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from clipnav.navigator.base import Decision, NavContext, decision
+from clipnav.navigator.base import Decision, NavContext, Requirements, decision
 from clipnav.navigator.mapping.waypoints import WaypointChooser, WaypointConfig
+from clipnav.navigator.policies.base import NOT_RESET, NavmapCache
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.types import STOP, Action, Observation, Waypoint
 
@@ -29,25 +30,31 @@ class RandomWalk:
 
     name = "random"
     needs_segmentation = False
+    needs_depth = False
 
     def __init__(self, config: RandomWalkConfig = RandomWalkConfig()) -> None:
         self.config = config
+        self._choosers = NavmapCache(lambda navmap: WaypointChooser(navmap, config.waypoints))
         self._chooser: WaypointChooser | None = None
-        self._navmap_id: int | None = None
+
+    @classmethod
+    def requirements(cls, config: RandomWalkConfig, threads: int | None = None) -> Requirements:
+        """Neither depth nor segmentation (it scores nothing); ``threads``: None, 1."""
+        return Requirements(
+            depth=cls.needs_depth, segmentation=cls.needs_segmentation, threads=threads or 1
+        )
 
     def config_dict(self) -> dict[str, Any]:
         return {"navigator": self.name, **asdict(self.config)}
 
     def reset(self, instruction: str, context: NavContext) -> None:
-        if self._chooser is None or self._navmap_id != id(context.navmap):
-            self._chooser = WaypointChooser(context.navmap, self.config.waypoints)
-            self._navmap_id = id(context.navmap)
+        self._chooser = self._choosers.get(context.navmap)
         self._rng = context.rng
         self._step = 0
 
     def act(self, obs: Observation) -> tuple[Action, Decision]:
         if self._chooser is None:
-            raise RuntimeError("call reset() before act()")
+            raise RuntimeError(NOT_RESET)
         step = self._step
         self._step += 1
         if step >= self.config.steps:

@@ -1,19 +1,22 @@
 """Value-map navigator: VLFM-style frontier exploration guided by grounding scores.
 
 Per decision (thresholds, budget, breakdown and approach distance come from the
-:class:`~navigator.policies.ClipNavConfig` it is given): score every phrase of the
+:class:`~navigator.policies.clip_nav_config.ClipNavConfig` it is given; the breakdown, the
+keyphrase schedule and the budget are :class:`~navigator.policies.base.InstructionPolicy`'s,
+as CLIP-Nav's, and only the exploration differs): score every phrase of the
 instruction (keyphrases and activity) on the four views with any
 :class:`~navigator.scorers.base.GroundingScorer`; project the scores onto the navmap
 cells each view shows (:mod:`navigator.mapping.value_grid`) and mark those cells explored
-(:mod:`navigator.mapping.coverage`). Keyphrases advance and the activity stops the episode with
-CLIP-Nav's thresholds (:mod:`navigator.policies.clip_nav`), the stop preceded by an approach
+(:mod:`navigator.mapping.coverage`). Keyphrases advance and the activity stops the episode
+with CLIP-Nav's thresholds (:mod:`navigator.policies.clip_nav`), the stop preceded by an approach
 toward the grounded points (:mod:`navigator.mapping.approach`); a target that is no longer
 grounded on arrival is dropped, and one where the last keyphrase (the room) was not
 grounded near it or near the robot is ignored (``context_gate``). A keyphrase with an
 ordinal ("the second bedroom") counts only at the instance of that rank by distance from
-the start (:mod:`navigator.mapping.instances`, ``count_ordinals``): until it is seen, the other
-instances' values are masked out of the guide, and afterwards out of the context gate.
-Otherwise the robot heads for the frontier (:mod:`navigator.mapping.frontiers`) of highest utility
+the start (:mod:`navigator.mapping.instances`, ``count_ordinals``): until it is seen, the
+other instances' values are masked out of the guide, and afterwards out of the context gate.
+Otherwise the robot heads for the frontier (:mod:`navigator.mapping.frontiers`) of highest
+utility
 
     u(f) = V(f) + context_weight * max_{earlier keyphrases} V'(f)
            + gain_weight * min(A(f), max_gain) - distance_weight * d(f)
@@ -29,12 +32,11 @@ frontier left the robot goes to the best-valued cell it has not stood near.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 from clipnav.navigator.base import Decision, NavContext, NavigatorMaps, decision
-from clipnav.navigator.instructions import break_down
 from clipnav.navigator.instructions.llm import LLMConfig
 from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, grounded_points
 from clipnav.navigator.mapping.coverage import ExploredMap, footprints
@@ -42,83 +44,63 @@ from clipnav.navigator.mapping.frontiers import Frontier, beyond_frontier, front
 from clipnav.navigator.mapping.instances import Ordinals
 from clipnav.navigator.mapping.planning import Planner
 from clipnav.navigator.mapping.value_grid import ValueMap
+from clipnav.navigator.policies.base import NOT_RESET, InstructionPolicy, NavmapCache
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
 from clipnav.navigator.scorers.base import GroundingScorer
-from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.robot import CAMERA_NAMES
 from clipnav.sim.types import STOP, Action, Observation, Waypoint
 from scipy import ndimage
 
-if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
-    from clipnav.sim.navmap import NavMap
+Outcome = tuple[Action, Decision]
+"""What a mode returns when it acts."""
 
 
-@dataclass(frozen=True)
-class ValueMapConfig:
-    """What the value-map navigator adds to CLIP-Nav's thresholds, budget and breakdown
-    (those come from its :class:`~navigator.policies.ClipNavConfig`)."""
+@dataclass
+class ValueMapState:
+    """One episode of the value map beyond its keyphrase schedule (the base's episode)."""
 
-    step: float = 2.5
-    """value-map: longest waypoint, metres"""
-    distance_weight: float = 0.02
-    """value-map: frontier utility lost per metre of path"""
-    gain_weight: float = 0.005
-    """value-map: frontier utility per square metre of unexplored space behind it"""
-    max_gain: float = 40.0
-    """value-map: unexplored square metres counted at most per frontier"""
-    context_weight: float = 0.5
-    """value-map: weight of earlier keyphrases' values while a later one guides"""
-    context_gate: float = 0.3
-    """value-map: a target counts only where the last keyphrase's value near it or near
-    the robot (context_radius) reaches this (0: off; tells instances in other rooms apart)"""
-    overshoot: float = 0.0
-    """value-map: metres to drive past the chosen frontier into unseen space (default 0:
-    to the frontier)"""
-    context_radius: float = 1.0
-    """value-map: metres around the target's points and the robot that context_gate reads"""
-    retarget_radius: float = 1.5
-    """value-map: while approaching, a new grounding replaces the target only within this
-    many metres of it"""
-    confirm_ratio: float = 0.9
-    """value-map: on arrival the target is confirmed at this fraction of --ac-threshold
-    (detect strictly, confirm a little looser; 1: as strict)"""
-    count_ordinals: bool = True
-    """value-map: ignore ordinals (by default "the second bedroom" counts only at the bedroom
-    second nearest the start among those seen)"""
-    value_radius: float = 0.3
-    min_frontier: int = 8
-    visited_radius: float = 1.0
-    stride: int = 4
+    phrases: list[str]
+    """the keyphrases and the activity, each once: one value grid each"""
+    explored: ExploredMap
+    values: ValueMap
+    ordinals: Ordinals
+    start_distance: np.ndarray | None = None
+    """(H, W) path metres from the start pose (set by the first decision)"""
+    visited: list[tuple[float, float]] = field(default_factory=list)
+    target: np.ndarray | None = None
+    """(N, 2) points being approached, metres; None: exploring"""
+    rejected: list[np.ndarray] = field(default_factory=list)
+    """centres of looked-at, not confirmed targets"""
+    frontiers: list[tuple[Frontier, float]] = field(default_factory=list)
+    """the last decision's frontiers with their utility, for traces"""
 
-    def __post_init__(self) -> None:
-        if not 0.0 < self.confirm_ratio <= 1.0:
-            raise ConfigError(f"confirm_ratio must be in (0, 1], got {self.confirm_ratio}")
-        if not 0.0 <= self.context_gate <= 1.0:
-            raise ConfigError(f"context_gate must be in [0, 1], got {self.context_gate}")
-        if self.min_frontier < 1 or self.stride < 1:
-            raise ConfigError(
-                f"min_frontier and stride must be >= 1, got {self.min_frontier}, {self.stride}"
-            )
-        for name in ("step", "value_radius", "max_gain", "context_radius", "retarget_radius"):
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
-        for name in (
-            "distance_weight",
-            "gain_weight",
-            "context_weight",
-            "visited_radius",
-            "overshoot",
-        ):
-            if getattr(self, name) < 0:
-                raise ConfigError(f"{name} must be >= 0, got {getattr(self, name)}")
+    def was_rejected(self, points: np.ndarray) -> bool:
+        """Whether ``points`` (N, 2) centre within a metre of a rejected target's."""
+        centre = points.mean(axis=0)
+        return any(np.linalg.norm(centre - r) < 1.0 for r in self.rejected)
+
+    def may_retarget(self, points: np.ndarray, radius: float) -> bool:
+        """Whether ``points`` may replace the target being approached: there is none, or
+        they lie within ``radius`` metres of it (the same thing seen again, not another
+        view's grounding pulling the robot elsewhere)."""
+        if self.target is None:
+            return True
+        apart = float(np.linalg.norm(points.mean(axis=0) - self.target.mean(axis=0)))
+        return apart <= radius
+
+    def reject_target(self) -> None:
+        """The target, looked at from close by, is not confirmed: never approach it again."""
+        if self.target is not None:
+            self.rejected.append(self.target.mean(axis=0))
+        self.target = None
 
 
-class ValueMapNavigator:
+class ValueMapNavigator(InstructionPolicy):
     """See the module docstring; needs depth (and what its scorer needs)."""
 
     name = "value-map"
-    needs_depth = True
 
     def __init__(
         self,
@@ -127,212 +109,198 @@ class ValueMapNavigator:
         config: ValueMapConfig = ValueMapConfig(),
         llm: LLMConfig | None = None,
     ) -> None:
-        self.scorer = scorer
-        self.policy = policy
+        super().__init__(scorer, policy, llm)
         self.config = config
-        self.llm = llm
-        self.approach = ApproachConfig(distance=policy.approach_distance)
-        self._planner: Planner | None = None
-        self._navmap_id: int | None = None
+        self.approach = ApproachConfig(distance=policy.continuous.approach_distance)
+        self._planners = NavmapCache(Planner)
+        self._state: ValueMapState | None = None
 
-    @property
-    def needs_segmentation(self) -> bool:
-        return self.scorer.needs_segmentation
+    @staticmethod
+    def _needs_depth(policy: ClipNavConfig) -> bool:
+        return True  # the value grids and the explored cells come from depth
 
     def config_dict(self) -> dict[str, Any]:
         return {
             "navigator": self.name,
             "scorer": self.scorer.name,
-            "policy": asdict(self.policy),
+            "policy": self.policy.flat(),
             **asdict(self.config),
         }
 
-    def reset(self, instruction: str, context: NavContext) -> None:
-        navmap = context.navmap
-        if self._planner is None or self._navmap_id != id(navmap):
-            self._planner = Planner(navmap)
-            self._navmap_id = id(navmap)
-        begin_episode = getattr(self.scorer, "begin_episode", None)
-        if callable(begin_episode):
-            begin_episode()
-        bd = break_down(
-            instruction, method=self.policy.breakdown, max_words=self.policy.max_words, llm=self.llm
-        )
-        self.keyphrases: list[str] = list(bd.keyphrases) or [bd.nc]
-        self.activity: str = bd.stop_phrase
-        self.ac_threshold = self.policy.activity_threshold(self.activity)
-        self.phrases = list(dict.fromkeys([*self.keyphrases, self.activity]))
-        self.navmap: NavMap = navmap
-        self.explored = ExploredMap(navmap)
-        self.values = ValueMap(navmap.shape, self.phrases)
-        self.k = 0
-        self.step = 0
-        self._start_distance: np.ndarray | None = None
-        self.visited: list[tuple[float, float]] = []
-        self.target: np.ndarray | None = None  # (N, 2) points being approached
-        self.rejected: list[np.ndarray] = []  # centres of looked-at, not confirmed targets
-        self.frontiers: list[tuple[Frontier, float]] = []  # with utility, for traces
-        self.ordinals = Ordinals(self.keyphrases, self.config.count_ordinals)
-
     @property
-    def phrase(self) -> str:
-        return self.keyphrases[self.k] if self.k < len(self.keyphrases) else self.activity
+    def state(self) -> ValueMapState:
+        """This episode's state; RuntimeError before :meth:`reset`."""
+        if self._state is None:
+            raise RuntimeError(NOT_RESET)
+        return self._state
+
+    def _start(self, context: NavContext) -> None:
+        navmap = context.navmap
+        self._planner = self._planners.get(navmap)
+        phrases = list(dict.fromkeys([*self.keyphrases, self.activity]))
+        self._state = ValueMapState(
+            phrases=phrases,
+            explored=ExploredMap(navmap),
+            values=ValueMap(navmap.shape, phrases),
+            ordinals=Ordinals(self.keyphrases, self.config.count_ordinals),
+        )
+
+    def _decision_data(self) -> dict[str, Any]:
+        return {
+            "keyphrase_index": self.episode.k,
+            "keyphrase": self.phrase,
+            "ac_threshold": self.ac_threshold,
+        }
 
     def guide(self) -> np.ndarray:
         """(H, W) the value that guides exploration now (see the module docstring)."""
-        value = self.values.of(self.phrase) * self.ordinals.mask(self.k)
-        if self.k and self.config.context_weight > 0:
+        s, k = self.state, self.episode.k
+        value = s.values.of(self.phrase) * s.ordinals.mask(k)
+        if k and self.config.context_weight > 0:
             context = np.max(
-                [
-                    self.values.of(p) * self.ordinals.mask(i)
-                    for i, p in enumerate(self.keyphrases[: self.k])
-                ],
+                [s.values.of(p) * s.ordinals.mask(i) for i, p in enumerate(self.keyphrases[:k])],
                 axis=0,
             )
             value += self.config.context_weight * context
         return value
 
-    def _counts_here(self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]) -> bool:
-        """Whether the current keyphrase's grounding counts (:class:`Ordinals`)."""
-        if self.k not in self.ordinals.of:
-            return True
-        assert self._start_distance is not None
-        view = int(np.argmax(kgs))
-        cam, stride = self.policy.camera, self.approach.stride
-        points = grounded_points(obs, view, self.phrase, self.scorer, cam, stride)
-        return self.ordinals.counts(self.k, points, self.navmap, self._start_distance, data)
-
     def maps(self) -> NavigatorMaps:
         """The guiding value map, the explored cells and the last decision's frontiers."""
-        cells = np.array([f.cell for f, _ in self.frontiers], dtype=np.int64).reshape(-1, 2)
+        s, navmap = self.state, self.episode.navmap
+        cells = np.array([f.cell for f, _ in s.frontiers], dtype=np.int64).reshape(-1, 2)
         return NavigatorMaps(
             value=np.clip(self.guide(), 0.0, 1.0),
-            explored=self.explored.seen.copy(),
-            frontiers=self.navmap.cell_to_world(cells).reshape(-1, 2),
-            utilities=np.array([u for _, u in self.frontiers], dtype=np.float64),
+            explored=s.explored.seen.copy(),
+            frontiers=navmap.cell_to_world(cells).reshape(-1, 2),
+            utilities=np.array([u for _, u in s.frontiers], dtype=np.float64),
         )
 
-    def act(self, obs: Observation) -> tuple[Action, Decision]:
-        if self._planner is None:
-            raise RuntimeError("call reset() before act()")
-        cfg, policy = self.config, self.policy
-        pose = obs.pose
-        step = self.step
-        self.step += 1
-        data: dict[str, Any] = {
-            "keyphrase_index": self.k,
-            "keyphrase": self.phrase,
-            "ac_threshold": self.ac_threshold,
-        }
-        if step >= policy.max_steps:
-            return STOP, decision(step, "stop", pose, stop_reason="budget", data=data)
-        scores = self.scorer.score(obs.views, self.phrases)  # [4 views, n_phrases]
-        prints = footprints(obs.views.depth, pose, policy.camera, self.navmap, cfg.stride)
-        self.explored.update(prints)
-        self.values.update(prints, scores)
-        self._planner.plan_from(pose.xy)
-        if step == 0:
-            self._start_distance = self._planner.distance.copy()
-        self.visited.append((pose.x, pose.y))
-        kgs = scores[:, self.values.index(self.phrase)]
-        ac = scores[:, self.values.index(self.activity)]
-        in_activity = self.k >= len(self.keyphrases)
+    def _decide(self, obs: Observation, step: int, data: dict[str, Any]) -> Outcome:
+        scores = self._look(obs, step)
+        kgs = scores[:, self.state.values.index(self.phrase)]
+        ac = scores[:, self.state.values.index(self.activity)]
         data.update(
             kgs=[float(v) for v in kgs], ac_scores=[float(v) for v in ac], ac_score=float(ac.max())
         )
-        may_stop = in_activity or not policy.stop_after_last_keyphrase
-        if may_stop and ac.max() >= self.ac_threshold:
-            view = int(np.argmax(ac))
-            points = grounded_points(
-                obs, view, self.activity, self.scorer, policy.camera, self.approach.stride
-            )
-            if (
-                len(points)
-                and not self._was_rejected(points)
-                and self._same_target(points)
-                and self._in_context(points, pose.xy, data)
-            ):
-                data["chosen_view"] = CAMERA_NAMES[view]
-                self.target = points
-        if self.target is not None:
-            confirmed = bool(ac.max() >= self.config.confirm_ratio * self.ac_threshold)
-            action = self._approach(pose, data, confirmed)
-            if action is not None:
-                return action
+        self._check_activity(obs, ac, data)
+        approach = self._continue_approach(obs.pose, step, ac, data)
+        if approach is not None:
+            return approach
+        return self._explore(obs, step, kgs, data)
+
+    # ---- the modes
+
+    def _look(self, obs: Observation, step: int) -> np.ndarray:
+        """(4 views, n phrases) scores, fused into the value grids over the cells the
+        views show (also marked explored); the distances from here."""
+        s, navmap, pose = self.state, self.episode.navmap, obs.pose
+        scores = self.scorer.score(obs.views, s.phrases)  # [4 views, n_phrases]
+        prints = footprints(obs.views.depth, pose, self.policy.camera, navmap, self.config.stride)
+        s.explored.update(prints)
+        s.values.update(prints, scores)
+        self._planner.plan_from(pose.xy)
+        if step == 0:
+            s.start_distance = self._planner.distance.copy()
+        s.visited.append((pose.x, pose.y))
+        return scores
+
+    def _check_activity(self, obs: Observation, ac: np.ndarray, data: dict[str, Any]) -> None:
+        """The activity grounded where it may stop the episode: its points become the
+        target, unless rejected before, another than the one approached, or out of
+        context."""
+        may_stop = self.episode.in_activity or not self.policy.stop_after_last_keyphrase
+        if not (may_stop and ac.max() >= self.ac_threshold):
+            return
+        view = int(np.argmax(ac))
+        camera, stride = self.policy.camera, self.approach.stride
+        points = grounded_points(obs, view, self.activity, self.scorer, camera, stride)
         if (
-            not in_activity
-            and kgs.max() >= policy.kgs_threshold
+            len(points)
+            and not self.state.was_rejected(points)
+            and self.state.may_retarget(points, self.config.retarget_radius)
+            and self._in_context(points, obs.pose.xy, data)
+        ):
+            data["chosen_view"] = CAMERA_NAMES[view]
+            self.state.target = points
+
+    def _continue_approach(
+        self, pose: Pose2D, step: int, ac: np.ndarray, data: dict[str, Any]
+    ) -> Outcome | None:
+        """The next approach action; None when there is no target, or when the target,
+        looked at from close by, is not confirmed (it is rejected, exploration goes on)."""
+        s = self.state
+        if s.target is None:
+            return None
+        goal = approach_goal(
+            self.episode.navmap, self._planner.distance, s.target, pose.xy, self.approach
+        )
+        wp = None if goal is None else self._planner.waypoint_to(goal, self.config.step)
+        if goal is None or wp is None:
+            if ac.max() < self.config.confirm_ratio * self.ac_threshold:
+                s.reject_target()
+                data["rejected_target"] = True
+                return None
+            return STOP, decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
+        data["approach_goal"] = [float(v) for v in self.episode.navmap.cell_to_world(goal)]
+        return Waypoint(*wp), decision(step, "approach", pose, waypoint=wp, data=data)
+
+    def _explore(
+        self, obs: Observation, step: int, kgs: np.ndarray, data: dict[str, Any]
+    ) -> Outcome:
+        """Advance when the keyphrase is grounded (at the right instance), then a waypoint
+        toward the best frontier, else toward the best unvisited value."""
+        if (
+            not self.episode.in_activity
+            and kgs.max() >= self.policy.kgs_threshold
             and self._counts_here(obs, kgs, data)
         ):
-            self.k += 1
-            data["advanced_to"] = self.k
-        wp = self._explore(pose, data)
+            data["advanced_to"] = self.advance()
+        wp = self._frontier_waypoint(obs.pose, data)
         if wp is None:
-            return STOP, decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
-        return Waypoint(*wp), decision(step, "waypoint", pose, waypoint=wp, data=data)
+            return STOP, decision(step, "stop", obs.pose, stop_reason="no_waypoint", data=data)
+        return Waypoint(*wp), decision(step, "waypoint", obs.pose, waypoint=wp, data=data)
+
+    # ---- helpers of the modes
+
+    def _counts_here(self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]) -> bool:
+        """Whether the current keyphrase's grounding counts (:class:`Ordinals`)."""
+        s, k = self.state, self.episode.k
+        if k not in s.ordinals.of:
+            return True
+        if s.start_distance is None:  # set by the first decision's look
+            raise RuntimeError("ordinals need the distances from the start")
+        view = int(np.argmax(kgs))
+        cam, stride = self.policy.camera, self.approach.stride
+        points = grounded_points(obs, view, self.phrase, self.scorer, cam, stride)
+        return s.ordinals.counts(k, points, self.episode.navmap, s.start_distance, data)
 
     def _in_context(self, points: np.ndarray, here: np.ndarray, data: dict[str, Any]) -> bool:
         """Whether the last keyphrase was grounded near ``points`` or near the robot
         (``here``, metres; see context_gate)."""
         if self.config.context_gate <= 0 or self.keyphrases[-1] == self.activity:
             return True
+        s, navmap = self.state, self.episode.navmap
         points = np.vstack([points, here[None, :]])
-        r = max(1, int(round(self.config.context_radius / self.navmap.resolution)))
+        r = max(1, int(round(self.config.context_radius / navmap.resolution)))
         last = len(self.keyphrases) - 1
-        value = self.values.of(self.keyphrases[last]) * self.ordinals.mask(last)
+        value = s.values.of(self.keyphrases[last]) * s.ordinals.mask(last)
         near = ndimage.maximum_filter(value, size=2 * r + 1)
-        rc = self.navmap.world_to_cell(points)
-        h, w = self.navmap.shape
+        rc = navmap.world_to_cell(points)
+        h, w = navmap.shape
         ok = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
         context = float(near[rc[ok, 0], rc[ok, 1]].max(initial=0.0))
         data["target_context"] = context
         return context >= self.config.context_gate
 
-    def _same_target(self, points: np.ndarray) -> bool:
-        """Whether ``points`` may replace the target being approached: there is none, or
-        they lie within ``retarget_radius`` of it (the same thing seen again, not another
-        view's grounding pulling the robot elsewhere)."""
-        if self.target is None:
-            return True
-        apart = float(np.linalg.norm(points.mean(axis=0) - self.target.mean(axis=0)))
-        return apart <= self.config.retarget_radius
-
-    def _was_rejected(self, points: np.ndarray) -> bool:
-        centre = points.mean(axis=0)
-        return any(np.linalg.norm(centre - r) < 1.0 for r in self.rejected)
-
-    def _approach(
-        self, pose: Pose2D, data: dict[str, Any], confirmed: bool
-    ) -> tuple[Action, Decision] | None:
-        """The next approach action; None when the target, looked at from close by, is
-        not confirmed (it is rejected and exploration goes on)."""
-        assert self._planner is not None and self.target is not None
-        goal = approach_goal(
-            self.navmap, self._planner.distance, self.target, pose.xy, self.approach
-        )
-        wp = None if goal is None else self._planner.waypoint_to(goal, self.config.step)
-        if goal is None or wp is None:
-            if not confirmed:
-                self.rejected.append(self.target.mean(axis=0))
-                self.target = None
-                data["rejected_target"] = True
-                return None
-            return STOP, decision(
-                self.step - 1, "stop", pose, stop_reason="activity_grounded", data=data
-            )
-        data["approach_goal"] = [float(v) for v in self.navmap.cell_to_world(goal)]
-        return Waypoint(*wp), decision(self.step - 1, "approach", pose, waypoint=wp, data=data)
-
-    def _explore(self, pose: Pose2D, data: dict[str, Any]) -> tuple[float, float] | None:
+    def _frontier_waypoint(self, pose: Pose2D, data: dict[str, Any]) -> tuple[float, float] | None:
         """Waypoint toward the best frontier, else toward the best unvisited value."""
-        assert self._planner is not None
-        cfg = self.config
-        dist = self._planner.distance
+        cfg, s, navmap, planner = self.config, self.state, self.episode.navmap, self._planner
+        dist = planner.distance
         guide = self.guide()
-        r = max(1, int(round(cfg.value_radius / self.navmap.resolution)))
+        r = max(1, int(round(cfg.value_radius / navmap.resolution)))
         local = ndimage.maximum_filter(guide, size=2 * r + 1)
-        clusters = frontier_clusters(self.explored.seen, self.navmap.navigable, cfg.min_frontier)
-        cell_area = self.navmap.resolution**2
+        clusters = frontier_clusters(s.explored.seen, navmap.navigable, cfg.min_frontier)
+        cell_area = navmap.resolution**2
         ranked = sorted(
             (
                 (
@@ -346,19 +314,17 @@ class ValueMapNavigator:
             ),
             key=lambda t: (-t[0], t[1].cell),
         )
-        self.frontiers = [(f, u) for u, f in ranked]
+        s.frontiers = [(f, u) for u, f in ranked]
         data["frontiers"] = len(ranked)
         for utility, f in ranked:
             wp = None
-            beyond = beyond_frontier(
-                self.navmap, self.explored.seen, dist, f.cell, pose.xy, cfg.overshoot
-            )
+            beyond = beyond_frontier(navmap, s.explored.seen, dist, f.cell, pose.xy, cfg.overshoot)
             if beyond is not None:
-                wp = self._planner.waypoint_to(beyond, cfg.step)
+                wp = planner.waypoint_to(beyond, cfg.step)
             if wp is None:
-                wp = self._planner.waypoint_to(f.cell, cfg.step)
+                wp = planner.waypoint_to(f.cell, cfg.step)
             if wp is not None:
-                data["goal"] = [float(v) for v in self.navmap.cell_to_world(f.cell)]
+                data["goal"] = [float(v) for v in navmap.cell_to_world(f.cell)]
                 data["goal_utility"] = utility
                 return wp
         return self._best_unvisited(guide, data)
@@ -366,18 +332,17 @@ class ValueMapNavigator:
     def _best_unvisited(
         self, guide: np.ndarray, data: dict[str, Any]
     ) -> tuple[float, float] | None:
-        assert self._planner is not None
-        cfg = self.config
-        ok = np.isfinite(self._planner.distance) & self.navmap.navigable
-        if self.visited:
-            cells = self.navmap.world_to_cell(np.asarray(self.visited))
-            stood = np.zeros(self.navmap.shape, dtype=bool)
+        cfg, s, navmap, planner = self.config, self.state, self.episode.navmap, self._planner
+        ok = np.isfinite(planner.distance) & navmap.navigable
+        if s.visited:
+            cells = navmap.world_to_cell(np.asarray(s.visited))
+            stood = np.zeros(navmap.shape, dtype=bool)
             stood[cells[:, 0], cells[:, 1]] = True
-            near = ndimage.distance_transform_edt(~stood) * self.navmap.resolution
+            near = ndimage.distance_transform_edt(~stood) * navmap.resolution
             ok &= near > cfg.visited_radius
         if not ok.any():
             return None
-        cost = np.where(ok, guide - cfg.distance_weight * self._planner.distance, -np.inf)
+        cost = np.where(ok, guide - cfg.distance_weight * planner.distance, -np.inf)
         cell = np.unravel_index(int(np.argmax(cost)), cost.shape)
-        data["goal"] = [float(v) for v in self.navmap.cell_to_world(cell)]
-        return self._planner.waypoint_to((int(cell[0]), int(cell[1])), cfg.step)
+        data["goal"] = [float(v) for v in navmap.cell_to_world(cell)]
+        return planner.waypoint_to((int(cell[0]), int(cell[1])), cfg.step)

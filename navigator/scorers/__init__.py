@@ -6,7 +6,7 @@ names is used, so oracle-only runs stay light.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from clipnav.navigator.scorers.base import GroundingScorer, ScorerError, check_phrases, check_rgb
 from clipnav.navigator.scorers.semantic import GeomLabel, SemanticScorer
@@ -20,6 +20,10 @@ if TYPE_CHECKING:
         ClipWeightsError,
     )
 
+ScorerName = Literal["clip", "semantic"]
+"""clip: a CLIP model (open_clip or a grounder trained here); semantic: the oracle."""
+SCORERS: tuple[str, ...] = get_args(ScorerName)
+
 _CLIP_NAMES = ("CacheStats", "ClipConfig", "ClipModelError", "ClipScorer", "ClipWeightsError")
 
 __all__ = [
@@ -29,12 +33,24 @@ __all__ = [
     "ClipScorer",
     "ClipWeightsError",
     "GeomLabel",
+    "SCORERS",
     "GroundingScorer",
     "ScorerError",
+    "ScorerName",
     "SemanticScorer",
     "check_phrases",
     "check_rgb",
+    "scorer_needs_segmentation",
 ]
+
+
+def scorer_needs_segmentation(scorer: ScorerName) -> bool:
+    """Whether the scorer named ``scorer`` reads ``views.segmentation``: its class's
+    ``needs_segmentation`` (CLIP's class imports torch, so its answer, RGB only, is
+    written here; a test checks that the two agree)."""
+    if scorer not in SCORERS:
+        raise ScorerError(f"unknown scorer {scorer!r}; choose from {SCORERS}")
+    return SemanticScorer.needs_segmentation if scorer == "semantic" else False
 
 
 def __getattr__(name: str) -> Any:

@@ -37,7 +37,9 @@ class ScorerError(ClipNavError):
 
 @runtime_checkable
 class GroundingScorer(Protocol):
-    """Scores how well each view grounds each phrase; see the module docstring."""
+    """Scores how well each view grounds each phrase; see the module docstring.
+
+    A scorer class subclasses it to get the default :meth:`begin_episode` (a no-op)."""
 
     name: str
     """E.g. ``"clip:ViT-B-32/laion2b_s34b_b79k"`` or ``"semantic-oracle"``; goes into reports."""
@@ -49,6 +51,11 @@ class GroundingScorer(Protocol):
     def score(self, views: Views, phrases: Sequence[str]) -> np.ndarray:
         """(n_views, n_phrases) float64 in [0, 1], views in ``CAMERA_NAMES`` order."""
         ...
+
+    def begin_episode(self) -> None:
+        """A new episode starts: drop what is kept per episode (CLIP's image cache);
+        nothing by default."""
+        return None
 
 
 @runtime_checkable

@@ -12,8 +12,8 @@ of a wall", "a photo of a floor"): g = 0.5 means "no better than a generic room"
 paper's keyphrases have no prompt template).
 
 Images are preprocessed on tensors as the model's own eval transform does (resize only when
-the render size differs from the model's, then mean/std normalisation from
-``model.visual.preprocess_cfg``), not through PIL image by image.
+the render size differs from the model's, :mod:`navigator.scorers.clip_resize`, then
+mean/std normalisation from ``model.visual.preprocess_cfg``), not through PIL image by image.
 
 Which model and weights to load (:class:`ClipConfig`, its checks and the checkpoint
 checks) is :mod:`navigator.scorers.clip_config`; its public names are importable here too.
@@ -30,8 +30,13 @@ from typing import Any
 import numpy as np
 import open_clip
 import torch
-import torch.nn.functional as F
-from clipnav.navigator.scorers.base import ScorerError, check_phrases, check_rgb, odds_to_score
+from clipnav.navigator.scorers.base import (
+    GroundingScorer,
+    ScorerError,
+    check_phrases,
+    check_rgb,
+    odds_to_score,
+)
 from clipnav.navigator.scorers.clip_config import CHECKPOINT_SUFFIXES as CHECKPOINT_SUFFIXES
 from clipnav.navigator.scorers.clip_config import (
     DEFAULT_NEUTRAL_PROMPTS,
@@ -46,6 +51,7 @@ from clipnav.navigator.scorers.clip_config import (
 )
 from clipnav.navigator.scorers.clip_config import ClipModelError as ClipModelError
 from clipnav.navigator.scorers.clip_config import check_checkpoint_file as check_checkpoint_file
+from clipnav.navigator.scorers.clip_resize import EvalResize
 from clipnav.navigator.scorers.precision import (
     CpuCapabilities,
     InferencePrecision,
@@ -72,14 +78,7 @@ def _image_key(img: np.ndarray) -> bytes:
     return h.digest()
 
 
-def _to_2tuple(size: int | Sequence[int]) -> tuple[int, int]:
-    if isinstance(size, int):
-        return size, size
-    h, w = size[-2:]
-    return int(h), int(w)
-
-
-class ClipScorer:
+class ClipScorer(GroundingScorer):
     """CLIP grounding scores (see the module docstring); build with :meth:`load`.
 
     ``precision`` (``ClipConfig.precision``) is resolved for ``device`` with ``probe``;
@@ -114,11 +113,8 @@ class ClipScorer:
         # and logit_scale but no base class that declares them.
         self.model: Any = self._run.prepare(model.to(self.device))
         self.tokenizer = tokenizer
-        self.image_size = _to_2tuple(preprocess_cfg.get("size", 224))
-        self.resize_mode = str(preprocess_cfg.get("resize_mode", "shortest"))
-        interpolation = str(preprocess_cfg.get("interpolation", "bicubic"))
-        self.interpolation = "bilinear" if interpolation == "bilinear" else "bicubic"
-        self.fill = float(preprocess_cfg.get("fill_color", 0)) / 255.0
+        self._transform = EvalResize.of(preprocess_cfg)
+        self.image_size = self._transform.size
         mean = torch.as_tensor(preprocess_cfg.get("mean", open_clip.OPENAI_DATASET_MEAN))
         std = torch.as_tensor(preprocess_cfg.get("std", open_clip.OPENAI_DATASET_STD))
         self._mean = mean.float().view(1, -1, 1, 1).expand(1, 3, 1, 1).to(self.device)
@@ -239,7 +235,7 @@ class ClipScorer:
         x = torch.from_numpy(np.ascontiguousarray(rgb)).to(self.device)  # [N, H, W, 3] uint8
         x = x.permute(0, 3, 1, 2)  # [N, 3, H, W] uint8, a view
         if tuple(x.shape[-2:]) != self.image_size:
-            x = self._resize(x.float().div_(255.0))  # [N, 3, h, w] in [0, 1]
+            x = self._transform.resize(x.float().div_(255.0))  # [N, 3, h, w] in [0, 1]
             return (x - self._mean) / self._std
         if reuse_buffer:
             if self._input is None or self._input.shape != x.shape:
@@ -250,36 +246,6 @@ class ClipScorer:
             out = x.float()
         # in place, the same operations (so the same bits) as ((x / 255) - mean) / std
         return out.div_(255.0).sub_(self._mean).div_(self._std)
-
-    def _interp(self, x: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:
-        out = F.interpolate(
-            x, size=size, mode=self.interpolation, align_corners=False, antialias=True
-        )
-        return out.clamp_(0.0, 1.0)  # PIL resizes in uint8, so it never overshoots
-
-    def _resize(self, x: torch.Tensor) -> torch.Tensor:
-        """The eval transform's geometry: 'shortest' (resize + centre crop), 'longest'
-        (resize + centre pad with fill_color) or 'squash'. [N, 3, H, W] -> [N, 3, h, w]."""
-        th, tw = self.image_size
-        h, w = x.shape[-2:]
-        if (h, w) == (th, tw):
-            return x
-        if self.resize_mode == "squash":
-            return self._interp(x, (th, tw))
-        if self.resize_mode == "longest":
-            scale = min(th / h, tw / w)
-            nh, nw = max(1, round(h * scale)), max(1, round(w * scale))
-            x = self._interp(x, (nh, nw))
-            top, left = (th - nh) // 2, (tw - nw) // 2
-            return F.pad(x, (left, tw - nw - left, top, th - nh - top), value=self.fill)
-        if th == tw:  # torchvision Resize(int): shorter edge to th, longer edge truncated
-            nh, nw = (th, int(th * w / h)) if h <= w else (int(tw * h / w), tw)
-        else:
-            scale = max(th / h, tw / w)
-            nh, nw = round(h * scale), round(w * scale)
-        x = self._interp(x, (nh, nw))
-        top, left = int(round((nh - th) / 2.0)), int(round((nw - tw) / 2.0))
-        return x[..., top : top + th, left : left + tw]
 
     def _encode_texts(self, texts: list[str]) -> np.ndarray:
         """[n, D] float32 unit embeddings of ``texts``, one text forward."""

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from clipnav.navigator.scorers.base import ScorerError, check_phrases
+from clipnav.navigator.scorers.base import GroundingScorer, ScorerError, check_phrases
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.types import Views
 
@@ -86,7 +86,7 @@ class GeomLabel:
     colors: tuple[str, ...] = ()
 
 
-class SemanticScorer:
+class SemanticScorer(GroundingScorer):
     """Ground-truth grounding from a segmentation render (an oracle, not CLIP).
 
     A phrase matches a geom when one of the geom's label names occurs in the phrase as whole

@@ -66,7 +66,7 @@ def run_config(
         "workers": {
             "backend": parallel.backend,
             "count": parallel.workers,
-            "threads": spec.clip_threads if serial else parallel.threads(spec.threads),
+            "threads": spec.clip_threads if serial else parallel.threads(spec.requirements.threads),
         },
     }
 

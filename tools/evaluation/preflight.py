@@ -19,10 +19,10 @@ from clipnav.navigator.instructions.llm import LLMConfig, chat
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.env import EnvConfig, scene_navmap
 from clipnav.sim.errors import ConfigError, SceneError
-from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import load_scene
 from clipnav.tools.episodes.episode import Episode, EpisodeError, SceneJob
 from clipnav.tools.evaluation.tasks import ParallelConfig, Record, episode_failed, episode_seed
+from clipnav.tools.evaluation.worker import robot_for
 
 Unnavigable = Literal["refuse", "fail"]
 UNNAVIGABLE: tuple[str, ...] = get_args(Unnavigable)
@@ -86,7 +86,7 @@ class Offmap:
 def offmap_episodes(jobs: Sequence[SceneJob], spec: NavigatorSpec) -> list[Offmap]:
     """Compile every scene of ``jobs`` (SceneError names what does not load) and list the
     episodes whose start or goal point is off the scene's navigable map."""
-    robot = RobotConfig(segmentation=spec.needs_segmentation)  # as the workers load it
+    robot = robot_for(spec)  # as the workers load it
     out = []
     for job in jobs:
         scene = load_scene(scene_directory(job.scene_dir), robot)

@@ -8,13 +8,20 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from clipnav.navigator.base import Navigator
-from clipnav.navigator.spec import NavigatorFactory
+from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, load_scene
 from clipnav.tools.evaluation.runner import ObserverFor, run_episode
 from clipnav.tools.evaluation.success import SuccessChecker
 from clipnav.tools.evaluation.tasks import EpisodeTask, Record
+
+
+def robot_for(spec: NavigatorSpec) -> RobotConfig:
+    """The robot whose cameras render what the spec's navigator needs (depth,
+    segmentation: :attr:`NavigatorSpec.requirements`)."""
+    needs = spec.requirements
+    return RobotConfig(segmentation=needs.segmentation, depth=needs.depth)
 
 
 def open_env(scene_dir: Path, factory: NavigatorFactory) -> tuple[Scene, NavEnv, SuccessChecker]:
@@ -24,9 +31,7 @@ def open_env(scene_dir: Path, factory: NavigatorFactory) -> tuple[Scene, NavEnv,
     GL context exists crashes the process (SIGSEGV, seen with EGL and OSMesa alike)."""
     if factory.spec.uses_clip:
         factory.clip_scorer()
-    robot = RobotConfig(
-        segmentation=factory.spec.needs_segmentation, depth=factory.spec.needs_depth
-    )
+    robot = robot_for(factory.spec)
     env = NavEnv(load_scene(scene_dir, robot), EnvConfig(robot=robot))
     checker = SuccessChecker(env.scene, env.data)
     return env.scene, env, checker

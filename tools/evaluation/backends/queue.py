@@ -55,7 +55,9 @@ def worker_init(
     spec: NavigatorSpec, parallel: ParallelConfig, observer_for: ObserverFor | None
 ) -> WorkerInit:
     """The init of every worker of a run; raises ConfigError if it cannot be pickled."""
-    init = WorkerInit(spec, observer_for, parallel.threads(spec.threads), parallel.max_open_scenes)
+    init = WorkerInit(
+        spec, observer_for, parallel.threads(spec.requirements.threads), parallel.max_open_scenes
+    )
     try:
         pickle.dumps(init)
     except Exception as exc:  # noqa: BLE001 - pickling raises many types
