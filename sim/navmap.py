@@ -18,9 +18,9 @@ from dataclasses import asdict
 from pathlib import Path
 
 import mujoco
-import networkx as nx
 import numpy as np
 from clipnav.sim.errors import NavMapError
+from clipnav.sim.geodesic import astar_path, clearance_penalty, grid_graph
 from clipnav.sim.geometry import polyline_length
 from clipnav.sim.occupancy import (
     NAVMAP_FORMAT_VERSION,
@@ -31,9 +31,13 @@ from clipnav.sim.occupancy import (
 )
 from numpy.typing import ArrayLike
 from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 NAVMAP_FILE = "navmap.npz"
 """The cached map in a scene directory (written by NavEnv and the scan importer)."""
+WALL_MARGIN = 0.3
+"""Metres of clearance beyond the robot radius below which the planner's path cost rises."""
 
 __all__ = ["NAVMAP_FORMAT_VERSION", "Bounds", "NavMap", "NavMapConfig", "model_fingerprint"]
 
@@ -41,30 +45,8 @@ __all__ = ["NAVMAP_FORMAT_VERSION", "Bounds", "NavMap", "NavMapConfig", "model_f
 # ----------------------------------------------------------------------------- the map
 
 
-def _grid_graph(navigable: np.ndarray, resolution: float) -> nx.Graph:
-    """8-connected graph over navigable cells; node = ``row * W + col``, weight metres.
-
-    A diagonal edge needs both cells it passes between to be navigable too (no cutting
-    through the corner where two obstacle cells touch)."""
-    h, w = navigable.shape
-    ids = np.arange(h * w).reshape(h, w)
-    graph = nx.Graph()
-    graph.add_nodes_from(ids[navigable].tolist())
-    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        c0, c1 = max(0, -dc), w - max(0, dc)
-        a_nav, b_nav = navigable[: h - dr, c0:c1], navigable[dr:, c0 + dc : c1 + dc]
-        both = a_nav & b_nav
-        if dr and dc:  # the side cells (r, c + dc) and (r + dr, c)
-            both &= navigable[: h - dr, c0 + dc : c1 + dc] & navigable[dr:, c0:c1]
-        a = ids[: h - dr, c0:c1][both].tolist()
-        b = ids[dr:, c0 + dc : c1 + dc][both].tolist()
-        weight = resolution * math.hypot(dr, dc)
-        graph.add_weighted_edges_from(zip(a, b, [weight] * len(a), strict=True))
-    return graph
-
-
 class NavMap:
-    """Occupancy grid, navigable cells and a networkx graph over them.
+    """Occupancy grid, navigable cells and the grid graph over them (:mod:`sim.geodesic`).
 
     occupancy: (H, W) bool, cells touched by geometry in the height band (not inflated).
     clearance: (H, W) float metres, conservative distance from a cell centre to the
@@ -72,7 +54,8 @@ class NavMap:
     faces on cell boundaries; negative inside obstacles).
     navigable: (H, W) bool, ``clearance > robot_radius`` and in the largest 8-connected
     component. unreachable: (H, W) bool, free but not connected to it.
-    graph: ``networkx.Graph``, node ``row * W + col``, edge attribute ``weight`` metres.
+    :meth:`graph`: the 8-connected grid graph, node ``row * W + col``, edges in metres
+    (with ``wall_penalty``, longer near walls: what the robot plans on).
     """
 
     def __init__(
@@ -99,7 +82,7 @@ class NavMap:
         self.navigable = labels == int(np.argmax(sizes)) + 1
         self.unreachable = free & ~self.navigable
         _, self._nearest = ndimage.distance_transform_edt(~self.navigable, return_indices=True)
-        self.graph = _grid_graph(self.navigable, res)
+        self._graphs: dict[bool, csr_matrix] = {}
 
     # ---- construction and cache
 
@@ -256,7 +239,20 @@ class NavMap:
             )
         return best
 
-    # ---- paths
+    # ---- the grid graph and paths
+
+    def graph(self, wall_penalty: bool = False) -> csr_matrix:
+        """The (H*W, H*W) grid graph of the navigable cells (built once per option).
+
+        Edges weigh their length in metres; with ``wall_penalty`` times the mean of their
+        cells' :func:`~sim.geodesic.clearance_penalty` (``WALL_MARGIN`` metres beyond the
+        robot radius): the planner's path cost. Metrics use the plain graph."""
+        if wall_penalty not in self._graphs:
+            penalty = None
+            if wall_penalty:
+                penalty = clearance_penalty(self.clearance, self.config.robot_radius, WALL_MARGIN)
+            self._graphs[wall_penalty] = grid_graph(self.navigable, self.resolution, penalty)
+        return self._graphs[wall_penalty]
 
     def grid_line_of_sight(self, a: ArrayLike, b: ArrayLike) -> bool:
         """True when the segment a-b (metres) stays in navigable cells (sampled every
@@ -282,15 +278,9 @@ class NavMap:
         pa, pb = self._xy(a), self._xy(b)
         na, nb = self._node(pa, "start"), self._node(pb, "goal")
         w = self.shape[1]
-
-        def octile(u: int, v: int) -> float:
-            dr, dc = abs(u // w - v // w), abs(u % w - v % w)
-            return self.resolution * (max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc))
-
-        try:
-            nodes = nx.astar_path(self.graph, na, nb, heuristic=octile, weight="weight")
-        except nx.NetworkXNoPath as exc:  # the graph is one component; kept for clarity
-            raise NavMapError(f"no path from {_fmt(pa)} to {_fmt(pb)}") from exc
+        nodes = astar_path(self.graph(), w, self.resolution, na, nb)
+        if nodes is None:  # the graph is one component; kept for clarity
+            raise NavMapError(f"no path from {_fmt(pa)} to {_fmt(pb)}")
         cells = np.stack([np.asarray(nodes) // w, np.asarray(nodes) % w], axis=1)
         pts = np.concatenate([pa[None], self.cell_to_world(cells), pb[None]])
         keep = np.ones(len(pts), dtype=bool)
@@ -342,10 +332,8 @@ class NavMap:
         smooths the path and is the one to use for single pairs.
         """
         goal = self._node(self._xy(goal_xy), "goal")
-        lengths = nx.single_source_dijkstra_path_length(self.graph, goal, weight="weight")
-        field = np.full(self.shape[0] * self.shape[1], np.inf)
-        field[np.fromiter(lengths.keys(), np.int64)] = np.fromiter(lengths.values(), np.float64)
-        return field.reshape(self.shape)
+        field = dijkstra(self.graph(), indices=goal)
+        return np.asarray(field, dtype=np.float64).reshape(self.shape)
 
     # ---- helpers
 

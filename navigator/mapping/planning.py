@@ -1,72 +1,33 @@
 """Geodesic distances on the navmap from the robot, and waypoints along the path to a goal.
 
-The navmap's 8-connected grid (diagonals only between two navigable side cells, as in
-:mod:`sim.navmap`) as a scipy sparse graph, built once per map: one Dijkstra from the
-robot's cell gives the distance to every cell (metres) and the predecessors from which the
-path to any chosen cell is read. A waypoint is the farthest cell of that path that is in
+The navmap's grid graph with its wall penalty (:meth:`sim.navmap.NavMap.graph`, the one
+the metrics measure on, penalised near walls: :mod:`sim.geodesic`): one Dijkstra from the
+robot's cell gives the path cost to every cell and the predecessors from which the path to
+any chosen cell is read. A waypoint is the farthest cell of that path that is in
 straight line of sight and at most ``max_step`` metres away, so the controller can drive
 it in one straight segment.
 """
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
     from clipnav.sim.navmap import NavMap
 
 
-def grid_graph(
-    navigable: np.ndarray, resolution: float, penalty: np.ndarray | None = None
-) -> csr_matrix:
-    """Symmetric (H*W, H*W) sparse graph of 8-connected navigable cells; an edge weighs
-    its length in metres times the mean of its two cells' ``penalty`` (H, W) >= 1."""
-    h, w = navigable.shape
-    ids = np.arange(h * w).reshape(h, w)
-    rows, cols, weights = [], [], []
-    for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        c0, c1 = max(0, -dc), w - max(0, dc)
-        both = navigable[: h - dr, c0:c1] & navigable[dr:, c0 + dc : c1 + dc]
-        if dr and dc:
-            both &= navigable[: h - dr, c0 + dc : c1 + dc] & navigable[dr:, c0:c1]
-        a = ids[: h - dr, c0:c1][both]
-        b = ids[dr:, c0 + dc : c1 + dc][both]
-        wgt = np.full(len(a), resolution * math.hypot(dr, dc))
-        if penalty is not None:
-            flat = penalty.reshape(-1)
-            wgt = wgt * 0.5 * (flat[a] + flat[b])
-        rows += [a, b]
-        cols += [b, a]
-        weights += [wgt, wgt]
-    return csr_matrix(
-        (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(h * w, h * w),
-    )
-
-
-def clearance_penalty(clearance: np.ndarray, robot_radius: float, margin: float) -> np.ndarray:
-    """(H, W) >= 1: 1 where a cell has ``margin`` metres more clearance than the robot
-    needs, rising linearly to 3 at the navigable edge, so paths keep to the middle of
-    corridors and doorways and round corners widely enough to drive them straight."""
-    spare = np.clip((clearance - robot_radius) / margin, 0.0, 1.0)
-    return 1.0 + 2.0 * (1.0 - spare)
-
-
 class Planner:
     """Distances and straight-line waypoints on one navmap; :meth:`plan_from` per decision.
 
-    Distances are path costs: metres, weighted up near obstacles (:func:`clearance_penalty`
-    with a 0.3 m margin)."""
+    Distances are path costs: metres, weighted up near obstacles
+    (:func:`~sim.geodesic.clearance_penalty` with a ``WALL_MARGIN`` of 0.3 m)."""
 
     def __init__(self, navmap: NavMap) -> None:
         self.navmap = navmap
-        penalty = clearance_penalty(navmap.clearance, navmap.config.robot_radius, 0.3)
-        self.graph = grid_graph(navmap.navigable, navmap.resolution, penalty)
+        self.graph = navmap.graph(wall_penalty=True)
         self.distance = np.full(navmap.shape, np.inf)
         self._pred = np.full(navmap.shape[0] * navmap.shape[1], -9999, dtype=np.int64)
         self._origin = np.zeros(2)
