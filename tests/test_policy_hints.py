@@ -1,4 +1,4 @@
-"""What CLIP-Nav does with the breakdown's navigator hints (navigator/policies.py)."""
+"""What CLIP-Nav does with the breakdown's navigator hints (navigator/policies/clip_nav.py)."""
 
 from __future__ import annotations
 

@@ -26,6 +26,7 @@ class ContinuousConfig:
     (metres), memory with tie_margin (score) and gain_radius (metres), confirm_landmark,
     rank_ordinals, and Seq's backtrack_to_anchor."""
 
+    # --help shows the next docstring as it was written (the module is policies/anchor.py)
     backtrack_to_anchor: bool = False
     """Seq: backtrack to where the last keyphrase was grounded once its SGS is lost
     (navigator/anchor.py) instead of the paper's rule"""
