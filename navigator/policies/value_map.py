@@ -33,7 +33,7 @@ frontier left the robot goes to the best-valued cell it has not stood near.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from clipnav.navigator.base import Decision, NavContext, NavigatorMaps, decision
@@ -52,6 +52,9 @@ from clipnav.sim.geometry import Pose2D
 from clipnav.sim.robot import CAMERA_NAMES
 from clipnav.sim.types import STOP, Action, Observation, Waypoint
 from scipy import ndimage
+
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
 
 Outcome = tuple[Action, Decision]
 """What a mode returns when it acts."""
@@ -327,22 +330,30 @@ class ValueMapNavigator(InstructionPolicy):
                 data["goal"] = [float(v) for v in navmap.cell_to_world(f.cell)]
                 data["goal_utility"] = utility
                 return wp
-        return self._best_unvisited(guide, data)
+        return best_unvisited(navmap, planner, guide, s.visited, cfg, data)
 
-    def _best_unvisited(
-        self, guide: np.ndarray, data: dict[str, Any]
-    ) -> tuple[float, float] | None:
-        cfg, s, navmap, planner = self.config, self.state, self.episode.navmap, self._planner
-        ok = np.isfinite(planner.distance) & navmap.navigable
-        if s.visited:
-            cells = navmap.world_to_cell(np.asarray(s.visited))
-            stood = np.zeros(navmap.shape, dtype=bool)
-            stood[cells[:, 0], cells[:, 1]] = True
-            near = ndimage.distance_transform_edt(~stood) * navmap.resolution
-            ok &= near > cfg.visited_radius
-        if not ok.any():
-            return None
-        cost = np.where(ok, guide - cfg.distance_weight * planner.distance, -np.inf)
-        cell = np.unravel_index(int(np.argmax(cost)), cost.shape)
-        data["goal"] = [float(v) for v in navmap.cell_to_world(cell)]
-        return planner.waypoint_to((int(cell[0]), int(cell[1])), cfg.step)
+
+def best_unvisited(
+    navmap: NavMap,
+    planner: Planner,
+    guide: np.ndarray,
+    visited: list[tuple[float, float]],
+    cfg: ValueMapConfig,
+    data: dict[str, Any],
+) -> tuple[float, float] | None:
+    """With no frontier left: a waypoint toward the reachable cell of the best ``guide``
+    (H, W) value less distance cost, farther than ``visited_radius`` from where the robot
+    stood (``visited``, metres; the planner planned from here); None when there is none."""
+    ok = np.isfinite(planner.distance) & navmap.navigable
+    if visited:
+        cells = navmap.world_to_cell(np.asarray(visited))
+        stood = np.zeros(navmap.shape, dtype=bool)
+        stood[cells[:, 0], cells[:, 1]] = True
+        near = ndimage.distance_transform_edt(~stood) * navmap.resolution
+        ok &= near > cfg.visited_radius
+    if not ok.any():
+        return None
+    cost = np.where(ok, guide - cfg.distance_weight * planner.distance, -np.inf)
+    cell = np.unravel_index(int(np.argmax(cost)), cost.shape)
+    data["goal"] = [float(v) for v in navmap.cell_to_world(cell)]
+    return planner.waypoint_to((int(cell[0]), int(cell[1])), cfg.step)
