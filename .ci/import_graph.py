@@ -7,7 +7,8 @@
 - navigator/ in layers, each importing only the layers below it: base.py (the navigator
   protocol), instructions/ and scorers/ (none of these imports another) | mapping/ |
   policies/ | spec.py (so mapping/ never imports policies/: policies over mapping);
-- only tools/viz/ imports rerun; only tools/evaluation/backends/ray.py imports ray.
+- only tools/viz/ imports rerun; only tools/evaluation/backends/ray.py imports ray; only
+  sim/gym_env.py imports gymnasium (the optional ``gym`` extra).
 
 Prints the module graph's size and any violation; exits 1 on a violation.
 """
@@ -82,6 +83,8 @@ def main() -> int:
                 problems.append(f"{name} imports rerun (only tools/viz/ may)")
             if top == "ray" and name != "tools.evaluation.backends.ray":
                 problems.append(f"{name} imports ray (only tools/evaluation/backends/ray.py may)")
+            if top == "gymnasium" and name != "sim.gym_env":
+                problems.append(f"{name} imports gymnasium (only sim/gym_env.py may)")
             if target in modules and target != name:
                 graph.add_edge(name, target)
     for a, b in graph.edges:

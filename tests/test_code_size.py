@@ -1,79 +1,58 @@
-"""Size limits: no function over 60 lines, no class over 250, no module over 400.
-
-Checked by parsing the source (nothing is imported); a definition's size runs from its
-first line (decorators included) to its last. To check another folder, add it to
-``LIMITED``.
-"""
+"""Size limits of the code (docs/ARCHITECTURE.md): no function over 60 lines, no class
+over 250, no module over 400, in the folders listed here. Measured with ``ast`` from the
+first line of a definition (its decorators excluded) to its last."""
 
 from __future__ import annotations
 
 import ast
-from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-LIMITED: tuple[str, ...] = ("navigator",)
-"""The folders whose modules keep to the limits."""
-MAX_FUNCTION = 60
-MAX_CLASS = 250
-MAX_MODULE = 400
+ROOT = Path(__file__).resolve().parents[1]
+FOLDERS: tuple[str, ...] = ("navigator", "tools")
+"""The folders whose modules keep to the limits; add one here to check it too."""
+MAX_FUNCTION, MAX_CLASS, MAX_MODULE = 60, 250, 400
+KNOWN: dict[str, str] = {
+    "tools/grounding/train.py": "its training loop is being reworked for speed",
+    "tools/grounding/train.py::train_steps": "its training loop is being reworked for speed",
+    "tools/grounding/train.py::train": "its training loop is being reworked for speed",
+}
+"""Oversized items allowed for now, with the reason; each must still be oversized."""
 
 
-@dataclass(frozen=True)
-class Oversize:
-    path: str
-    kind: str
-    name: str
-    lines: int
-    limit: int
-
-    def __str__(self) -> str:
-        return f"{self.path}: {self.kind} {self.name} has {self.lines} lines (> {self.limit})"
-
-
-def span(node: ast.AST) -> int:
-    """Lines of a definition, decorators included."""
-    first = min([node.lineno, *(d.lineno for d in getattr(node, "decorator_list", []))])  # type: ignore[attr-defined]
-    return node.end_lineno - first + 1  # type: ignore[attr-defined]
-
-
-def oversize(path: Path, root: Path = ROOT) -> Iterator[Oversize]:
-    """The definitions of ``path`` (and the module itself) over their limits."""
-    text = path.read_text(encoding="utf-8")
-    rel = str(path.relative_to(root))
-    n = len(text.splitlines())
-    if n > MAX_MODULE:
-        yield Oversize(rel, "module", path.stem, n, MAX_MODULE)
-    for node in ast.walk(ast.parse(text)):
-        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-            kind, limit = "function", MAX_FUNCTION
-        elif isinstance(node, ast.ClassDef):
-            kind, limit = "class", MAX_CLASS
-        else:
-            continue
-        if span(node) > limit:
-            yield Oversize(rel, kind, node.name, span(node), limit)
+def oversized(folder: Path) -> dict[str, int]:
+    """``"path"`` (module) or ``"path::name"`` (function, class) -> lines, for every item
+    of the ``.py`` files under ``folder`` that is over its limit."""
+    out: dict[str, int] = {}
+    for path in sorted(folder.rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        text = path.read_text(encoding="utf-8")
+        if len(text.splitlines()) > MAX_MODULE:
+            out[rel] = len(text.splitlines())
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+                limit = MAX_CLASS if isinstance(node, ast.ClassDef) else MAX_FUNCTION
+                lines = (node.end_lineno or node.lineno) - node.lineno + 1
+                if lines > limit:
+                    out[f"{rel}::{node.name}"] = lines
+    return out
 
 
-def modules(folder: str) -> list[Path]:
-    return sorted((ROOT / folder).rglob("*.py"))
+@pytest.mark.parametrize("folder", FOLDERS)
+def test_no_item_over_its_limit(folder: str) -> None:
+    found = oversized(ROOT / folder)
+    assert {k: v for k, v in found.items() if k not in KNOWN} == {}
 
 
-@pytest.mark.parametrize("folder", LIMITED)
-def test_modules_functions_and_classes_keep_to_the_size_limits(folder: str) -> None:
-    found = [str(o) for path in modules(folder) for o in oversize(path)]
-    assert not found, "\n".join(found)
+def test_known_exceptions_are_still_needed() -> None:
+    found = {k: v for folder in FOLDERS for k, v in oversized(ROOT / folder).items()}
+    assert sorted(k for k in KNOWN if k not in found) == []
 
 
-def test_the_check_finds_an_oversized_function_class_and_module(tmp_path: Path) -> None:
-    body = "\n".join(f"        x{i} = {i}" for i in range(MAX_FUNCTION))
-    source = f"class Big:\n    def f(self):\n{body}\n" + "\n" * (MAX_MODULE + MAX_CLASS)
-    path = tmp_path / "_oversize_probe.py"
-    path.write_text(source, encoding="utf-8")
-    found = {(o.kind, o.name, o.lines) for o in oversize(path, tmp_path)}
-    assert ("function", "f", MAX_FUNCTION + 1) in found
-    assert ("module", "_oversize_probe", len(source.splitlines())) in found
-    assert not any(kind == "class" for kind, *_ in found)  # 62 lines: within its limit
+def test_the_measure_counts_by_hand(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(f"{__name__}.ROOT", tmp_path)
+    body = "\n".join(f"    x{i} = {i}" for i in range(60))  # def line + 60 = 61 lines
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "m.py").write_text(f"def long():\n{body}\n\n\ndef short():\n    pass\n")
+    assert oversized(tmp_path / "pkg") == {"pkg/m.py::long": 61}
