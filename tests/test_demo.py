@@ -26,6 +26,9 @@ def test_demo_runs_the_value_map_it_is_given(
     argv = ["demo", "--scene", str(house), "--out", str(tmp_path), "--episode", "house_001"]
     assert main([*argv, "--navigator", "value-map", "--scorer", "semantic"]) == 0
     out = capsys.readouterr().out
-    assert out.splitlines()[0] == "navigator value-map, scorer semantic-oracle"
+    assert out.splitlines()[0] == (
+        "navigator value-map, scorer semantic-oracle (reads the segmentation: an upper bound "
+        "on grounding, not CLIP)"
+    )
     assert "NC: 'go to the kitchen'  AC: 'clean the sink'" in out
     assert (tmp_path / "house_001.rrd").is_file() and (tmp_path / "house_001.png").is_file()

@@ -10,7 +10,11 @@ from typing import Any
 
 import numpy as np
 import pytest
-from clipnav.tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
+from clipnav.tools.results.plots import (
+    plot_metrics_per_split,
+    plot_trajectories,
+    trajectories_figure,
+)
 from clipnav.tools.results.store import failed_record
 from clipnav.tools.results.summary import SummaryError, summarize, write_summary
 from PIL import Image
@@ -53,7 +57,7 @@ def test_summarize_per_split_and_rcs() -> None:
     s = summarize(RECORDS)
     assert list(s.splits) == ["seen", "unseen"]
     seen, unseen = s.splits["seen"], s.splits["unseen"]
-    assert (seen.count, seen.failed, unseen.count, unseen.failed) == (2, 0, 2, 1)
+    assert (seen.count, seen.errors, unseen.count, unseen.errors) == (2, 0, 2, 1)
     expect_seen = {"sr": .5, "osr": 1.0, "spl": .4, "ne": 1.75, "pl": 6.0, "ndtw": .7,
                    "sdtw": .45}  # fmt: skip
     expect_unseen = {"sr": .5, "osr": .5, "spl": .3, "ne": 2.5, "pl": 5.0, "ndtw": .55,
@@ -62,7 +66,7 @@ def test_summarize_per_split_and_rcs() -> None:
         assert seen.value(m) == pytest.approx(v), m
     for m, v in expect_unseen.items():
         assert unseen.value(m) == pytest.approx(v), m
-    assert (s.overall.count, s.overall.failed) == (4, 1)
+    assert (s.overall.count, s.overall.errors) == (4, 1)
     assert s.overall.osr == pytest.approx(0.75) and s.overall.ne == pytest.approx(2.125)
     assert s.overall.sdtw == pytest.approx(0.4)
     assert s.rcs == pytest.approx({"sr": 0.0, "osr": 50.0, "spl": 25.0, "ne": 30.0,
@@ -80,7 +84,7 @@ def test_rcs_absent_without_both_splits() -> None:
 
 def test_markdown_table() -> None:
     md = summarize(RECORDS).to_markdown().splitlines()
-    head = "| Split | N | Failed | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW | SR 95% CI |"
+    head = "| Split | N | Errors | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW | SR 95% CI |"
     assert md[0] == head
     assert md[1] == "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
     # Wilson, z = 1.96: 1 of 2 -> 0.5 +- 0.4055, 2 of 4 -> 0.5 +- 0.3500
@@ -88,13 +92,13 @@ def test_markdown_table() -> None:
     assert md[3] == "| unseen | 2 | 1 | 50.0 | 50.0 | 30.0 | 2.50 | 5.00 | 55.0 | 35.0 | 9.5-90.5 |"
     assert md[4] == "| all | 4 | 1 | 50.0 | 75.0 | 35.0 | 2.12 | 5.50 | 62.5 | 40.0 | 15.0-85.0 |"
     assert md[5] == "| RCS (%) |  |  | 0.0 | 50.0 | 25.0 | 30.0 | 16.7 | 21.4 | 22.2 |  |"
-    assert "failed episodes are excluded" in md[7]
+    assert "Errors: episodes that raised, excluded from the means" in md[7]
 
 
 def test_format_table_is_aligned() -> None:
     text = summarize(RECORDS).format_table()
     rows = text.splitlines()
-    assert rows[0].split() == ["Split", "N", "Failed", "SR", "OSR", "SPL", "NE", "(m)", "PL",
+    assert rows[0].split() == ["Split", "N", "Errors", "SR", "OSR", "SPL", "NE", "(m)", "PL",
                                "(m)", "nDTW", "SDTW", "SR", "95%", "CI"]  # fmt: skip
     assert set(rows[1]) == {"-", " "}
     # right-aligned numbers: every row ends at the same column, the SR column too
@@ -153,10 +157,35 @@ def test_plot_trajectories(tmp_path: Path) -> None:
     out = plot_trajectories(occ, (-1.0, -1.0), 0.05, episodes, tmp_path / "map.png",
                             "apt_0 seen", rooms=rooms)  # fmt: skip
     with Image.open(out) as img:
-        assert img.format == "PNG" and img.size == (800, 800)
-    assert _has_colour(out, SUCCESS_COLOR) > 50  # the successful trajectory is drawn green
+        assert img.format == "PNG" and img.size == (1000, 800)
+    # each episode in its own colour: blue, then orange
+    assert _has_colour(out, "#1f77b4", 10) > 50 and _has_colour(out, "#ff7f0e", 10) > 20
     without = plot_trajectories(occ, (-1.0, -1.0), 0.05, episodes[1:], tmp_path / "m2.png")
-    assert _has_colour(without, SUCCESS_COLOR, tolerance=10) < _has_colour(out, SUCCESS_COLOR, 10)
+    assert _has_colour(without, "#ff7f0e", tolerance=10) < 5
+
+
+def test_trajectory_map_legend_names_every_episode_and_marker() -> None:
+    occ, episodes = _map()
+    named = [{**episodes[0], "id": "e_000"}, episodes[1]]
+    fig = trajectories_figure(
+        occ, (-1.0, -1.0), 0.05, named, rooms=[("bedroom", [[2, -1], [5, -1], [5, 3]])]
+    )
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == [
+        "e_000 (success)", "episode 1 (failure)", "start", "stop (success)",
+        "stop (failure)", "goal point", "reference path",
+    ]  # fmt: skip
+    # outside the axes, so it hides no room name: it starts right of the map
+    fig.canvas.draw()
+    assert legend.get_window_extent().x0 > ax.get_window_extent().x1
+    # a 6 m wide map gets a 1 m scale bar; axes in metres
+    texts = [t.get_text() for t in ax.findobj(match=lambda a: hasattr(a, "get_text"))]
+    assert "1 m" in texts and ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
+    # trajectories are told apart: one colour each, solid on success, dashed otherwise
+    drawn = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
+    assert [ln.get_linestyle() for ln in drawn[-2:]] == ["-", "--"]
+    assert drawn[-2].get_color() != drawn[-1].get_color()
 
 
 def test_plot_trajectories_rejects_bad_input(tmp_path: Path) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import pickle
 import warnings
 from dataclasses import replace
@@ -184,6 +185,10 @@ def test_pose_parse_errors_are_config_errors() -> None:
     with pytest.raises(ConfigError, match=r"got '1,2' \(2 values\)"):
         Pose2D.parse("1,2")
     assert Pose2D.parse(" 1.5, 2,0.25") == Pose2D(1.5, 2.0, 0.25)
+    assert Pose2D.parse("1,2,90deg").yaw == pytest.approx(math.pi / 2)
+    assert Pose2D.parse("1,2, -45 DEG").yaw == pytest.approx(-math.pi / 4)
+    with pytest.raises(ConfigError, match=r"or degrees with a deg suffix\), e\.g\."):
+        Pose2D.parse("1,2,90degrees")
 
 
 def test_eval_out_naming_a_file_is_one_line_exit_2(
@@ -310,7 +315,7 @@ def test_retry_failed_reruns_failed_episodes_and_resume_says_what_it_skips(
     assert main([*args, "--unnavigable", "fail"]) == 0
     err = capsys.readouterr().err
     assert (
-        f"resuming {out}: 2 of 2 episodes already recorded (1 ok, 1 failed); skipping 2, "
+        f"resuming {out}: 2 of 2 episodes already recorded (1 ok, 1 error); skipping 2, "
         "running 0" in err
     )
     good = load_episodes(copy_of_house / "episodes.json")
@@ -321,7 +326,7 @@ def test_retry_failed_reruns_failed_episodes_and_resume_says_what_it_skips(
     capsys.readouterr()
     assert main([*args, "--retry-failed"]) == 0
     err = capsys.readouterr().err
-    assert "(1 ok, 1 failed, the 1 failed run again); skipping 1, running 1" in err
+    assert "(1 ok, 1 error; the errors run again); skipping 1, running 1" in err
     assert status_of(out, "house_001") == "ok"
     assert len((out / "episodes.jsonl").read_text().splitlines()) == 3  # the retry appended
 

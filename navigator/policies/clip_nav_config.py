@@ -71,7 +71,9 @@ class ClipNavConfig:
     """
 
     kgs_threshold: float = 0.6
+    """score in [0, 1] at which a keyphrase counts as grounded (the next one becomes current)"""
     ac_threshold: float = 0.6
+    """score in [0, 1] at which the activity counts as grounded (STOP)"""
     ac_thresholds: tuple[tuple[str, float], ...] = ()
     """per-object activity thresholds, (object name, threshold): an activity naming one of
     them stops at its threshold, any other at ac_threshold (navigator/policies/thresholds.py; a
@@ -87,9 +89,11 @@ class ClipNavConfig:
     sgs_window: int = 3
     """Seq: n nodes in the SGS"""
     sgs_threshold: float = 0.25
+    """Seq: backtrack when the SGS falls below this"""
     backtrack_nodes: int = 2
     """Seq: k"""
     max_backtracks: int = 3
+    """Seq: backtracks per episode at most"""
     continuous: ContinuousConfig = field(default_factory=ContinuousConfig)
     waypoints: WaypointConfig = field(default_factory=WaypointConfig)
     follow_hints: bool = True

@@ -21,10 +21,12 @@ from clipnav.navigator.instructions.breakdown import Breakdown
 from clipnav.navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
 from clipnav.navigator.scorers.weights import is_local_weights
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.sim.env import NavEnv
 from clipnav.tools.cli.console import navigator_line, print_result
 from clipnav.tools.episodes.benchmark_set import build_scene
 from clipnav.tools.episodes.episode import load_episodes, select_episodes
 from clipnav.tools.evaluation.prepare import prepare_episode
+from clipnav.tools.evaluation.runner import EpisodeResult
 from clipnav.tools.evaluation.tasks import episode_seed
 from clipnav.tools.grounding.config import DEFAULT_APARTMENTS
 from clipnav.tools.viz.figures import compose, topdown_map, views_strip
@@ -71,18 +73,28 @@ def run_demo(
         observer = RerunObserver(rrd, prepared.scene)
         seed = episode_seed(seed, episode.scene, episode.id)
         result = prepared.run(episode, seed=seed, observer=observer)
-        env = prepared.env
-        obs = env.teleport(env.pose)
-        trajectory_map = topdown_map(
-            env.navmap, prepared.scene.meta, env.pose, result.trajectory, episode.goal.point
-        )
-        compose(views_strip(obs.views.rgb), trajectory_map).save(png)
+        draw_episode(prepared.env, result, png)
     bd = getattr(prepared.navigator, "breakdown", None)  # the random walk reads none
-    if isinstance(bd, Breakdown):
-        print(f"NC: {bd.nc!r}  AC: {bd.ac!r}  keyphrases: {list(bd.keyphrases)}")
-    print_result(result)
+    print_result(result, bd if isinstance(bd, Breakdown) else None)
     print(f"wrote {rrd} (open it with `clipnav replay {rrd}`) and {png}")
     return 0
+
+
+def draw_episode(env: NavEnv, result: EpisodeResult, png: Path) -> None:
+    """The views at the stop pose above the map of the trajectory, written as PNG."""
+    episode = result.episode
+    obs = env.teleport(env.pose)
+    trajectory_map = topdown_map(
+        env.navmap,
+        env.scene.meta,
+        pose=env.pose,
+        pose_label="stop",
+        trajectory=result.trajectory,
+        start=episode.start,
+        goal=episode.goal.point,
+        title=f"{episode.id}: {episode.instruction}",
+    )
+    compose(views_strip(obs.views.rgb), trajectory_map).save(png)
 
 
 def loadable(

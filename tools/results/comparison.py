@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from clipnav.navigator.scorers.learned import MODEL_CONFIG
+from clipnav.tools.results.run_info import run_info
 from clipnav.tools.results.significance import paired_lines
 from clipnav.tools.results.store import read_records, read_run
 from clipnav.tools.results.summary import (
@@ -37,28 +37,24 @@ from clipnav.tools.results.taxonomy import OUTCOMES, gap_rows
 
 
 def run_label(directory: Path, run: Mapping[str, Any]) -> str:
-    """``"<navigator> (<dir name>)"`` from run.json's ``config.navigator`` (str or {name})."""
-    nav = run.get("config", {}).get("navigator")
-    name = nav.get("name") if isinstance(nav, Mapping) else nav
-    return f"{name or '?'} ({Path(directory).name})"
+    """``"<navigator>, <scorer> (<dir name>)"`` from run.json's ``config.navigator``: a
+    column group's label names the navigator, the scorer and its grounder."""
+    name = run_info(run.get("config", {})).navigator
+    return f"{name}, {scorer_label(run)} ({Path(directory).name})"
 
 
 def scorer_label(run: Mapping[str, Any]) -> str:
-    """The scorer run.json's ``config.navigator`` names: ``semantic oracle``,
-    ``learned:<run>`` for a grounder run directory, ``clip:<model>/<weights>``, ``no
-    scorer`` for the random walk, ``?`` when the config does not say."""
-    nav = run.get("config", {}).get("navigator")
-    if not isinstance(nav, Mapping):
-        return "?"
-    if nav.get("navigator") == "random":
-        return "no scorer"
-    if nav.get("scorer") == "semantic":
-        return "semantic oracle"
-    if nav.get("scorer") != "clip":
-        return "?"
+    """The scorer run.json's ``config.navigator`` names (:func:`~.run_info.run_info`):
+    ``semantic oracle``, ``learned:<run>`` for a grounder run directory,
+    ``clip:<model>/<weights>``, ``no scorer`` for the random walk, ``?`` when the config
+    does not say."""
+    info = run_info(run.get("config", {}))
+    if info.scorer in ("none", "semantic-oracle", "?"):
+        return {"none": "no scorer", "semantic-oracle": "semantic oracle"}.get(info.scorer, "?")
+    if info.scorer == "learned":
+        return f"learned:{Path(str(info.grounder)).name}"
+    nav = run["config"]["navigator"]
     model, pretrained = str(nav.get("clip_model")), nav.get("clip_pretrained")
-    if pretrained is not None and model == str(Path(pretrained) / MODEL_CONFIG):
-        return f"learned:{Path(pretrained).name}"
     weights = "random" if pretrained is None else Path(pretrained).name
     return f"clip:{Path(model).stem if model.endswith('.json') else model}/{weights}"
 
@@ -69,6 +65,7 @@ class _Run:
 
     label: str  # run_label
     who: str  # "<navigator> with <scorer>"
+    name: str  # the results directory's name
     summary: Summary
     records: list[dict[str, Any]]
 
@@ -76,20 +73,20 @@ class _Run:
 def _load(directory: Path, split_names: tuple[str, str]) -> _Run:
     run = read_run(directory)
     records = read_records(directory)
-    nav = run.get("config", {}).get("navigator")
-    name = nav.get("name") if isinstance(nav, Mapping) else nav
-    who = f"{name or '?'} with {scorer_label(run)}"
-    return _Run(run_label(directory, run), who, summarize(records, split_names), records)
+    info = run_info(run.get("config", {}))
+    who = f"{info.navigator} with {scorer_label(run)}"
+    summary = summarize(records, split_names, run=info)
+    return _Run(run_label(directory, run), who, directory.name, summary, records)
 
 
 _ROW_KEYS: tuple[str, ...] = (
-    *("n", "failed", "sr", "sr_ci95", *METRICS[1:]),
+    *("n", "errors", "sr", "sr_ci95", *METRICS[1:]),
     *(f"outcome:{o}" for o in OUTCOMES),
     *("stop_mean", "stop_median"),
 )
 _ROW_NAMES: dict[str, str] = {
     "n": "N",
-    "failed": "Failed",
+    "errors": "Errors",
     "sr_ci95": SR_CI_LABEL,
     **{m: metric_header(m) for m in METRICS},
     **{f"outcome:{o}": OUTCOME_LABELS[o] + " %" for o in OUTCOMES},
@@ -107,8 +104,8 @@ def _column(summary: Summary, split: str, key: str) -> str:
     stats = summary.overall if split == OVERALL else summary.splits.get(split)
     if stats is None:
         return "-"
-    if key in ("n", "failed"):
-        return str(stats.count if key == "n" else stats.failed)
+    if key in ("n", "errors"):
+        return str(stats.count if key == "n" else stats.errors)
     if key == "sr_ci95":
         return format_interval(stats.sr_ci95)
     if key.startswith(("outcome:", "stop_")):
@@ -129,7 +126,7 @@ def _gap(first: _Run, other: _Run, markdown: bool) -> str:
     if a is None or b is None:
         return ""
     title = (
-        f"\nOutcome gap: {other.who} ({other.label}) minus {first.who} ({first.label}), "
+        f"\nOutcome gap: {other.who} ({other.name}) minus {first.who} ({first.name}), "
         "percentage points of each run's episodes\n"
     )
     table = gap_rows(a, b)
