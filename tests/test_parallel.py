@@ -13,14 +13,15 @@ import numpy as np
 import pytest
 import torch
 from clipnav.navigator.base import NavContext
-from clipnav.navigator.policies import ClipNav, ClipNavConfig
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 from clipnav.navigator.spec import NavigatorSpec
-from clipnav.sim.env import EnvConfig, NavEnv, Observation
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError, SceneError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.render import Views
 from clipnav.sim.scene import load_scene
+from clipnav.sim.types import Observation, Views
 from clipnav.tools.episodes.episode import SceneJob, save_episodes
 from clipnav.tools.evaluation.backends.queue import (
     TaskQueue,
@@ -191,10 +192,13 @@ def test_parallel_config_is_validated() -> None:
     assert ParallelConfig().backend == "serial" and ParallelConfig(workers=1).backend == "serial"
     assert ParallelConfig(workers=3).backend == "local"
     assert ParallelConfig(ray_address="auto").backend == "ray"
-    assert ParallelConfig().threads(RANDOM.threads) == 1
-    assert ParallelConfig().threads(replace(RANDOM, clip_threads=2).threads) == 2
+    assert ParallelConfig().threads(RANDOM.requirements.threads) == 1
+    assert ParallelConfig().threads(replace(RANDOM, clip_threads=2).requirements.threads) == 2
     assert (
-        ParallelConfig(threads_per_worker=3).threads(replace(RANDOM, clip_threads=2).threads) == 3
+        ParallelConfig(threads_per_worker=3).threads(
+            replace(RANDOM, clip_threads=2).requirements.threads
+        )
+        == 3
     )
     with pytest.raises(ConfigError, match="workers must be"):
         ParallelConfig(workers=0)

@@ -6,10 +6,10 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from clipnav.navigator.clip_nav_config import ClipNavConfig
-from clipnav.navigator.random_walk import RandomWalk
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.random_walk import RandomWalk
+from clipnav.navigator.policies.value_map import ValueMapNavigator
 from clipnav.navigator.spec import NavigatorFactory, NavigatorName, NavigatorSpec
-from clipnav.navigator.value_nav import ValueMapNavigator
 from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.scene import load_scene

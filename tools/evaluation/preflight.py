@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, get_args
 
-from clipnav.navigator.llm import LLMConfig, chat
+from clipnav.navigator.instructions.llm import LLMConfig, chat
 from clipnav.navigator.scorers.weights import is_local_weights, weights_kind
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim import gl
@@ -24,7 +24,6 @@ from clipnav.sim.env import EnvConfig, scene_navmap
 from clipnav.sim.errors import ConfigError, SceneError
 from clipnav.sim.navmap import NavMap
 from clipnav.sim.output import check_writable
-from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import load_meta, load_scene
 from clipnav.tools.episodes.episode import (
     Episode,
@@ -33,6 +32,7 @@ from clipnav.tools.episodes.episode import (
     episode_by_id,
     load_episodes,
 )
+from clipnav.tools.evaluation.prepare import robot_for
 from clipnav.tools.evaluation.tasks import ParallelConfig, Record, episode_failed, episode_seed
 
 Unnavigable = Literal["refuse", "fail"]
@@ -101,7 +101,7 @@ class Offmap:
 def offmap_episodes(jobs: Sequence[SceneJob], spec: NavigatorSpec) -> list[Offmap]:
     """Compile every scene of ``jobs`` (SceneError names what does not load) and list the
     episodes whose start or goal point is off the scene's navigable map."""
-    robot = RobotConfig(segmentation=spec.needs_segmentation)  # as the workers load it
+    robot = robot_for(spec)  # as the workers load it
     out = []
     for job in jobs:
         scene = load_scene(scene_directory(job.scene_dir), robot)

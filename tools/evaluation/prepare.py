@@ -56,8 +56,10 @@ class PreparedEpisode:
 
 
 def robot_for(spec: NavigatorSpec) -> RobotConfig:
-    """The robot whose cameras render what ``spec``'s navigator reads."""
-    return RobotConfig(segmentation=spec.needs_segmentation, depth=spec.needs_depth)
+    """The robot whose cameras render what ``spec``'s navigator reads (depth,
+    segmentation: :attr:`NavigatorSpec.requirements`, its policy class's answer)."""
+    needs = spec.requirements
+    return RobotConfig(segmentation=needs.segmentation, depth=needs.depth)
 
 
 def prepare_episode(

@@ -155,7 +155,7 @@ def load_scorer(cfg: BenchConfig) -> Any:
 def bench_render(env: Any, cfg: BenchConfig) -> dict[str, Any]:
     """CameraRig.render vs a bare mujoco.Renderer loop; and whether re-renders repeat."""
     import mujoco
-    from clipnav.navigator.waypoints import WaypointChooser
+    from clipnav.navigator.mapping.waypoints import WaypointChooser
     from clipnav.sim.control import drive_to
 
     model, data, rig = env.model, env.data, env.rig
@@ -217,7 +217,7 @@ def bench_clip(scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
     batches = [rng.integers(0, 256, (4, h, w, 3), dtype=np.uint8) for _ in range(cfg.repeats + 1)]
     ready = [scorer.preprocess(b) for b in batches]  # [4, 3, h, w] each
     phrases = ["the kitchen sink", "clean the sink"]
-    from clipnav.sim.render import Views
+    from clipnav.sim.types import Views
 
     def ours(i: int) -> None:
         scorer.score(Views(rgb=batches[i]), phrases)
@@ -249,8 +249,9 @@ def bench_decision(env: Any, scorer: Any, cfg: BenchConfig) -> dict[str, Any]:
     """A whole decision (render + ClipNav.act) vs render + encode_image of the views."""
     import torch
     from clipnav.navigator.base import NavContext
-    from clipnav.navigator.policies import ClipNav, ClipNavConfig
-    from clipnav.sim.env import Observation
+    from clipnav.navigator.policies.clip_nav import ClipNav
+    from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+    from clipnav.sim.types import Observation
 
     nav = ClipNav(scorer, ClipNavConfig(max_steps=10 * cfg.repeats + 10, sequence=True))
     nav.reset(INSTRUCTION, NavContext(env.navmap, np.random.default_rng(cfg.seed)))
