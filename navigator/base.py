@@ -9,13 +9,29 @@ it never sees the goal.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
-from clipnav.sim.env import Observation, Stop, Waypoint
-from clipnav.sim.navmap import NavMap
+from clipnav.sim.errors import ClipNavError, ConfigError
+from clipnav.sim.types import Action, Observation
 
-Action = Waypoint | Stop
+if TYPE_CHECKING:  # sim.navmap imports mujoco, which must wait for sim.gl.configure()
+    from clipnav.sim.navmap import NavMap
+
+
+@dataclass(frozen=True)
+class Requirements:
+    """What a navigator needs from the run before it exists (its policy class answers from
+    its config): cameras rendering ``depth`` and ``segmentation``, and the torch CPU
+    ``threads`` a worker process gives it."""
+
+    depth: bool = False
+    segmentation: bool = False
+    threads: int = 1
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.threads, int) or self.threads < 1:
+            raise ConfigError(f"threads must be an int >= 1, got {self.threads!r}")
 
 
 @dataclass
@@ -26,9 +42,19 @@ class NavContext:
     rng: np.random.Generator
 
 
+FIXED_KEYS: tuple[str, ...] = ("step", "action", "pose", "waypoint", "stop_reason", "control")
+"""Keys of a decision record that are not the navigator's to set ("control" is the
+controller's outcome, added by the runner)."""
+
+
+class DecisionError(ClipNavError):
+    """A navigator's decision data would overwrite a fixed key of the record."""
+
+
 @dataclass
 class Decision:
-    """One decision's record; ``data`` holds navigator-specific fields (scores, SGS...)."""
+    """One decision's record; ``data`` holds navigator-specific fields (scores, SGS...),
+    never a key of :data:`FIXED_KEYS` (DecisionError)."""
 
     step: int
     action: str  # "waypoint" | "stop" | "backtrack"
@@ -37,7 +63,11 @@ class Decision:
     stop_reason: str | None = None
     data: dict[str, Any] = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        _check_data(self.data)
+
     def to_json(self) -> dict[str, Any]:
+        _check_data(self.data)
         out: dict[str, Any] = {
             "step": self.step,
             "action": self.action,
@@ -47,6 +77,15 @@ class Decision:
         }
         out.update(self.data)
         return out
+
+
+def _check_data(data: dict[str, Any]) -> None:
+    clash = sorted(set(data) & set(FIXED_KEYS))
+    if clash:
+        raise DecisionError(
+            f"decision data may not set the record's fixed keys {clash} (fixed: "
+            f"{list(FIXED_KEYS)}); give the navigator's fields other names"
+        )
 
 
 @dataclass(frozen=True)
@@ -88,7 +127,14 @@ class Navigator(Protocol):
     def act(self, obs: Observation) -> tuple[Action, Decision]: ...
 
     @property
-    def needs_segmentation(self) -> bool: ...
+    def needs_segmentation(self) -> bool:
+        """Whether the cameras must render segmentation (its scorer reads it)."""
+        ...
+
+    @property
+    def needs_depth(self) -> bool:
+        """Whether the cameras must render depth."""
+        ...
 
 
 def decision(

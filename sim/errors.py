@@ -27,5 +27,9 @@ class ControlError(ClipNavError):
     """The controller was asked for something it cannot do."""
 
 
+class NavMapCacheError(NavMapError):
+    """A navmap cache file is unreadable (not an .npz, truncated, keys missing)."""
+
+
 class MissingDependencyError(ClipNavError, ImportError):
     """An optional dependency is not installed; the message says what to install."""

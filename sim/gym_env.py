@@ -42,10 +42,11 @@ except ModuleNotFoundError as exc:  # pragma: no cover - exercised in a subproce
     ) from exc
 import numpy as np
 from clipnav.sim.apartment import ApartmentConfig, generate_apartment
-from clipnav.sim.env import STOP, Action, EnvConfig, NavEnv, Observation, Waypoint
+from clipnav.sim.env import EnvConfig, NavEnv
 from clipnav.sim.errors import ConfigError, ControlError, SceneError
 from clipnav.sim.geometry import Pose2D, wrap_angle
 from clipnav.sim.scene import load_meta, load_scene
+from clipnav.sim.types import STOP, Action, Observation, Waypoint
 
 SCENE_ID = "clipnav/Scene-v0"
 APARTMENT_ID = "clipnav/Apartment-v0"

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FOLDERS: tuple[str, ...] = ("tools",)
+FOLDERS: tuple[str, ...] = ("navigator", "tools")
+"""The folders whose modules keep to the limits; add one here to check it too."""
 MAX_FUNCTION, MAX_CLASS, MAX_MODULE = 60, 250, 400
 KNOWN: dict[str, str] = {
     "tools/grounding/train.py": "its training loop is being reworked for speed",

@@ -87,7 +87,8 @@ def test_episodes_make_on_an_imported_mp3d_scan(
     assert "2 of 2 objects qualified as targets" in text
     assert {e.goal.object_id for e in episodes} == {"obj_0", "obj_1"}  # couch, dining table
     _check_true_reachable_visible(mp3d, episodes)
-    again, _ = make_episodes(mp3d, EpisodeGenConfig(count=4, seed=3, split="val_seen"), out)
+    config = EpisodeGenConfig(count=4, seed=3, split="val_seen")
+    again, _ = make_episodes(mp3d, config, out, force=True)
     assert [e.to_json() for e in again] == [e.to_json() for e in episodes]
 
 

@@ -12,6 +12,7 @@ from clipnav.sim.scene import load_scene
 from clipnav.tools.episodes.episode import Goal
 from clipnav.tools.evaluation.success import SuccessChecker
 from clipnav.tools.results.metrics import episode_metrics
+from clipnav.tools.results.records import EpisodeRecord
 from clipnav.tools.results.taxonomy import outcome, stop_block
 
 from tests.scenes import write_house
@@ -53,10 +54,15 @@ def test_metrics_and_outcome_of_a_stop_at_the_radius(checker: SuccessChecker) ->
     oracle = success or checker.ever(trajectory, BED)
     m = episode_metrics(success, oracle, trajectory, [[3.0, 2.0], [5.0, 2.0]], 2.0, 0.5)
     assert (m["success"], m["oracle_success"], m["spl"], m["sdtw"]) == (False, False, 0.0, 0.0)
-    record = {
-        "status": "ok",
-        "metrics": m,
-        "stop_reason": "activity_grounded",
-        "stop": stop_block(checker.distance(stop, BED), checker.visible(stop, BED), 1.5),
-    }
+    record = EpisodeRecord(
+        scene="house",
+        episode_id="e",
+        split="seen",
+        navigator="clip-nav",
+        status="ok",
+        seed=0,
+        metrics=m,
+        stop_reason="activity_grounded",
+        stop=stop_block(checker.distance(stop, BED), checker.visible(stop, BED), 1.5),
+    )
     assert outcome(record) == "near_short"  # stopped at 1.5 m, the target in view

@@ -23,7 +23,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from clipnav.sim.errors import ConfigError, NavMapError
-from clipnav.sim.house import House, load_house
 from clipnav.sim.importer.collision import boxes_of, collision_grid
 from clipnav.sim.importer.config import ImportConfig
 from clipnav.sim.importer.decimate import decimate
@@ -36,6 +35,8 @@ from clipnav.sim.importer.hm3d import (
     parse_semantic_txt,
     semantic_scene,
 )
+from clipnav.sim.importer.house import House
+from clipnav.sim.importer.house_parser import load_house
 from clipnav.sim.importer.levels import (
     Level,
     TriangleStats,
@@ -64,6 +65,13 @@ def _all_triangles(surfaces: list[Surface]) -> np.ndarray:
 
 def _check_out(config: ImportConfig) -> None:
     out = config.out
+    inputs = [p for p in (config.mesh, config.house, config.semantic, config.semantic_txt) if p]
+    for path in inputs:
+        if out.resolve() == Path(path).resolve() or out.resolve() in Path(path).resolve().parents:
+            raise ScanImportError(
+                f"--out {out} holds the input {path}; inputs are only read, so import "
+                "into another directory"
+            )
     if out.exists() and not config.overwrite and (out.is_file() or any(out.iterdir())):
         raise ScanImportError(
             f"{out} already exists; pass --overwrite to replace it or choose another --out"

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.errors import ConfigError
@@ -34,12 +34,12 @@ NAVIGATOR = Options(
         "clipnav.sgs_threshold",
         "clipnav.backtrack_nodes",
         "clipnav.max_backtracks",
-        "clipnav.backtrack_to_anchor",
-        "clipnav.approach",
-        "clipnav.approach_distance",
-        "clipnav.memory",
-        "clipnav.confirm_landmark",
-        "clipnav.rank_ordinals",
+        "clipnav.continuous.backtrack_to_anchor",
+        "clipnav.continuous.approach",
+        "clipnav.continuous.approach_distance",
+        "clipnav.continuous.memory",
+        "clipnav.continuous.confirm_landmark",
+        "clipnav.continuous.rank_ordinals",
         "valuemap.step",
         "valuemap.distance_weight",
         "valuemap.gain_weight",

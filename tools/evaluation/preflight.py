@@ -10,18 +10,20 @@ calls it before it creates the results directory.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, get_args
 
-from clipnav.navigator.llm import LLMConfig, chat
+from clipnav.navigator.instructions.llm import LLMConfig, chat
 from clipnav.navigator.scorers.weights import is_local_weights, weights_kind
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
+from clipnav.sim import gl
 from clipnav.sim.env import EnvConfig, scene_navmap
 from clipnav.sim.errors import ConfigError, SceneError
 from clipnav.sim.navmap import NavMap
-from clipnav.sim.robot import RobotConfig
+from clipnav.sim.output import check_writable
 from clipnav.sim.scene import load_meta, load_scene
 from clipnav.tools.episodes.episode import (
     Episode,
@@ -30,6 +32,7 @@ from clipnav.tools.episodes.episode import (
     episode_by_id,
     load_episodes,
 )
+from clipnav.tools.evaluation.prepare import robot_for
 from clipnav.tools.evaluation.tasks import ParallelConfig, Record, episode_failed, episode_seed
 
 Unnavigable = Literal["refuse", "fail"]
@@ -59,16 +62,20 @@ def scene_directory(path: Path) -> Path:
     )
 
 
-def check_out_dir(out: Path) -> None:
-    """A results directory may be new or an existing directory, never a file."""
+def check_out_dir(out: Path, what: str = "--out") -> None:
+    """A results directory may be new or an existing directory, never a file; it must be
+    possible to make it there (:func:`sim.output.check_writable`). Writes nothing."""
     out = Path(out)
+    check_writable(out, what)  # first: names too long for the file system, dangling links
     if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file; give a directory for the results")
+        raise ConfigError(f"{what} {out} is a file; give a directory for the results")
     for parent in out.parents:
         if parent.exists():
             if not parent.is_dir():
-                raise ConfigError(f"--out {out}: {parent} is a file, not a directory")
+                raise ConfigError(f"{what} {out}: {parent} is a file, not a directory")
             break
+    if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {out}: cannot write in it (permission denied or read-only)")
 
 
 def check_output_file(path: Path) -> None:
@@ -94,7 +101,7 @@ class Offmap:
 def offmap_episodes(jobs: Sequence[SceneJob], spec: NavigatorSpec) -> list[Offmap]:
     """Compile every scene of ``jobs`` (SceneError names what does not load) and list the
     episodes whose start or goal point is off the scene's navigable map."""
-    robot = RobotConfig(segmentation=spec.needs_segmentation)  # as the workers load it
+    robot = robot_for(spec)  # as the workers load it
     out = []
     for job in jobs:
         scene = load_scene(scene_directory(job.scene_dir), robot)
@@ -176,6 +183,7 @@ def preflight(
     if unnavigable not in UNNAVIGABLE:
         raise ConfigError(f"unnavigable must be one of {UNNAVIGABLE}, got {unnavigable!r}")
     check_out_dir(out)
+    gl.check_backend()  # MUJOCO_GL names a backend that can render here
     check_llm(spec)
     if spec.uses_clip:
         if parallel.backend == "serial" and factory is not None:

@@ -22,9 +22,10 @@ from typing import Any
 
 from clipnav.sim.errors import ClipNavError
 from clipnav.tools.results.metrics import aggregate, rcs
+from clipnav.tools.results.records import EpisodeRecord, as_record
 from clipnav.tools.results.run_info import RunInfo
 from clipnav.tools.results.significance import wilson_interval
-from clipnav.tools.results.taxonomy import Taxonomy, taxonomy_by_split
+from clipnav.tools.results.taxonomy import RecordLike, Taxonomy, taxonomy_by_split
 from clipnav.tools.results.taxonomy import rows as taxonomy_rows
 
 METRICS: tuple[str, ...] = ("sr", "osr", "spl", "ne", "pl", "ndtw", "sdtw")
@@ -204,12 +205,12 @@ def plain_table(rows: Sequence[Sequence[str]]) -> str:
     )
 
 
-def _stats(records: Sequence[Mapping[str, Any]]) -> SplitStats:
-    ok = [r["metrics"] for r in records if r["status"] == "ok"]
+def _stats(records: Sequence[EpisodeRecord]) -> SplitStats:
+    ok = [dict(r.metrics) for r in records if r.status == "ok" and r.metrics is not None]
     means = aggregate(ok)
     return SplitStats(
         count=means["count"],
-        errors=sum(1 for r in records if r["status"] == "failed"),
+        errors=sum(1 for r in records if r.status == "failed"),
         **{m: means[m] for m in METRICS},
         sr_ci95=wilson_interval(sum(bool(m["success"]) for m in ok), len(ok)),
     )
@@ -222,7 +223,7 @@ def clip_precision_of(run_config: Mapping[str, Any]) -> str | None:
 
 
 def summarize(
-    records: Sequence[Mapping[str, Any]],
+    records: Sequence[RecordLike],
     split_names: tuple[str, str] = ("seen", "unseen"),
     *,
     clip_precision: str | None = None,
@@ -235,9 +236,10 @@ def summarize(
     """
     if len(split_names) != 2 or split_names[0] == split_names[1]:
         raise SummaryError(f"split_names must be two different names, got {split_names!r}")
-    by_split: dict[str, list[Mapping[str, Any]]] = {}
-    for r in records:
-        by_split.setdefault(str(r["split"]), []).append(r)
+    typed = [as_record(r) for r in records]
+    by_split: dict[str, list[EpisodeRecord]] = {}
+    for r in typed:
+        by_split.setdefault(r.split, []).append(r)
     order = [s for s in split_names if s in by_split] + sorted(
         s for s in by_split if s not in split_names
     )
@@ -251,10 +253,10 @@ def summarize(
             rcs_values[m] = None if va is None or vb is None else rcs(va, vb)
     return Summary(
         splits=splits,
-        overall=_stats(records),
+        overall=_stats(typed),
         split_names=(split_names[0], split_names[1]),
         rcs=rcs_values,
-        taxonomy=taxonomy_by_split(records),
+        taxonomy=taxonomy_by_split(typed),
         clip_precision=clip_precision,
         run=run,
     )
