@@ -10,9 +10,12 @@ All randomness comes from ``self.np_random``, seeded by ``reset(seed=...)``.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -34,7 +37,8 @@ RESET_OPTIONS = ("pose",)
 @dataclass(frozen=True)
 class EnvConfig:
     """robot, control, render, navmap: the pieces' configs. max_episode_steps: actions
-    per episode before ``truncated``. navmap_cache: read/write ``DIR/navmap.npz``."""
+    per episode before ``truncated``. navmap_cache: read ``DIR/navmap.npz`` or the user
+    cache, write only the user cache (:func:`scene_navmap`)."""
 
     robot: RobotConfig = field(default_factory=RobotConfig)
     control: ControlConfig = field(default_factory=ControlConfig)
@@ -224,21 +228,53 @@ class NavEnv:
         self.close()
 
 
+def navmap_cache_path(directory: Path) -> Path:
+    """Where the navmap of the scene in ``directory`` is cached when the scene directory has
+    no current ``navmap.npz`` of its own: ``$CLIPNAV_CACHE/navmaps/NAME-HASH.npz``
+    (``$CLIPNAV_CACHE`` defaults to ``$XDG_CACHE_HOME/clipnav``, else ``~/.cache/clipnav``;
+    HASH: of the directory's absolute path). A scene directory is never written into."""
+    root = os.environ.get("CLIPNAV_CACHE")
+    if not root:
+        base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+        root = str(Path(base) / "clipnav")
+    resolved = Path(directory).resolve()
+    digest = hashlib.sha256(str(resolved).encode()).hexdigest()[:16]
+    return Path(root) / "navmaps" / f"{resolved.name}-{digest}.npz"
+
+
+def stored_navmap(directory: Path) -> NavMap:
+    """The navmap stored for the scene in ``directory`` (its own ``navmap.npz``, written by
+    the command that made the scene, else the cache of :func:`navmap_cache_path`), without
+    checking it against the geometry; NavMapError when there is none."""
+    for path in (Path(directory) / NAVMAP_FILE, navmap_cache_path(directory)):
+        if path.is_file():
+            return NavMap.load(path)
+    raise NavMapError(
+        f"{directory} has no stored navmap ({NAVMAP_FILE}, or {navmap_cache_path(directory)}); "
+        "run an episode in it first"
+    )
+
+
 def scene_navmap(scene: Scene, config: EnvConfig = EnvConfig()) -> NavMap:
-    """The scene's NavMap: its directory's ``navmap.npz`` when the fingerprint matches,
-    else built from ``scene.model`` (and the cache written when ``config.navmap_cache``)."""
+    """The scene's NavMap: its directory's ``navmap.npz`` (read, never written) or the user
+    cache (:func:`navmap_cache_path`) when the fingerprint matches, else built from
+    ``scene.model`` (and the user cache written when ``config.navmap_cache``)."""
     cfg = config.navmap
-    path = scene.directory / NAVMAP_FILE
-    if config.navmap_cache and path.is_file():
-        try:
-            return NavMap.load(path, model=scene.model, config=cfg)
-        except NavMapCacheError:
-            raise  # unreadable: said, not silently replaced
-        except NavMapError:
-            pass  # stale (another scene, config or format): rebuilt and rewritten below
+    if config.navmap_cache:
+        for path in (scene.directory / NAVMAP_FILE, navmap_cache_path(scene.directory)):
+            if not path.is_file():
+                continue
+            try:
+                return NavMap.load(path, model=scene.model, config=cfg)
+            except NavMapCacheError:
+                raise  # unreadable: said, not silently replaced
+            except NavMapError:
+                pass  # stale (another scene, config or format): rebuilt below
     navmap = NavMap.from_model(scene.model, cfg)
     if config.navmap_cache:
+        path = navmap_cache_path(scene.directory)
         try:
+            path.parent.mkdir(parents=True, exist_ok=True)
             navmap.save(path)
         except OSError as exc:
             warnings.warn(f"could not write navmap cache {path}: {exc}", stacklevel=3)

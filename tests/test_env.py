@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from clipnav.sim.control import ControlConfig
-from clipnav.sim.env import EnvConfig, NavEnv
+from clipnav.sim.env import EnvConfig, NavEnv, navmap_cache_path
 from clipnav.sim.errors import ConfigError, ControlError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
@@ -145,11 +145,15 @@ def test_teleport_renders_without_counting(env: NavEnv) -> None:
 def test_navmap_cache_is_written_and_reused(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    monkeypatch.setenv("CLIPNAV_CACHE", str(tmp_path / "cache"))
     scene = make_scene(tmp_path / "cached")
+    (scene.directory / NAVMAP_FILE).unlink(missing_ok=True)
+    before = sorted(p.name for p in scene.directory.rglob("*"))
     config = EnvConfig(robot=ROBOT)
     NavEnv(scene, config).close()
-    cache = scene.directory / NAVMAP_FILE
-    assert cache.is_file()
+    cache = navmap_cache_path(scene.directory)
+    assert cache.is_file() and cache.is_relative_to(tmp_path / "cache")
+    assert sorted(p.name for p in scene.directory.rglob("*")) == before  # scene dir untouched
     built = NavMap.load(cache).fingerprint
 
     def refuse(*args: object, **kwargs: object) -> NavMap:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from clipnav.sim.navmap import NAVMAP_FILE, NavMap
+from clipnav.sim.env import stored_navmap
 from clipnav.sim.scene import load_meta
 from clipnav.tools.episodes.episode import SceneJob
 from clipnav.tools.results.plots import plot_metrics_per_split, plot_trajectories
@@ -46,7 +46,7 @@ def plot_scene_maps(store: ResultsStore, jobs: Sequence[SceneJob]) -> list[Path]
         if not recs:
             continue
         meta = load_meta(job.scene_dir)
-        navmap = NavMap.load(job.scene_dir / NAVMAP_FILE)  # written when the env first ran
+        navmap = stored_navmap(job.scene_dir)  # written when the env first ran
         eps = []
         for r in recs:
             e = by_id[(r["scene"], r["episode_id"])]
