@@ -72,6 +72,11 @@ def test_doctor_prints_every_field_and_exits_0(
     assert fields["hub https://huggingface.co"] == "not reachable (HF_HUB_OFFLINE is set)"
     assert f"hf_hub_cache {tmp_path}" in fields["caches"]
     assert "grounder out/grounder" in fields["caches"]
+    monkeypatch.setenv("CLIPNAV_CACHE", str(tmp_path / "cn"))
+    monkeypatch.setattr(gl, "try_backends", lambda *a: {})  # tried above
+    r = doctor_report(grounder=tmp_path)
+    assert r["caches"]["clipnav_navmaps"]["path"] == str(tmp_path / "cn" / "navmaps")
+    assert r["env"]["CLIPNAV_CACHE"] == str(tmp_path / "cn")
 
 
 def test_doctor_reports_the_decisions_of_the_probed_cpu(

@@ -39,6 +39,8 @@ ENV_VARS: tuple[str, ...] = (
     "HF_HUB_CACHE",
     "HF_HUB_OFFLINE",
     "HF_ENDPOINT",
+    "CLIPNAV_CACHE",
+    "XDG_CACHE_HOME",
     "OMP_NUM_THREADS",
     "CUDA_VISIBLE_DEVICES",
 )
@@ -126,12 +128,14 @@ def cache_section(grounder: Path) -> dict[str, Any]:
     """The cache folders clipnav reads, each with whether it exists."""
     import huggingface_hub.constants
     import torch
+    from clipnav.sim.env import navmap_cache_path
 
     folders = {
         "hf_home": huggingface_hub.constants.HF_HOME,
         "hf_hub_cache": huggingface_hub.constants.HF_HUB_CACHE,
         "open_clip_url_cache": str(URL_CACHE.expanduser()),
         "torch_hub": torch.hub.get_dir(),
+        "clipnav_navmaps": str(navmap_cache_path(Path("scene")).parent),
     }
     out: dict[str, Any] = {k: {"path": v, "exists": Path(v).is_dir()} for k, v in folders.items()}
     run = Path(grounder)
