@@ -84,6 +84,19 @@ def grounded_points(
 ) -> np.ndarray:
     """(N, 2) world XY (metres) of the points that ground ``phrase`` in ``view``; with a
     pixel grounder and a ``landmark`` it shows, only the head points near the landmark."""
+    return grounded_points_3d(obs, view, phrase, scorer, camera, stride, landmark)[:, :2]
+
+
+def grounded_points_3d(
+    obs: Observation,
+    view: int,
+    phrase: str,
+    scorer: GroundingScorer,
+    camera: CameraModel,
+    stride: int,
+    landmark: str | None = None,
+) -> np.ndarray:
+    """(N, 3) world points (metres) of :func:`grounded_points`, with their height."""
     depth = obs.views.depth
     if depth is None:
         raise ConfigError("approach-before-stop needs views.depth; render with depth=True")
@@ -100,19 +113,24 @@ def grounded_points(
     keep = mask & (pts[..., 2] > camera.obstacle_height)
     if not keep.any():
         keep = mask
-    xy = pts[keep][:, :2]
-    if landmark is not None and isinstance(scorer, PixelGrounder) and len(xy):
+    xyz = pts[keep]
+    if landmark is not None and isinstance(scorer, PixelGrounder) and len(xyz):
         near = scorer.pixel_mask(obs.views, landmark)[view][::stride, ::stride]
         if near.any():
-            xy = near_landmark(xy, pts[near][:, :2])
-    return xy
+            xyz = xyz[near_landmark_mask(xyz[:, :2], pts[near][:, :2])]
+    return xyz
 
 
 def near_landmark(points: np.ndarray, landmark: np.ndarray) -> np.ndarray:
     """The ``points`` within ``LANDMARK_SLACK`` metres of the nearest one's distance to
     ``landmark`` (both (N, 2) XY)."""
+    return points[near_landmark_mask(points, landmark)]
+
+
+def near_landmark_mask(points: np.ndarray, landmark: np.ndarray) -> np.ndarray:
+    """(N,) bool: which of ``points`` :func:`near_landmark` keeps."""
     d, _ = cKDTree(landmark).query(points)
-    return points[d <= d.min() + LANDMARK_SLACK]
+    return np.asarray(d <= d.min() + LANDMARK_SLACK)
 
 
 def head_of(phrase: str) -> str:

@@ -3,7 +3,7 @@ threshold, window, budget and continuous-space option, checked when it is made."
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from clipnav.navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod
 from clipnav.navigator.projection import CameraModel
@@ -11,12 +11,15 @@ from clipnav.navigator.thresholds import activity_threshold
 from clipnav.navigator.waypoints import WaypointConfig
 from clipnav.sim.errors import ConfigError
 
+PAPER_AC_THRESHOLD = 0.6
+"""CLIP-Nav's activity threshold when none is given (the paper's rules)."""
+
 
 @dataclass(frozen=True)
 class ClipNavConfig:
     """Every threshold, window and budget of CLIP-Nav and Seq CLIP-Nav.
 
-    kgs_threshold / ac_threshold: normalised scores in [0, 1].
+    kgs_threshold / ac_threshold / stop_threshold: normalised scores in [0, 1].
     max_steps: decisions before a forced STOP. breakdown: keyphrase method.
     max_words: keyphrase length limit (long phrases hurt CLIP).
     sequence: enable Seq CLIP-Nav backtracking with sgs_window (n), sgs_threshold,
@@ -27,7 +30,9 @@ class ClipNavConfig:
     """
 
     kgs_threshold: float = 0.6
-    ac_threshold: float = 0.6
+    ac_threshold: float | None = None
+    """activity threshold; default: the navigator's own (CLIP-Nav and Seq CLIP-Nav the
+    paper's 0.6, the value map 0.1), or a grounder run's calibrated one"""
     ac_thresholds: tuple[tuple[str, float], ...] = ()
     """per-object activity thresholds, (object name, threshold): an activity naming one of
     them stops at its threshold, any other at ac_threshold (navigator/thresholds.py; a
@@ -53,6 +58,13 @@ class ClipNavConfig:
     """drive toward the grounded activity before STOP (needs depth)"""
     approach_distance: float = 1.0
     """approach: stop within this many metres of the target's seen points"""
+    verify: bool = False
+    """approach: on arrival stop only when the target's activity evidence, fused over
+    views, crops and decisions, reaches --stop-threshold (navigator/verify.py); else look
+    on (the value map always does: --confirm)"""
+    stop_threshold: float = 0.5
+    """fused activity evidence needed to stop at a reached target (verify, value map);
+    default: the semantic oracle's, or a grounder run's calibrated one"""
     memory: bool = False
     """exploration memory: prefer waypoints that open unexplored space (needs depth)"""
     confirm_landmark: bool = False
@@ -68,13 +80,20 @@ class ClipNavConfig:
     camera: CameraModel = field(default_factory=CameraModel)
 
     def activity_threshold(self, phrase: str) -> float:
-        """The stop threshold of activity ``phrase`` (its object's, else ac_threshold)."""
-        return activity_threshold(phrase, self.ac_threshold, self.ac_thresholds)
+        """The stop threshold of activity ``phrase`` (its object's, else ac_threshold,
+        else the paper's)."""
+        default = PAPER_AC_THRESHOLD if self.ac_threshold is None else self.ac_threshold
+        return activity_threshold(phrase, default, self.ac_thresholds)
+
+    def with_ac_default(self, value: float) -> ClipNavConfig:
+        """This config with ``ac_threshold`` ``value`` where it is None (a navigator's
+        own default)."""
+        return self if self.ac_threshold is not None else replace(self, ac_threshold=value)
 
     def __post_init__(self) -> None:
-        for name in ("kgs_threshold", "ac_threshold", "sgs_threshold"):
+        for name in ("kgs_threshold", "ac_threshold", "sgs_threshold", "stop_threshold"):
             v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
+            if v is not None and not 0.0 <= v <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1] (scores are normalised), got {v}")
         for obj, v in self.ac_thresholds:
             if not obj.strip() or not 0.0 <= v <= 1.0:

@@ -56,6 +56,7 @@ import numpy as np
 from clipnav.navigator.anchor import AnchorTrail
 from clipnav.navigator.approach import ApproachConfig, approach_goal, grounded_points, relation_of
 from clipnav.navigator.base import Action, Decision, NavContext, decision
+from clipnav.navigator.clip_nav_config import PAPER_AC_THRESHOLD
 from clipnav.navigator.clip_nav_config import ClipNavConfig as ClipNavConfig  # re-exported
 from clipnav.navigator.coverage import ExploredMap, footprints
 from clipnav.navigator.instances import Ordinals
@@ -81,7 +82,7 @@ class ClipNav:
         llm: LLMConfig | None = None,
     ) -> None:
         self.scorer = scorer
-        self.config = config
+        self.config = config.with_ac_default(PAPER_AC_THRESHOLD)
         self.llm = llm
         self.name = "seq-clip-nav" if config.sequence else "clip-nav"
         self._chooser: WaypointChooser | None = None

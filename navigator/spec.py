@@ -14,10 +14,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from clipnav.navigator.base import Navigator
+from clipnav.navigator.clip_nav_config import PAPER_AC_THRESHOLD
 from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.scorers.precision import Precision, resolve_precision
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from clipnav.navigator.value_nav import VALUE_MAP_AC_THRESHOLD, ValueMapConfig, ValueMapNavigator
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.scene import Scene
 
@@ -100,8 +101,11 @@ class NavigatorSpec:
 
     @property
     def policy_config(self) -> ClipNavConfig:
-        """``clipnav`` with ``sequence`` set from the navigator name."""
-        return replace(self.clipnav, sequence=self.navigator == "seq-clip-nav")
+        """``clipnav`` with ``sequence`` set from the navigator name and the navigator's
+        own activity threshold where none is given."""
+        own = VALUE_MAP_AC_THRESHOLD if self.navigator == "value-map" else PAPER_AC_THRESHOLD
+        config = replace(self.clipnav, sequence=self.navigator == "seq-clip-nav")
+        return config.with_ac_default(own)
 
     def with_learned_run(self, run: str | Path, explicit: Collection[str] = ()) -> NavigatorSpec:
         """This spec scoring with the grounder trained in run directory ``run``: its model
@@ -150,6 +154,9 @@ class NavigatorSpec:
         # before them still resume
         if not d["clipnav"]["ac_thresholds"]:
             d["clipnav"].pop("ac_thresholds")
+        if self.navigator != "value-map" and not self.clipnav.verify:
+            for k in ("verify", "stop_threshold"):
+                d["clipnav"].pop(k)
         if not self.object_thresholds or self.scorer == "semantic":
             d.pop("object_thresholds")
         if self.scorer == "semantic":

@@ -29,27 +29,38 @@ frontier left the robot goes to the best-valued cell it has not stood near.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
 
 import numpy as np
-from clipnav.navigator.approach import ApproachConfig, approach_goal, grounded_points
+from clipnav.navigator.approach import (
+    ApproachConfig,
+    approach_goal,
+    grounded_points,
+    grounded_points_3d,
+)
 from clipnav.navigator.base import Action, Decision, NavContext, NavigatorMaps, decision
-from clipnav.navigator.coverage import ExploredMap, footprints
+from clipnav.navigator.coverage import ExploredMap, Footprint, footprints
 from clipnav.navigator.frontiers import Frontier, beyond_frontier, frontier_clusters
 from clipnav.navigator.instances import Ordinals
 from clipnav.navigator.instructions import break_down
 from clipnav.navigator.llm import LLMConfig
 from clipnav.navigator.planning import Planner
 from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.rooms import RoomConfig, RoomEvidence, view_evidence
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.value_map import ValueMap
+from clipnav.navigator.verify import Verifier, VerifyConfig, localize
 from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NavMap
 from clipnav.sim.robot import CAMERA_NAMES
 from scipy import ndimage
+
+VALUE_MAP_AC_THRESHOLD = 0.1
+"""The value map's activity threshold when none is given (best on the development
+apartments with the semantic oracle: docs/NAVIGATION.md)."""
 
 
 @dataclass(frozen=True)
@@ -84,6 +95,14 @@ class ValueMapConfig:
     count_ordinals: bool = True
     """value-map: ignore ordinals (by default "the second bedroom" counts only at the bedroom
     second nearest the start among those seen)"""
+    confirm: Literal["fused", "frame"] = "fused"
+    """value-map: on arrival stop when the target's evidence fused over views, crops and
+    decisions reaches --stop-threshold (fused, navigator/verify.py), or when one frame's
+    best activity score reaches --confirm-ratio of --ac-threshold (frame)"""
+    never_stop: bool = False
+    """value-map: verify every target and never stop at one (for `clipnav stop-calibrate`)"""
+    verify: VerifyConfig = field(default_factory=VerifyConfig)
+    rooms: RoomConfig = field(default_factory=RoomConfig)
     value_radius: float = 0.3
     min_frontier: int = 8
     visited_radius: float = 1.0
@@ -94,6 +113,8 @@ class ValueMapConfig:
             raise ConfigError(f"confirm_ratio must be in (0, 1], got {self.confirm_ratio}")
         if not 0.0 <= self.context_gate <= 1.0:
             raise ConfigError(f"context_gate must be in [0, 1], got {self.context_gate}")
+        if self.confirm not in ("fused", "frame"):
+            raise ConfigError(f"confirm must be 'fused' or 'frame', got {self.confirm!r}")
         if self.min_frontier < 1 or self.stride < 1:
             raise ConfigError(
                 f"min_frontier and stride must be >= 1, got {self.min_frontier}, {self.stride}"
@@ -126,7 +147,7 @@ class ValueMapNavigator:
         llm: LLMConfig | None = None,
     ) -> None:
         self.scorer = scorer
-        self.policy = policy
+        self.policy = policy.with_ac_default(VALUE_MAP_AC_THRESHOLD)
         self.config = config
         self.llm = llm
         self.approach = ApproachConfig(distance=policy.approach_distance)
@@ -171,6 +192,8 @@ class ValueMapNavigator:
         self.rejected: list[np.ndarray] = []  # centres of looked-at, not confirmed targets
         self.frontiers: list[tuple[Frontier, float]] = []  # with utility, for traces
         self.ordinals = Ordinals(self.keyphrases, self.config.count_ordinals)
+        self.verifier = Verifier(self.config.verify)
+        self.rooms = RoomEvidence(self.config.rooms)
 
     @property
     def phrase(self) -> str:
@@ -189,6 +212,18 @@ class ValueMapNavigator:
             )
             value += self.config.context_weight * context
         return value
+
+    def _room_evidence(
+        self, kgs: np.ndarray, prints: list[Footprint], data: dict[str, Any]
+    ) -> np.ndarray:
+        """(n_views,) the current keyphrase's evidence per view: fused over the cells each
+        view shows (navigator/rooms.py), else this frame's scores ``kgs``."""
+        if not self.config.rooms.fuse_rooms:
+            return kgs
+        value = self.values.of(self.phrase) * self.ordinals.mask(self.k)
+        room = view_evidence(value, prints)
+        data["room_evidence"] = [float(v) for v in room]
+        return room
 
     def _counts_here(self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]) -> bool:
         """Whether the current keyphrase's grounding counts (:class:`Ordinals`)."""
@@ -241,9 +276,8 @@ class ValueMapNavigator:
         may_stop = in_activity or not policy.stop_after_last_keyphrase
         if may_stop and ac.max() >= self.ac_threshold:
             view = int(np.argmax(ac))
-            points = grounded_points(
-                obs, view, self.activity, self.scorer, policy.camera, self.approach.stride
-            )
+            points3 = self._candidate(obs, view)
+            points = points3[:, :2]
             if (
                 len(points)
                 and not self._was_rejected(points)
@@ -252,22 +286,39 @@ class ValueMapNavigator:
             ):
                 data["chosen_view"] = CAMERA_NAMES[view]
                 self.target = points
+                self.verifier.hold(points3)
         if self.target is not None:
-            confirmed = bool(ac.max() >= self.config.confirm_ratio * self.ac_threshold)
-            action = self._approach(pose, data, confirmed)
+            action = self._approach(pose, data, self._confirmed(obs, ac, data))
             if action is not None:
                 return action
-        if (
-            not in_activity
-            and kgs.max() >= policy.kgs_threshold
-            and self._counts_here(obs, kgs, data)
-        ):
-            self.k += 1
-            data["advanced_to"] = self.k
+        if not in_activity:
+            room = self._room_evidence(kgs, prints, data)
+            if self.rooms.observe(float(room.max()), policy.kgs_threshold) and (
+                self._counts_here(obs, room, data)
+            ):
+                self.k += 1
+                self.rooms.reset()
+                data["advanced_to"] = self.k
         wp = self._explore(pose, data)
         if wp is None:
             return STOP, decision(step, "stop", pose, stop_reason="no_waypoint", data=data)
         return Waypoint(*wp), decision(step, "waypoint", pose, waypoint=wp, data=data)
+
+    def _candidate(self, obs: Observation, view: int) -> np.ndarray:
+        """(N, 3) points of the activity in ``view``: with fused confirmation the crop
+        that grounds it best (navigator/verify.py), else the view's centre third."""
+        cam, stride = self.policy.camera, self.approach.stride
+        if self.config.confirm == "fused":
+            return localize(obs, view, self.activity, self.scorer, cam, stride)
+        return grounded_points_3d(obs, view, self.activity, self.scorer, cam, stride)
+
+    def _confirmed(self, obs: Observation, ac: np.ndarray, data: dict[str, Any]) -> bool:
+        """Whether the target, reached now, is the activity's (see ``confirm``)."""
+        if self.config.confirm == "frame":
+            return bool(ac.max() >= self.config.confirm_ratio * self.ac_threshold)
+        data.update(self.verifier.observe(obs, ac, self.activity, self.scorer, self.policy.camera))
+        ok = self.verifier.evidence.value >= self.policy.stop_threshold
+        return ok and not self.config.never_stop
 
     def _in_context(self, points: np.ndarray, here: np.ndarray, data: dict[str, Any]) -> bool:
         """Whether the last keyphrase was grounded near ``points`` or near the robot
@@ -313,6 +364,7 @@ class ValueMapNavigator:
             if not confirmed:
                 self.rejected.append(self.target.mean(axis=0))
                 self.target = None
+                self.verifier.drop()
                 data["rejected_target"] = True
                 return None
             return STOP, decision(

@@ -58,7 +58,8 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
     with pytest.raises(ConfigError, match="stores no per-object activity thresholds; calibrate"):
         navigator_spec(parser.parse_args([*evaluate, "--object-thresholds"]))
     plain = navigator_spec(parser.parse_args(["eval", "--benchmark", "b", "--out", "o"]))
-    assert (plain.clipnav.kgs_threshold, plain.clipnav.ac_threshold) == (0.6, 0.6)
+    policy = plain.policy_config  # the paper's activity threshold when none is given
+    assert (policy.kgs_threshold, policy.ac_threshold) == (0.6, 0.6)
 
 
 def test_both_budgets_are_refused(tmp_path, capsys):
@@ -102,7 +103,7 @@ def test_demo_falls_back_to_a_trained_grounder_then_to_the_oracle(tmp_path):
     assert line.startswith("CLIP weights ViT-B-32/laion2b_s34b_b79k could not be loaded")
     assert f"running the LEARNED grounder {run} instead" in line and "'data'" in line
     assert (learned.scorer, learned.clip_pretrained) == ("clip", str(run))
-    assert (learned.clipnav.kgs_threshold, learned.clipnav.ac_threshold) == (0.7, 0.6)
+    assert (learned.clipnav.kgs_threshold, learned.policy_config.ac_threshold) == (0.7, 0.6)
 
 
 def test_through_doors_is_on_by_default_and_can_be_turned_off():

@@ -27,7 +27,12 @@ MODEL_CONFIG = "model.json"
 CHECKPOINT = "model.pt"
 CARD = "card.json"
 THRESHOLDS = "thresholds.json"
-THRESHOLD_FIELDS: tuple[str, ...] = ("kgs_threshold", "ac_threshold", "sgs_threshold")
+THRESHOLD_FIELDS: tuple[str, ...] = (
+    "kgs_threshold",
+    "ac_threshold",
+    "sgs_threshold",
+    "stop_threshold",
+)
 """The ClipNavConfig fields a run may store, one number each."""
 PER_OBJECT = "ac_thresholds"
 """ClipNavConfig's per-object activity thresholds, stored as {object: threshold}; used with

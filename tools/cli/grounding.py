@@ -1,5 +1,6 @@
-"""`clipnav grounding-data`, `grounding-train`, `grounding-eval`, `grounding-calibrate`:
-the learned grounder's commands (:mod:`tools.grounding`), their parsers beside them.
+"""`clipnav grounding-data`, `grounding-train`, `grounding-eval`, `grounding-calibrate`,
+`stop-calibrate`: the learned grounder's commands (:mod:`tools.grounding`), their parsers
+beside them.
 
 The commands import torch and open_clip when they run, not at parser build: `clipnav
 demo` must set ``HF_HUB_OFFLINE`` before huggingface_hub is imported."""
@@ -104,6 +105,19 @@ def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_stop_calibrate(a: argparse.Namespace) -> int:
+    from clipnav.tools.grounding.stop_calibrate import calibrate_stop
+
+    run = Path(a.model) if a.model else None
+    result = calibrate_stop([Path(r) for r in a.results], Path(a.benchmark), run)
+    where = f"wrote {run / 'thresholds.json'}: " if run else ""
+    print(
+        f"{where}stop_threshold {result['threshold']} ({result['successes']} of "
+        f"{result['episodes']} episodes succeed; {result['arrivals']} arrivals)"
+    )
+    return 0
+
+
 def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     s = sub.add_parser("grounding-data", help="render views with captions for a grounder")
     src = s.add_mutually_exclusive_group(required=True)
@@ -139,3 +153,18 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     s.add_argument("--model", required=True, help="run directory (thresholds.json goes there)")
     s.add_argument("--data", required=True, help="seen-style data outside the training data")
     s.set_defaults(func=cmd_grounding_calibrate)
+
+    s = sub.add_parser(
+        "stop-calibrate",
+        help="choose the fused-evidence stop threshold from a never-stop value-map run on "
+        "calibration scenes",
+    )
+    s.add_argument(
+        "--results",
+        required=True,
+        nargs="+",
+        help="results of eval --navigator value-map --never-stop on calibration scenes",
+    )
+    s.add_argument("--benchmark", required=True, help="the calibration scenes' benchmark directory")
+    s.add_argument("--model", default=None, help="grounder run directory: stores the threshold")
+    s.set_defaults(func=cmd_stop_calibrate)

@@ -37,6 +37,8 @@ NAVIGATOR = Options(
         "clipnav.backtrack_to_anchor",
         "clipnav.approach",
         "clipnav.approach_distance",
+        "clipnav.verify",
+        "clipnav.stop_threshold",
         "clipnav.memory",
         "clipnav.confirm_landmark",
         "clipnav.rank_ordinals",
@@ -51,12 +53,17 @@ NAVIGATOR = Options(
         "valuemap.retarget_radius",
         "valuemap.confirm_ratio",
         "valuemap.count_ordinals",
+        "valuemap.confirm",
+        "valuemap.never_stop",
+        "valuemap.rooms.fuse_rooms",
+        "valuemap.rooms.room_decisions",
         "clipnav.follow_hints",
         "random_steps",
     ),
     flags={
         "clipnav.follow_hints": "--no-follow-hints",
         "valuemap.count_ordinals": "--no-count-ordinals",
+        "valuemap.rooms.fuse_rooms": "--no-fuse-rooms",
     },
 )
 """`run`, `eval` and `demo`: the navigator group."""
