@@ -67,6 +67,7 @@ from clipnav.navigator.planning import Planner
 from clipnav.navigator.random_walk import RandomWalk as RandomWalk  # re-exported: navigator.spec
 from clipnav.navigator.random_walk import RandomWalkConfig as RandomWalkConfig
 from clipnav.navigator.scorers.base import GroundingScorer
+from clipnav.navigator.verify import Verifier, candidate_points
 from clipnav.navigator.waypoints import WaypointChooser
 from clipnav.sim.env import STOP, Observation, Waypoint
 from clipnav.sim.robot import CAMERA_NAMES
@@ -115,6 +116,7 @@ class ClipNav:
         self.navmap = context.navmap
         self.explored = ExploredMap(context.navmap) if self.config.memory else None
         self.target: np.ndarray | None = None  # approach: (N, 2) points of the activity
+        self.verifier = Verifier() if self.config.verify else None
         self.trail: AnchorTrail | None = None  # backtrack_to_anchor: since the last advance
         self.returning: tuple[float, float] | None = None  # driving back to this node or anchor
         begin_episode = getattr(self.scorer, "begin_episode", None)
@@ -204,11 +206,20 @@ class ClipNav:
                     step, "stop", pose, stop_reason="activity_grounded", data=data
                 )
             landmark = None if self.relation is None else self.relation[1]
-            self.target = grounded_points(
-                obs, view, self.activity, self.scorer, cfg.camera, stride=2, landmark=landmark
-            )
+            if self.verifier is None:
+                self.target = grounded_points(
+                    obs, view, self.activity, self.scorer, cfg.camera, stride=2, landmark=landmark
+                )
+            else:  # a candidate, verified on arrival (navigator/verify.py)
+                self.target = self.verifier.take(
+                    candidate_points(obs, view, self.activity, self.scorer, cfg.camera, 2, landmark)
+                )
         if self.target is not None:
-            return self._approach(step, pose, data)
+            if self.verifier is not None:
+                data.update(self.verifier.observe(obs, ac, self.activity, self.scorer, cfg.camera))
+            out = self._approach(step, pose, data)
+            if out is not None:
+                return out
         if self.returning is not None:
             back = self._return_step(pose)
             if back is not None:
@@ -307,14 +318,23 @@ class ClipNav:
             self.returning = None
         return wp
 
-    def _approach(self, step: int, pose: Any, data: dict[str, Any]) -> tuple[Action, Decision]:
-        """Drive toward the activity's points; STOP within reach or when no closer."""
+    def _approach(
+        self, step: int, pose: Any, data: dict[str, Any]
+    ) -> tuple[Action, Decision] | None:
+        """Drive toward the activity's points; STOP within reach or when no closer (with
+        verify, only when the evidence passes stop_threshold; else None: look on)."""
         assert self._planner is not None and self.target is not None
         self._planner.plan_from(pose.xy)
         config = ApproachConfig(distance=self.config.approach_distance)
         goal = approach_goal(self.navmap, self._planner.distance, self.target, pose.xy, config)
         wp = None if goal is None else self._planner.waypoint_to(goal, 2.5)
         if wp is None:
+            v = self.verifier
+            if v is not None and v.evidence.value < self.config.stop_threshold:
+                v.reject()
+                self.target = None
+                data["rejected_target"] = True
+                return None
             return STOP, decision(step, "stop", pose, stop_reason="activity_grounded", data=data)
         return Waypoint(*wp), decision(step, "approach", pose, waypoint=wp, data=data)
 

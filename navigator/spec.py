@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
 from clipnav.navigator.base import Navigator
-from clipnav.navigator.clip_nav_config import PAPER_AC_THRESHOLD
 from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.presets import PRESETS, Preset, apply_preset
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.scorers.precision import Precision, resolve_precision
 from clipnav.navigator.value_nav import VALUE_MAP_AC_THRESHOLD, ValueMapConfig, ValueMapNavigator
@@ -58,6 +58,10 @@ class NavigatorSpec:
     run's ac_threshold; not with --ac-threshold"""
     semantic_reference_share: float = 0.05
     """Pixel share that counts as full grounding for the semantic oracle."""
+    preset: Preset = "paper"
+    """clip-nav, seq-clip-nav: paper (the paper's rules) or continuous (approach, memory,
+    confirm-landmark, rank-ordinals, Seq: backtrack-to-anchor; activity threshold 0.1
+    unless given: what measured best, docs/NAVIGATION.md)"""
     clipnav: ClipNavConfig = field(default_factory=ClipNavConfig)
     valuemap: ValueMapConfig = field(default_factory=ValueMapConfig)
     random_steps: int = 8
@@ -68,6 +72,13 @@ class NavigatorSpec:
             raise ConfigError(f"unknown navigator {self.navigator!r}; choose from {NAVIGATORS}")
         if self.scorer not in SCORERS:
             raise ConfigError(f"unknown scorer {self.scorer!r}; choose from {SCORERS}")
+        if self.preset not in PRESETS:
+            raise ConfigError(f"unknown preset {self.preset!r}; choose from {PRESETS}")
+        if self.preset != "paper" and self.navigator not in ("clip-nav", "seq-clip-nav"):
+            raise ConfigError(
+                f"--preset {self.preset} is for clip-nav and seq-clip-nav, not "
+                f"{self.navigator!r} (the value map's defaults are its best settings)"
+            )
 
     @property
     def uses_clip(self) -> bool:
@@ -82,7 +93,7 @@ class NavigatorSpec:
     @property
     def needs_depth(self) -> bool:
         """Whether the cameras must render depth (value map, approach, memory)."""
-        c = self.clipnav
+        c = self.policy_config
         return self.navigator == "value-map" or (
             self.navigator != "random" and (c.approach or c.memory)
         )
@@ -101,11 +112,12 @@ class NavigatorSpec:
 
     @property
     def policy_config(self) -> ClipNavConfig:
-        """``clipnav`` with ``sequence`` set from the navigator name and the navigator's
-        own activity threshold where none is given."""
-        own = VALUE_MAP_AC_THRESHOLD if self.navigator == "value-map" else PAPER_AC_THRESHOLD
+        """``clipnav`` with ``sequence`` set from the navigator name, the preset's options
+        on, and the navigator's own activity threshold where none is given."""
         config = replace(self.clipnav, sequence=self.navigator == "seq-clip-nav")
-        return config.with_ac_default(own)
+        if self.navigator == "value-map":
+            return config.with_ac_default(VALUE_MAP_AC_THRESHOLD)
+        return apply_preset(config, self.preset)
 
     def with_learned_run(self, run: str | Path, explicit: Collection[str] = ()) -> NavigatorSpec:
         """This spec scoring with the grounder trained in run directory ``run``: its model
@@ -154,7 +166,7 @@ class NavigatorSpec:
         # before them still resume
         if not d["clipnav"]["ac_thresholds"]:
             d["clipnav"].pop("ac_thresholds")
-        if self.navigator != "value-map" and not self.clipnav.verify:
+        if self.navigator != "value-map" and not self.policy_config.verify:
             for k in ("verify", "stop_threshold"):
                 d["clipnav"].pop(k)
         if not self.object_thresholds or self.scorer == "semantic":
@@ -167,6 +179,8 @@ class NavigatorSpec:
             d.pop("clip_threads")  # speed only
             d["clip_precision"] = self.resolved().clip_precision  # changes scores: recorded
         d.pop("random_steps")
+        if self.preset == "paper":
+            d.pop("preset")  # its options are in d["clipnav"]
         return d
 
 

@@ -62,7 +62,8 @@ class VerifyConfig:
     (fraction of its side). min_crop: the crop's least side (fraction of the image side).
     occlusion_tolerance: metres a point may lie behind the depth image and still count as
     seen. reject_radius: metres around a rejected candidate where none is taken again.
-    max_points: candidate points kept (evenly subsampled) for visibility.
+    same_radius: metres between candidate centres that still count as one target (its
+    evidence kept). max_points: candidate points kept (evenly subsampled) for visibility.
     """
 
     close_range: float = 1.5
@@ -71,10 +72,11 @@ class VerifyConfig:
     min_crop: float = 0.33
     occlusion_tolerance: float = 0.3
     reject_radius: float = 1.0
+    same_radius: float = 1.5
     max_points: int = 256
 
     def __post_init__(self) -> None:
-        for name in ("close_range", "occlusion_tolerance", "reject_radius"):
+        for name in ("close_range", "occlusion_tolerance", "reject_radius", "same_radius"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0 m, got {getattr(self, name)}")
         if not 0.0 < self.min_crop <= 1.0 or self.crop_margin < 0:
@@ -189,6 +191,22 @@ def localize(
     return pts[keep if keep.any() else box]
 
 
+def candidate_points(
+    obs: Observation,
+    view: int,
+    phrase: str,
+    scorer: GroundingScorer,
+    camera: CameraModel,
+    stride: int,
+    landmark: str | None = None,
+) -> np.ndarray:
+    """(N, 3) points of a candidate target for ``phrase`` in ``view``: a pixel grounder's
+    (near ``landmark`` when given), else :func:`localize`'s."""
+    if isinstance(scorer, PixelGrounder):
+        return grounded_points_3d(obs, view, phrase, scorer, camera, stride, landmark)
+    return localize(obs, view, phrase, scorer, camera, stride)
+
+
 @dataclass
 class Evidence:
     """Weighted observations of one candidate; ``value`` is their weighted mean (0 with
@@ -220,14 +238,25 @@ class Verifier:
     rejected: list[np.ndarray] = field(default_factory=list)  # (2,) centres, metres
 
     def hold(self, points: np.ndarray) -> None:
-        """Take ``points`` (N, 3) as the candidate (its evidence kept when one is held:
-        the same target seen again)."""
+        """Take ``points`` (N, 3) as the candidate (its evidence kept when the one held
+        lies within ``same_radius``: the same target seen again)."""
         if points.ndim != 2 or points.shape[1] != 3 or not len(points):
             raise ConfigError(f"candidate points must be (N > 0, 3), got {points.shape}")
         step = max(1, int(math.ceil(len(points) / self.config.max_points)))
-        if self.points is None:
+        if self.points is None or (
+            np.linalg.norm(points[:, :2].mean(axis=0) - self.points[:, :2].mean(axis=0))
+            > self.config.same_radius
+        ):
             self.evidence = Evidence()
         self.points = points[::step]
+
+    def take(self, points: np.ndarray) -> np.ndarray | None:
+        """Hold ``points`` (N, 3) unless empty or near a rejected candidate; their XY
+        (N, 2) metres, or None."""
+        if not len(points) or self.was_rejected(points):
+            return None
+        self.hold(points)
+        return points[:, :2]
 
     def was_rejected(self, points: np.ndarray) -> bool:
         centre = points[:, :2].mean(axis=0)

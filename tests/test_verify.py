@@ -138,14 +138,19 @@ def test_holding_the_same_target_keeps_its_evidence_and_rejection_is_remembered(
     ver.evidence.add(1.0, 0.8)
     ver.hold(pts + 0.1)  # seen again while held
     assert ver.evidence.value == pytest.approx(0.8)
+    ver.hold(pts + np.array([2.0, 0.0, 0.0]))  # 2 m away: another target, its own evidence
+    assert ver.evidence.weight == 0.0
+    ver.evidence.add(1.0, 0.8)
     ver.reject()
     assert ver.points is None and ver.evidence.weight == 0.0
-    assert ver.was_rejected(np.array([[1.5, 0.0, 0.0]]))  # 0.45 m from the rejected centre
-    assert not ver.was_rejected(np.array([[3.0, 0.0, 0.0]]))
+    assert ver.was_rejected(np.array([[3.5, 0.0, 0.0]]))  # 0.45 m from the rejected centre
+    assert not ver.was_rejected(np.array([[1.0, 0.0, 0.0]]))
+    assert ver.take(np.array([[3.2, 0.0, 1.0]])) is None  # near it: not taken again
+    assert ver.take(np.array([[1.0, 0.0, 1.0]])).tolist() == [[1.0, 0.0]]
     with pytest.raises(ConfigError, match=r"candidate points must be \(N > 0, 3\)"):
         ver.hold(np.zeros((0, 3)))
     with pytest.raises(ConfigError, match="no candidate held"):
-        ver.observe(observation(), np.zeros(4), "x", CropScorer(), CAM)
+        Verifier().observe(observation(), np.zeros(4), "x", CropScorer(), CAM)
 
 
 def test_localize_takes_the_best_scoring_crop_across_the_view() -> None:

@@ -19,6 +19,7 @@ NAVIGATOR = Options(
     NavigatorSpec,
     (
         "navigator",
+        "preset",
         "scorer",
         "clip_model",
         "clip_pretrained",
