@@ -62,9 +62,9 @@ class ClipNavConfig:
     """approach: on arrival stop only when the target's activity evidence, fused over
     views, crops and decisions, reaches --stop-threshold (navigator/verify.py); else look
     on (the value map always does: --confirm)"""
-    stop_threshold: float = 0.5
+    stop_threshold: float = 0.2
     """fused activity evidence needed to stop at a reached target (verify, value map);
-    default: the semantic oracle's, or a grounder run's calibrated one"""
+    default: the semantic oracle's (calibrated: docs/NAVIGATION.md), or a grounder run's"""
     memory: bool = False
     """exploration memory: prefer waypoints that open unexplored space (needs depth)"""
     confirm_landmark: bool = False

@@ -283,3 +283,48 @@ def test_scene_file_unused(tmp_path: Path) -> None:
     """RandomWalk refuses a negative budget."""
     with pytest.raises(ConfigError, match="steps must be >= 0"):
         RandomWalkConfig(steps=-1)
+
+
+class PhraseScorer:
+    """A test double: every view and crop scores ``activity`` for phrases naming the sink,
+    0.9 for the others."""
+
+    name = "phrase-test-double"
+    is_oracle = False
+    needs_segmentation = False
+
+    def __init__(self, activity: float) -> None:
+        self.activity = activity
+
+    def score(self, views: Views, phrases: Sequence[str]) -> np.ndarray:
+        row = [self.activity if "sink" in p else 0.9 for p in phrases]
+        return np.tile(np.asarray(row, dtype=np.float64), (len(views.rgb), 1))
+
+
+@pytest.mark.parametrize(("stop_threshold", "stops"), [(0.2, True), (0.99, False)])
+def test_verify_stops_at_a_reached_target_only_on_enough_evidence(
+    tmp_path: Path, stop_threshold: float, stops: bool
+) -> None:
+    robot = RobotConfig(width=64, height=64, depth=True)
+    config = ClipNavConfig(approach=True, verify=True, stop_threshold=stop_threshold, max_steps=8)
+    nav = ClipNav(PhraseScorer(0.95), config)
+    with NavEnv(load_scene(write_house(tmp_path / "house"), robot), EnvConfig(robot=robot)) as e:
+        nav.reset(
+            "Go to the kitchen and clean the sink.", NavContext(e.navmap, np.random.default_rng(0))
+        )
+        obs, _ = e.reset(options={"pose": Pose2D(1.2, 2.6, 2.3)})  # facing the sink, ~1.2 m
+        decisions = []
+        for _ in range(8):
+            action, d = nav.act(obs)
+            decisions.append(d)
+            if action is STOP:
+                break
+            obs = e.step(action)[0]
+    assert decisions[0].data["advanced_to"] == 1
+    held = [d for d in decisions if "evidence" in d.data]
+    assert held and held[0].data["evidence"] == pytest.approx(0.95)  # views and crops: 0.95
+    if stops:
+        assert decisions[-1].stop_reason == "activity_grounded"
+    else:
+        assert all(d.stop_reason != "activity_grounded" for d in decisions)
+        assert any(d.data.get("rejected_target") for d in decisions)

@@ -3,6 +3,9 @@ ordinal keyphrases counted at the instance of their rank."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
@@ -11,9 +14,11 @@ from clipnav.navigator.instances import InstanceConfig, Instances
 from clipnav.navigator.policies import ClipNavConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from clipnav.sim.env import Observation
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NavMap, NavMapConfig
+from clipnav.sim.render import Views
 
 from tests.grids import corridor
 
@@ -124,3 +129,50 @@ def test_the_activity_stops_at_its_objects_threshold() -> None:
     ):
         nav.reset(instruction, NavContext(corridor(), np.random.default_rng(0)))
         assert nav.ac_threshold == threshold
+
+
+class ConstantScorer:
+    """Scores every view and crop ``value`` (not a pixel grounder)."""
+
+    name = "constant"
+    is_oracle = False
+    needs_segmentation = False
+
+    def __init__(self, value: float) -> None:
+        self.value = value
+
+    def score(self, views: Views, phrases: Sequence[str]) -> np.ndarray:
+        return np.full((len(views.rgb), len(phrases)), self.value)
+
+
+@pytest.mark.parametrize(
+    ("stop_threshold", "never_stop", "stops"),
+    [(0.7, False, True), (0.9, False, False), (0.7, True, False)],
+)
+def test_a_reached_target_is_stopped_at_when_its_fused_evidence_passes(
+    stop_threshold: float, never_stop: bool, stops: bool
+) -> None:
+    policy = ClipNavConfig(stop_threshold=stop_threshold)
+    nav = ValueMapNavigator(ConstantScorer(0.8), policy, ValueMapConfig(never_stop=never_stop))
+    nav.reset(
+        "Go to the kitchen and open the fridge.", NavContext(corridor(), np.random.default_rng(0))
+    )
+    assert nav._planner is not None
+    here = Pose2D(5.0, 0.5, 0.0)
+    nav._planner.plan_from(here.xy)
+    points = np.array([[5.6, 0.45, 0.8], [5.6, 0.55, 0.8]])  # 0.6 m ahead
+    nav.target = points[:, :2]
+    nav.verifier.hold(points)
+    obs = Observation(
+        views=Views(rgb=np.zeros((4, 32, 32, 3), dtype=np.uint8), depth=np.full((4, 32, 32), 3.0)),
+        pose=here,
+    )
+    data: dict[str, Any] = {}
+    # the front view and its crop both score 0.8: evidence 0.8 at weight 1 + 1
+    assert nav._confirmed(obs, np.full(4, 0.8), data) is stops
+    assert data["evidence"] == pytest.approx(0.8) and data["verify_weights"][0] == 1.0
+    out = nav._approach(here, data, stops)
+    if stops:
+        assert out is not None and out[1].stop_reason == "activity_grounded"
+    else:
+        assert out is None and data["rejected_target"] is True and nav.verifier.points is None
