@@ -47,11 +47,11 @@ def test_episodes_file_round_trips_and_is_deterministic(
     d, eps = built
     assert load_episodes(d / "episodes.json") == eps
     assert len(eps) == 12 and len({e.id for e in eps}) == 12
-    again = make_episodes(d, 12, SEED, "seen")
+    again = make_episodes(d, 12, SEED, "seen", force=True)
     assert [e.to_json() for e in again] == [e.to_json() for e in eps]
-    other = make_episodes(d, 12, SEED + 1, "seen")
+    other = make_episodes(d, 12, SEED + 1, "seen", force=True)
     assert [e.instruction for e in other] != [e.instruction for e in eps]
-    make_episodes(d, 12, SEED, "seen")  # leave the fixture's file as it was
+    make_episodes(d, 12, SEED, "seen", force=True)  # leave the fixture's file as it was
 
 
 def test_instruction_names_the_target_and_its_room(

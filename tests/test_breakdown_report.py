@@ -52,13 +52,12 @@ def test_report_counts_by_hand() -> None:
     texts = [t for item in REVERIE for t in item["instructions"]]  # type: ignore[attr-defined]
     texts.append("Exit the bathroom and stop in the kitchen.")
     report = build_report(texts, "sample", method="prepositions")
-    # "Turn left. Stop." names no landmark: no keyphrase at all
-    assert report.failed == (
-        (
-            "Turn left. Stop.",
-            "no keyphrases left in navigation component 'turn left. stop': it names no landmark",
-        ),
+    # "Turn left. Stop." names no landmark and has no AC: it navigates on its own text
+    assert report.failed == ()
+    turn = next(
+        x.breakdown for x in report.assessments if x.breakdown.instruction.startswith("Turn")
     )
+    assert (turn.keyphrases, turn.keyphrase_source) == (("turn left stop",), "text")
     text = format_report(report)
     lines = text.splitlines()
     assert lines[:2] == [
@@ -73,19 +72,31 @@ def test_report_counts_by_hand() -> None:
     )
     assert (
         "AC found: separate 1/4 (25.0 %), activity only (AC = NC) 1/4 (25.0 %), "
-        "none 1/4 (25.0 %)" in lines
+        "none 2/4 (50.0 %)" in lines
     )
-    assert "no keyphrase at all: 1" in lines
+    assert (
+        "NC names no landmark: keyphrases from the AC 0, from the text 1; not broken down: 0"
+        in (lines)
+    )
     # ("go to the bathroom", "next to the gym"), ("clean off the couch", "on the porch"),
-    # ("exit the bathroom", "in the kitchen")
-    assert "keyphrases: 6; per instruction min 2, median 2, max 2" in lines
-    assert "  words per keyphrase: 3: 3  4: 3" in lines
-    assert "hints: turn 0, straight 0, level 0, stop 1" in lines
-    assert "worst examples (0 of 0 with a fault):" in lines
-    assert lines[-2:] == [
-        "- Turn left. Stop.",
-        "  no keyphrases left in navigation component 'turn left. stop': it names no landmark",
-    ]
+    # ("turn left stop",), ("exit the bathroom", "in the kitchen")
+    assert "keyphrases: 7; per instruction min 1, median 2, max 2" in lines
+    assert "  words per keyphrase: 3: 4  4: 3" in lines
+    assert "hints: turn 1, straight 0, level 0, stop 2" in lines
+    assert lines[-1] == "worst examples (0 of 0 with a fault):"
+
+
+def test_an_nc_without_landmark_is_counted_with_its_source() -> None:
+    report = build_report(
+        ["Go and clean the washbasin in the bathroom", "Now, then.", "Go and tidy up"], "s"
+    )
+    assert report.failed == (("Now, then.", "instruction 'Now, then.' has only filler words"),)
+    lines = format_report(report).splitlines()
+    assert (
+        "NC names no landmark: keyphrases from the AC 1, from the text 1; not broken down: 1"
+        in (lines)
+    )
+    assert lines[-2:] == ["- Now, then.", "  instruction 'Now, then.' has only filler words"]
 
 
 def test_worst_examples_show_lost_landmarks(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -122,3 +133,27 @@ def test_steps_order_is_reported_but_no_fault() -> None:
         build_report(["Go to the bathroom next to the gym and clean it"], "x", "prepositions")
     )
     assert "kept landmarks in instruction order: 1/1 (100.0 %)" in by_text.splitlines()
+
+
+def test_the_shipped_texts_file_reads_as_either_kind(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """tests/data holds the texts alone ({"reverie": [...], "r2rce": [...]}): the report
+    reads it as it reads the files it came from."""
+    data = Path(__file__).parent / "data" / "instructions_ac26ZMwG7aT.json"
+    texts = json.loads(data.read_text())
+    assert read_instructions(data, "reverie") == texts["reverie"]
+    assert len(texts["reverie"]) == 149 and len(read_instructions(data, "r2rce")) == 24
+    full = tmp_path / "REVERIE_sample.json"  # the same texts in REVERIE's own layout
+    full.write_text(json.dumps([{"instructions": texts["reverie"]}]))
+    assert main(["breakdown-report", "--reverie", str(data)]) == 0
+    shipped = capsys.readouterr().out.splitlines()
+    assert main(["breakdown-report", "--reverie", str(full)]) == 0
+    original = capsys.readouterr().out.splitlines()
+    assert (
+        shipped[1:] == original[1:] and shipped[1] == "method steps, max_words 6, 149 instructions"
+    )
+    assert "landmarks kept, counted one by one: 243/243 (100.0 %)" in shipped
+    (tmp_path / "bad.json").write_text('{"r2rce": ["x"]}')  # texts of the other kind only
+    with pytest.raises(DatasetError, match=r'or \{"reverie": \["instruction", \.\.\.\]\}'):
+        read_instructions(tmp_path / "bad.json", "reverie")

@@ -5,11 +5,13 @@ from __future__ import annotations
 from dataclasses import replace
 
 import pytest
-from clipnav.navigator.policies import ClipNav, ClipNavConfig
-from clipnav.navigator.presets import apply_preset
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.presets import apply_preset
+from clipnav.navigator.policies.value_map import ValueMapNavigator
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.navigator.spec import NavigatorSpec
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from clipnav.sim.errors import ConfigError
 from clipnav.tools.cli.commands import build_parser
 from clipnav.tools.cli.navigator_args import navigator_spec
@@ -18,21 +20,21 @@ OPTIONS = ("approach", "memory", "confirm_landmark", "rank_ordinals", "backtrack
 
 
 def options(config: ClipNavConfig) -> tuple[bool, ...]:
-    return tuple(getattr(config, k) for k in OPTIONS)
+    return tuple(getattr(config.continuous, k) for k in OPTIONS)
 
 
 def test_the_paper_rules_are_the_default_of_clip_nav_and_seq() -> None:
     for nav in ("clip-nav", "seq-clip-nav"):
         policy = NavigatorSpec(navigator=nav, scorer="semantic").policy_config
         assert options(policy) == (False,) * 5 and policy.ac_threshold == 0.6
-        assert not policy.verify
-    assert ClipNav(SemanticScorer({}, 1)).config.ac_threshold == 0.6
+        assert not policy.continuous.verify
+    assert ClipNav(SemanticScorer({}, 1)).policy.ac_threshold == 0.6
 
 
 def test_the_continuous_preset_turns_on_the_options_that_measured_best() -> None:
     clip = NavigatorSpec(navigator="clip-nav", scorer="semantic", preset="continuous")
     assert options(clip.policy_config) == (True, True, True, True, False)
-    assert clip.policy_config.ac_threshold == 0.1 and clip.needs_depth
+    assert clip.policy_config.ac_threshold == 0.1 and clip.requirements.depth
     seq = replace(clip, navigator="seq-clip-nav")
     assert options(seq.policy_config) == (True,) * 5 and seq.policy_config.sequence
     assert seq.to_json()["preset"] == "continuous"

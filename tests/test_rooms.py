@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
-from clipnav.navigator.coverage import Footprint
-from clipnav.navigator.policies import ClipNavConfig
-from clipnav.navigator.rooms import RoomConfig, RoomEvidence, view_evidence
+from clipnav.navigator.mapping.coverage import Footprint
+from clipnav.navigator.mapping.rooms import RoomConfig, RoomEvidence, view_evidence
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.value_map import ValueMapNavigator
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
 from clipnav.navigator.scorers.semantic import SemanticScorer
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
 from clipnav.sim.errors import ConfigError
 
 from tests.grids import corridor
@@ -40,27 +41,25 @@ def test_the_evidence_must_hold_on_consecutive_decisions() -> None:
         RoomConfig(room_decisions=0)
 
 
-@pytest.mark.parametrize(("fuse", "advances"), [(True, False), (False, True)])
-def test_one_high_frame_over_cells_seen_low_does_not_decide_the_room(
-    fuse: bool, advances: bool
-) -> None:
-    nav = ValueMapNavigator(
-        SemanticScorer({}, 1), ClipNavConfig(), ValueMapConfig(rooms=RoomConfig(fuse_rooms=fuse))
-    )
+def test_one_high_frame_over_cells_seen_low_does_not_decide_the_room() -> None:
+    nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), ValueMapConfig())
     nav.reset(
         "Go to the kitchen and open the fridge.", NavContext(corridor(), np.random.default_rng(0))
     )
     prints = [fp([10, 11, 12], [1.0, 1.0, 1.0])] + [fp([], [])] * 3
-    n = len(nav.phrases)
-    earlier = np.zeros((4, n))
-    earlier[0, nav.values.index(nav.phrase)] = 0.2  # an earlier look: not the kitchen
-    nav.values.update(prints, earlier)
-    now = np.zeros((4, n))
-    now[0, nav.values.index(nav.phrase)] = 0.9  # one frame: the kitchen
-    nav.values.update(prints, now)
-    kgs = now[:, nav.values.index(nav.phrase)]
+    s = nav.state
+    col = s.values.index(nav.phrase)
+    earlier = np.zeros((4, len(s.phrases)))
+    earlier[0, col] = 0.2  # an earlier look: not the kitchen
+    s.values.update(prints, earlier)
+    now = np.zeros((4, len(s.phrases)))
+    now[0, col] = 0.9  # one frame: the kitchen (it alone would pass 0.6)
+    s.values.update(prints, now)
+    s.prints = prints
     data: dict[str, object] = {}
-    room = nav._room_evidence(kgs, prints, data)
+    room = s.room_evidence(nav.phrase, 0, data)
     # fused by confidence: (1 * 0.2 + 1 * 0.9) / 2 = 0.55 over the three cells
-    assert float(room.max()) == pytest.approx(0.55 if fuse else 0.9)
-    assert nav.rooms.observe(float(room.max()), 0.6) is advances
+    assert room == pytest.approx([0.55, 0.0, 0.0, 0.0])
+    assert data["room_evidence"] == pytest.approx([0.55, 0.0, 0.0, 0.0])
+    assert not s.rooms.observe(float(room.max()), 0.6)
+    assert RoomEvidence().observe(float(now[:, col].max()), 0.6)  # the frame rule would

@@ -87,7 +87,8 @@ def test_episodes_make_on_an_imported_mp3d_scan(
     assert "2 of 2 objects qualified as targets" in text
     assert {e.goal.object_id for e in episodes} == {"obj_0", "obj_1"}  # couch, dining table
     _check_true_reachable_visible(mp3d, episodes)
-    again, _ = make_episodes(mp3d, EpisodeGenConfig(count=4, seed=3, split="val_seen"), out)
+    config = EpisodeGenConfig(count=4, seed=3, split="val_seen")
+    again, _ = make_episodes(mp3d, config, out, force=True)
     assert [e.to_json() for e in again] == [e.to_json() for e in episodes]
 
 
@@ -104,7 +105,7 @@ def test_hm3d_scan_gets_episodes_and_runs_eval_with_the_oracle(
     lines = (results / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 3
     summary = json.loads((results / "summary.json").read_text())
-    assert summary["overall"]["count"] == 3 and summary["overall"]["failed"] == 0
+    assert summary["overall"]["count"] == 3 and summary["overall"]["errors"] == 0
 
 
 def test_the_report_says_why_objects_were_skipped(hm3d: Path) -> None:

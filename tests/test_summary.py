@@ -10,9 +10,13 @@ from typing import Any
 
 import numpy as np
 import pytest
-from clipnav.tools.results.plots import SUCCESS_COLOR, plot_metrics_per_split, plot_trajectories
-from clipnav.tools.results.store import ResultsStore, failed_record
-from clipnav.tools.results.summary import SummaryError, compare, summarize, write_summary
+from clipnav.tools.results.plots import (
+    plot_metrics_per_split,
+    plot_trajectories,
+    trajectories_figure,
+)
+from clipnav.tools.results.store import failed_record
+from clipnav.tools.results.summary import SummaryError, summarize, write_summary
 from PIL import Image
 
 
@@ -53,7 +57,7 @@ def test_summarize_per_split_and_rcs() -> None:
     s = summarize(RECORDS)
     assert list(s.splits) == ["seen", "unseen"]
     seen, unseen = s.splits["seen"], s.splits["unseen"]
-    assert (seen.count, seen.failed, unseen.count, unseen.failed) == (2, 0, 2, 1)
+    assert (seen.count, seen.errors, unseen.count, unseen.errors) == (2, 0, 2, 1)
     expect_seen = {"sr": .5, "osr": 1.0, "spl": .4, "ne": 1.75, "pl": 6.0, "ndtw": .7,
                    "sdtw": .45}  # fmt: skip
     expect_unseen = {"sr": .5, "osr": .5, "spl": .3, "ne": 2.5, "pl": 5.0, "ndtw": .55,
@@ -62,7 +66,7 @@ def test_summarize_per_split_and_rcs() -> None:
         assert seen.value(m) == pytest.approx(v), m
     for m, v in expect_unseen.items():
         assert unseen.value(m) == pytest.approx(v), m
-    assert (s.overall.count, s.overall.failed) == (4, 1)
+    assert (s.overall.count, s.overall.errors) == (4, 1)
     assert s.overall.osr == pytest.approx(0.75) and s.overall.ne == pytest.approx(2.125)
     assert s.overall.sdtw == pytest.approx(0.4)
     assert s.rcs == pytest.approx({"sr": 0.0, "osr": 50.0, "spl": 25.0, "ne": 30.0,
@@ -80,7 +84,7 @@ def test_rcs_absent_without_both_splits() -> None:
 
 def test_markdown_table() -> None:
     md = summarize(RECORDS).to_markdown().splitlines()
-    head = "| Split | N | Failed | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW | SR 95% CI |"
+    head = "| Split | N | Errors | SR | OSR | SPL | NE (m) | PL (m) | nDTW | SDTW | SR 95% CI |"
     assert md[0] == head
     assert md[1] == "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
     # Wilson, z = 1.96: 1 of 2 -> 0.5 +- 0.4055, 2 of 4 -> 0.5 +- 0.3500
@@ -88,13 +92,13 @@ def test_markdown_table() -> None:
     assert md[3] == "| unseen | 2 | 1 | 50.0 | 50.0 | 30.0 | 2.50 | 5.00 | 55.0 | 35.0 | 9.5-90.5 |"
     assert md[4] == "| all | 4 | 1 | 50.0 | 75.0 | 35.0 | 2.12 | 5.50 | 62.5 | 40.0 | 15.0-85.0 |"
     assert md[5] == "| RCS (%) |  |  | 0.0 | 50.0 | 25.0 | 30.0 | 16.7 | 21.4 | 22.2 |  |"
-    assert "failed episodes are excluded" in md[7]
+    assert "Errors: episodes that raised, excluded from the means" in md[7]
 
 
 def test_format_table_is_aligned() -> None:
     text = summarize(RECORDS).format_table()
     rows = text.splitlines()
-    assert rows[0].split() == ["Split", "N", "Failed", "SR", "OSR", "SPL", "NE", "(m)", "PL",
+    assert rows[0].split() == ["Split", "N", "Errors", "SR", "OSR", "SPL", "NE", "(m)", "PL",
                                "(m)", "nDTW", "SDTW", "SR", "95%", "CI"]  # fmt: skip
     assert set(rows[1]) == {"-", " "}
     # right-aligned numbers: every row ends at the same column, the SR column too
@@ -113,50 +117,6 @@ def test_to_json_and_write_summary(tmp_path: Path) -> None:
     assert data["rcs"]["osr"] == pytest.approx(50.0)
     assert data["splits"]["seen"]["sr_ci95"] == pytest.approx([0.0945312, 0.9054688])
     assert md_path.read_text() == s.to_markdown()
-
-
-def _write_run(directory: Path, navigator: str, records: list[dict[str, Any]]) -> None:
-    store = ResultsStore(directory, {"navigator": {"name": navigator, "config": {}}, "seed": 0})
-    for r in records:
-        store.append(r)
-
-
-def test_compare_two_runs(tmp_path: Path) -> None:
-    _write_run(tmp_path / "clip", "clip-nav", RECORDS)
-    rand = [rec("a", "seen", False, True, 0.0, 5.0, 9.0, 0.2, "random"),
-            rec("c", "unseen", True, True, 0.5, 1.0, 4.0, 0.6, "random")]  # fmt: skip
-    _write_run(tmp_path / "rand", "random", rand)
-    text = compare([tmp_path / "clip", tmp_path / "rand"])
-    lines = text.splitlines()
-    assert "clip-nav (clip)" in lines[0] and "random (rand)" in lines[0]
-    assert lines[0].index("clip-nav") < lines[0].index("random")
-    assert lines[1].split() == ["Metric"] + ["seen", "unseen", "all", "RCS"] * 2
-    table = [line for line in lines[3:] if not line.startswith(("SR 95% CI", "random"))]
-    by_name = {line.split()[0]: line.split()[1:] for line in table}
-    # clip-nav: SR 50 / 50 / 50, RCS 0; random: SR 0 / 100 / 50, RCS |0 - 1| / 1 = 100
-    assert by_name["SR"] == ["50.0", "50.0", "50.0", "0.0", "0.0", "100.0", "50.0", "100.0"]
-    ci = next(line.split()[3:] for line in lines if line.startswith("SR 95% CI"))
-    # 0 of 1: 0-79.3; 1 of 1: 20.7-100; 1 of 2: 9.5-90.5
-    assert ci == ["9.5-90.5", "9.5-90.5", "15.0-85.0", "0.0-79.3", "20.7-100.0", "9.5-90.5"]
-    # random against clip-nav on the shared episodes a (seen) and c (unseen)
-    assert lines[-3:] == [
-        "random (rand) vs clip-nav (clip), seen: SR -100.0 points on 1 shared episodes "
-        "(0 won, 1 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), unseen: SR +100.0 points on 1 shared episodes "
-        "(1 won, 0 lost), exact McNemar p = 1.000",
-        "random (rand) vs clip-nav (clip), all: SR +0.0 points on 2 shared episodes "
-        "(1 won, 1 lost), exact McNemar p = 1.000",
-    ]
-    assert by_name["N"] == ["2", "2", "4", "1", "1", "2"]  # RCS cells are blank here
-    assert by_name["Failed"] == ["0", "1", "1", "0", "0", "0"]
-    assert by_name["NE"][1:] == ["1.75", "2.50", "2.12", "30.0", "5.00", "1.00", "3.00", "80.0"]
-    md = compare([tmp_path / "clip", tmp_path / "rand"], markdown=True).splitlines()
-    assert md[0].startswith("| Metric | clip-nav (clip): seen | clip-nav (clip): unseen |")
-
-
-def test_compare_needs_a_results_directory(tmp_path: Path) -> None:
-    with pytest.raises(Exception, match="run.json does not exist"):
-        compare([tmp_path])
 
 
 # --- plots ----------------------------------------------------------------------------
@@ -197,10 +157,35 @@ def test_plot_trajectories(tmp_path: Path) -> None:
     out = plot_trajectories(occ, (-1.0, -1.0), 0.05, episodes, tmp_path / "map.png",
                             "apt_0 seen", rooms=rooms)  # fmt: skip
     with Image.open(out) as img:
-        assert img.format == "PNG" and img.size == (800, 800)
-    assert _has_colour(out, SUCCESS_COLOR) > 50  # the successful trajectory is drawn green
+        assert img.format == "PNG" and img.size == (1000, 800)
+    # each episode in its own colour: blue, then orange
+    assert _has_colour(out, "#1f77b4", 10) > 50 and _has_colour(out, "#ff7f0e", 10) > 20
     without = plot_trajectories(occ, (-1.0, -1.0), 0.05, episodes[1:], tmp_path / "m2.png")
-    assert _has_colour(without, SUCCESS_COLOR, tolerance=10) < _has_colour(out, SUCCESS_COLOR, 10)
+    assert _has_colour(without, "#ff7f0e", tolerance=10) < 5
+
+
+def test_trajectory_map_legend_names_every_episode_and_marker() -> None:
+    occ, episodes = _map()
+    named = [{**episodes[0], "id": "e_000"}, episodes[1]]
+    fig = trajectories_figure(
+        occ, (-1.0, -1.0), 0.05, named, rooms=[("bedroom", [[2, -1], [5, -1], [5, 3]])]
+    )
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == [
+        "e_000 (success)", "episode 1 (failure)", "start", "stop (success)",
+        "stop (failure)", "goal point", "reference path",
+    ]  # fmt: skip
+    # outside the axes, so it hides no room name: it starts right of the map
+    fig.canvas.draw()
+    assert legend.get_window_extent().x0 > ax.get_window_extent().x1
+    # a 6 m wide map gets a 1 m scale bar; axes in metres
+    texts = [t.get_text() for t in ax.findobj(match=lambda a: hasattr(a, "get_text"))]
+    assert "1 m" in texts and ax.get_xlabel() == "x (m)" and ax.get_ylabel() == "y (m)"
+    # trajectories are told apart: one colour each, solid on success, dashed otherwise
+    drawn = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
+    assert [ln.get_linestyle() for ln in drawn[-2:]] == ["-", "--"]
+    assert drawn[-2].get_color() != drawn[-1].get_color()
 
 
 def test_plot_trajectories_rejects_bad_input(tmp_path: Path) -> None:

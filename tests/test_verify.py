@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 import pytest
-from clipnav.navigator.projection import CameraModel
-from clipnav.navigator.verify import (
+from clipnav.navigator.mapping.projection import CameraModel
+from clipnav.navigator.mapping.verify import (
     Evidence,
     Verifier,
     VerifyConfig,
@@ -17,16 +17,16 @@ from clipnav.navigator.verify import (
     project,
     visible,
 )
-from clipnav.sim.env import Observation
+from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
-from clipnav.sim.render import Views
+from clipnav.sim.types import Observation, Views
 
 CAM = CameraModel()  # 1.3 m high, 90 degrees: focal 112 px at 224 px
 W = H = 224
 
 
-class CropScorer:
+class CropScorer(GroundingScorer):
     """Scores a view by its mean red channel / 255 (so crops score what they show)."""
 
     name = "red"

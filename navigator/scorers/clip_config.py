@@ -9,7 +9,6 @@ the model with them.
 from __future__ import annotations
 
 import difflib
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,7 +16,11 @@ import open_clip
 import torch
 from clipnav.navigator.scorers.base import ScorerError
 from clipnav.navigator.scorers.precision import PRECISIONS, Precision
+from clipnav.navigator.scorers.run_dir import check_model_config
+from clipnav.navigator.scorers.weights import CHECKPOINT_SUFFIXES as CHECKPOINT_SUFFIXES
+from clipnav.navigator.scorers.weights import is_local_weights
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.schema import read_json
 
 DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
     "a photo of a room",
@@ -25,7 +28,6 @@ DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
     "a photo of a floor",
 )
 _SCHEMAS = ("hf-hub:", "local-dir:")
-CHECKPOINT_SUFFIXES = (".pt", ".pth", ".bin", ".safetensors", ".npz", ".ckpt")
 WEIGHTS_HOW_TO = (
     "Provide CLIP weights in one of three ways: (1) network access to the Hugging Face hub, "
     "so open_clip downloads and caches them on first use; (2) an existing open_clip / "
@@ -88,13 +90,9 @@ class ClipConfig:
 
     @property
     def pretrained_is_path(self) -> bool:
-        """Whether ``pretrained`` names a file rather than a tag (tags have no slashes)."""
-        p = self.pretrained
-        if p is None:
-            return False
-        return (
-            os.path.isfile(p) or "/" in p or os.sep in p or p.lower().endswith(CHECKPOINT_SUFFIXES)
-        )
+        """Whether ``pretrained`` names a file or directory rather than a tag
+        (:func:`~.weights.weights_kind`)."""
+        return is_local_weights(self.pretrained)
 
 
 def register_config_file(model_name: str) -> str:
@@ -105,6 +103,7 @@ def register_config_file(model_name: str) -> str:
         return model_name
     if not path.is_file():
         raise ClipModelError(f"model config file {model_name} does not exist")
+    check_model_config(read_json(path, ClipModelError, "model config"), path)
     open_clip.add_model_config(path)
     return path.stem
 
@@ -130,6 +129,12 @@ def resolve_pretrained(config: ClipConfig) -> tuple[str | None, str]:
         return None, "random"
     if config.pretrained_is_path:
         path = Path(p).expanduser()
+        if path.is_dir():
+            raise ClipWeightsError(
+                f"{str(path)!r} is a directory, not a CLIP checkpoint file; a grounder run "
+                "directory loads through the navigator factory (--clip-pretrained RUN) or "
+                "navigator.scorers.learned.load_run_scorer"
+            )
         if not path.is_file():
             raise ClipWeightsError(
                 f"CLIP checkpoint file {str(path)!r} does not exist. {WEIGHTS_HOW_TO}"

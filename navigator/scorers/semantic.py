@@ -17,11 +17,11 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from clipnav.navigator.scorers.base import ScorerError, check_phrases
+from clipnav.navigator.scorers.base import GroundingScorer, ScorerError, check_phrases
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.types import Views
 
-if TYPE_CHECKING:  # sim.scene and sim.render import mujoco (after sim.gl.configure())
-    from clipnav.sim.render import Views
+if TYPE_CHECKING:  # sim.scene imports mujoco (after sim.gl.configure())
     from clipnav.sim.scene import Scene
 
 COLOR_WORDS: frozenset[str] = frozenset(
@@ -86,7 +86,7 @@ class GeomLabel:
     colors: tuple[str, ...] = ()
 
 
-class SemanticScorer:
+class SemanticScorer(GroundingScorer):
     """Ground-truth grounding from a segmentation render (an oracle, not CLIP).
 
     A phrase matches a geom when one of the geom's label names occurs in the phrase as whole

@@ -7,20 +7,22 @@ import argparse
 import sys
 from pathlib import Path
 
-from clipnav.navigator.policies import ClipNav
-from clipnav.navigator.spec import NavigatorFactory
-from clipnav.tools.cli.console import print_result
+from clipnav.tools.cli.console import breakdown_of, navigator_line, print_result
 from clipnav.tools.cli.demo import DEFAULT_GROUNDER, DEFAULT_SCENE, run_demo
 from clipnav.tools.cli.navigator_args import add_navigator_args, explicit_thresholds, navigator_spec
 from clipnav.tools.cli.options import Options
-from clipnav.tools.episodes.episode import load_episodes, select_episodes
 from clipnav.tools.evaluation.evaluate import evaluate, jobs_from_benchmark, jobs_from_scenes
-from clipnav.tools.evaluation.preflight import UNNAVIGABLE, check_out_dir
-from clipnav.tools.evaluation.runner import run_episode
+from clipnav.tools.evaluation.preflight import (
+    UNNAVIGABLE,
+    check_on_map,
+    check_out_dir,
+    check_output_file,
+    run_episode_of,
+)
+from clipnav.tools.evaluation.prepare import prepare_episode
 from clipnav.tools.evaluation.tasks import ParallelConfig, episode_seed
-from clipnav.tools.evaluation.worker import open_env
+from clipnav.tools.results.comparison import compare
 from clipnav.tools.results.report import finish_run
-from clipnav.tools.results.summary import compare
 from clipnav.tools.viz.recording import RerunObserver, observer_factory
 from clipnav.tools.viz.replay import replay
 
@@ -33,26 +35,18 @@ PARALLEL = Options(
 
 
 def cmd_run(a: argparse.Namespace) -> int:
-    factory = NavigatorFactory(navigator_spec(a))
-    path = Path(a.episodes_file) if a.episodes_file else Path(a.scene) / "episodes.json"
-    [episode] = select_episodes(load_episodes(path), a.episode)
-    scene, env, checker = open_env(Path(a.scene), factory)
-    try:
-        navigator = factory.for_scene(scene)
-        observer = RerunObserver(Path(a.rerun), scene) if a.rerun else None
-        result = run_episode(
-            env,
-            navigator,
-            episode,
-            checker,
-            seed=episode_seed(a.seed, episode.scene, episode.id),
-            observer=observer,
-        )
-    finally:
-        env.close()
-    scorer = navigator.scorer.name if isinstance(navigator, ClipNav) else None
-    print(f"navigator {navigator.name}" + (f", scorer {scorer}" if scorer else ""))
-    print_result(result)
+    spec = navigator_spec(a)
+    episodes_file = Path(a.episodes_file) if a.episodes_file else None
+    episode = run_episode_of(Path(a.scene), a.episode, episodes_file)
+    if a.rerun:
+        check_output_file(Path(a.rerun))
+    with prepare_episode(spec, Path(a.scene)) as prepared:
+        check_on_map(episode, prepared.env.navmap, Path(a.scene))
+        observer = RerunObserver(Path(a.rerun), prepared.scene) if a.rerun else None
+        seed = episode_seed(a.seed, episode.scene, episode.id)
+        result = prepared.run(episode, seed=seed, observer=observer)
+    print(navigator_line(prepared.navigator))
+    print_result(result, breakdown_of(prepared.navigator, episode.instruction, spec))
     if a.rerun:
         print(f"wrote {a.rerun}; open it with `clipnav replay {a.rerun}`")
     return 0
@@ -66,7 +60,8 @@ def cmd_eval(a: argparse.Namespace) -> int:
         jobs = jobs_from_scenes([Path(s) for s in a.scene], a.episodes, a.episodes_file)
     check_out_dir(Path(a.out))
     observer_for = observer_factory(Path(a.rerun_dir), jobs) if a.rerun_dir else None
-    store = evaluate(
+    report: list[str] = []
+    evaluate(
         jobs,
         spec,
         Path(a.out),
@@ -75,10 +70,12 @@ def cmd_eval(a: argparse.Namespace) -> int:
         observer_for=observer_for,
         parallel=PARALLEL.build(a),
         retry_failed=a.retry_failed,
+        rerun_changed=a.rerun_changed,
         unnavigable=a.unnavigable,
         log=lambda line: print(line, file=sys.stderr),
+        after=lambda store: report.append(finish_run(store, jobs)),
     )
-    print(finish_run(store, jobs))
+    print(report[0])
     return 0
 
 
@@ -126,14 +123,22 @@ def add_eval(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     s.add_argument("--rerun-dir", default=None, help="write one Rerun recording per episode")
     s.add_argument("--no-progress", action="store_true")
     s.add_argument(
-        "--retry-failed", action="store_true", help="on resume, run failed episodes again"
+        "--retry-failed",
+        action="store_true",
+        help="on resume, run the episodes recorded as errors again",
+    )
+    s.add_argument(
+        "--rerun-changed",
+        action="store_true",
+        help="on resume, run again episodes whose episode or scene changed since recorded "
+        "(default: refuse the run)",
     )
     s.add_argument(
         "--unnavigable",
         choices=UNNAVIGABLE,
         default="refuse",
         help="episodes that start or end off the navigable map: refuse the run (default), "
-        "or record them as failed",
+        "or record them as errors",
     )
     PARALLEL.add(s)
     add_navigator_args(s)

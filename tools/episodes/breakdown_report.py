@@ -1,10 +1,11 @@
 """Breakdown quality report over a REVERIE or R2R-CE file: ``clipnav breakdown-report``.
 
 Reads the instructions (REVERIE: ``[{"instructions": [str, ...]}, ...]``; R2R-CE:
-``{"episodes": [{"instruction": {"instruction_text": str}}]}``, gzipped or not), breaks
-each down and measures it (:mod:`navigator.instructions.quality`): landmark preservation,
-order, artefacts, how often an AC is found, keyphrase count and length, hints, and the
-worst examples.
+``{"episodes": [{"instruction": {"instruction_text": str}}]}``; or the texts alone, as
+``tests/data/instructions_ac26ZMwG7aT.json`` holds them: ``{"reverie": [str, ...],
+"r2rce": [str, ...]}``; gzipped or not), breaks each down and measures it
+(:mod:`navigator.instructions.quality`): landmark preservation, order, artefacts, how often
+an AC is found, keyphrase count and length, hints, and the worst examples.
 """
 
 from __future__ import annotations
@@ -36,7 +37,9 @@ def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
         raise DatasetError(f"unknown dataset kind {kind!r}; choose one of {list(DATASET_KINDS)}")
     data = read_json(path)
     try:
-        if kind == "reverie":
+        if isinstance(data, dict) and isinstance(data.get(kind), list):  # the texts alone
+            texts = list(data[kind])
+        elif kind == "reverie":
             texts = [t for item in data for t in item["instructions"]]
         else:
             texts = [e["instruction"]["instruction_text"] for e in data["episodes"]]
@@ -45,7 +48,7 @@ def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
             '[{"instructions": [...]}, ...]'
             if kind == "reverie"
             else '{"episodes": [{"instruction": {"instruction_text": ...}}]}'
-        )
+        ) + f' or {{"{kind}": ["instruction", ...]}}'
         raise DatasetError(f"{path}: not a {kind} file (expected {expected}): {e!r}") from e
     if not all(isinstance(t, str) for t in texts):
         raise DatasetError(f"{path}: instructions must be strings")
@@ -54,7 +57,8 @@ def read_instructions(path: Path, kind: DatasetKind) -> list[str]:
 
 @dataclass(frozen=True)
 class Report:
-    """Every instruction of a file assessed (``failed``: those with no keyphrase at all)."""
+    """Every instruction of a file assessed (``failed``: those the breakdown rejects, text
+    with no words)."""
 
     source: str
     method: BreakdownMethod
@@ -105,6 +109,7 @@ def format_report(report: Report, worst: int = 5) -> str:
     n_landmarks = sum(len(x.landmarks) for x in a)
     n_lost = sum(len(x.lost) for x in a)
     ac_kinds = Counter(x.breakdown.activity_kind for x in a)
+    sources = Counter(x.breakdown.keyphrase_source for x in a)
     kept_all = _pct(len(kept), len(with_nc_landmarks))
     phrases = [k for x in a for k in x.breakdown.keyphrases]
     kinds = Counter(a_ for x in a for _, a_ in x.artefacts)
@@ -120,7 +125,8 @@ def format_report(report: Report, worst: int = 5) -> str:
         + ("" if order_counts else " (steps: containers and references first)"),
         f"AC found: separate {_pct(ac_kinds['separate'], n)}, activity only (AC = NC) "
         f"{_pct(ac_kinds['whole'], n)}, none {_pct(ac_kinds['none'], n)}",
-        f"no keyphrase at all: {len(report.failed)}",
+        f"NC names no landmark: keyphrases from the AC {sources['ac']}, from the text "
+        f"{sources['text']}; not broken down: {len(report.failed)}",
         "",
         f"keyphrases: {len(phrases)}; per instruction min {min(counts, default=0)}, "
         f"median {statistics.median(counts) if counts else 0:g}, max {max(counts, default=0)}",

@@ -154,9 +154,11 @@ def calibrate_stop(
         "arrival with fused evidence >= t' on a never-stop value-map run of calibration scenes"
     )
     if run is not None:
-        path = Path(run) / "thresholds.json"
-        stored = json.loads(path.read_text()) if path.is_file() else {}
+        from clipnav.navigator.scorers.run_dir import RunDir
+
+        rd = RunDir(Path(run))
+        stored = rd.read_thresholds()
         stored["stop_threshold"] = result["threshold"]
         stored["stop_calibration"] = {k: v for k, v in result.items() if k != "table"}
-        path.write_text(json.dumps(stored, indent=1) + "\n")
+        rd.write_thresholds(stored)
     return result

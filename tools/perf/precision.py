@@ -106,7 +106,7 @@ def _fidelity(
     scorers: Mapping[str, Any], renders: Sequence[np.ndarray], phrases: Sequence[str]
 ) -> dict[str, dict[str, float]]:
     """Cosine to fp32 and chosen-view agreement with fp32 for each scorer."""
-    from clipnav.sim.render import Views
+    from clipnav.sim.types import Views
 
     emb: dict[str, np.ndarray] = {}
     scores: dict[str, np.ndarray] = {}
@@ -140,7 +140,7 @@ def _timings(
 ) -> dict[str, dict[str, float]]:
     """Per precision: ms of score() on 4 unseen views and of the fp32 floor, paired."""
     import torch
-    from clipnav.sim.render import Views
+    from clipnav.sim.types import Views
 
     h, w = image_size
     rng = np.random.default_rng(seed)
@@ -245,7 +245,7 @@ def format_precision_rows(r: Mapping[str, Any]) -> list[str]:
     """Printed lines: one per precision and thread count, then the targets of bf16."""
     lines = [
         f"CLIP precision ({r['weights']}, {weights_label(r['weights'])}; auto = {r['auto']} "
-        f"here): score of 4 unseen views vs the fp32 eager floor (bare encode_image) in "
+        f"on this CPU): score of 4 unseen views vs the fp32 eager floor (bare encode_image) in "
         f"pairs; cosine and chosen-view agreement with fp32 on {r['renders']} renders x "
         f"{len(r['phrases'])} keyphrases",
         f"  {'precision':<10}{'threads':>8}{'ms':>9}{'floor':>9}{'ratio':>8}"

@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.precision import Precision
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.tools.episodes.episode import SceneJob, load_episodes
@@ -143,7 +143,7 @@ def bench_memory(scene_dir: Path, cfg: BenchConfig) -> dict[str, Any]:
             record = worker.run(
                 EpisodeTask(Path(scene_dir), e, episode_seed(cfg.seed, e.scene, e.id))
             )
-            statuses[record["status"]] += 1
+            statuses[record.status] += 1
             if i + 1 in (n1, n2):
                 gc.collect()
                 rss.append(proc.memory_info().rss / 2**20)

@@ -2,19 +2,24 @@
 
 Outcomes, the first that applies:
 
-1. ``failed``: the episode raised (status ``"failed"``);
+1. ``error``: the episode raised (status ``"failed"``);
 2. ``success``: the stop pose succeeded;
 3. ``near_short``: stopped near but short, within twice the success radius of the
    target's footprint with the target visible;
-4. ``no_waypoint``: the navigator found nowhere to go (stop reason ``no_waypoint``);
-5. ``wrong_place``: the navigator stopped on its own elsewhere (another instance or room);
-6. ``passed_goal``: the budget ran out after the trajectory met the success condition
-   (oracle success without success);
-7. ``never_reached``: the budget ran out without ever meeting it.
+4. ``passed_goal``: passed the goal without a stop decision there: the trajectory met
+   the success condition (oracle success), but the episode ended elsewhere, whatever
+   ended it (the budget, a stop decision elsewhere, no waypoint);
+5. ``no_waypoint``: the navigator found nowhere to go (stop reason ``no_waypoint``);
+6. ``wrong_place``: stopped, wrong place: the navigator stopped on its own elsewhere
+   (another instance or room) and never met the success condition;
+7. ``never_reached``: never near: the budget ran out without ever meeting it.
 
 A record carries what this needs in its ``stop`` block: ``distance_to_target`` (metres
 from the stop position to the target's footprint), ``target_visible`` and
 ``success_radius`` (metres), written by the episode runner.
+
+:func:`outcome_gap` is the per-outcome difference between two runs' tables (e.g. a
+learned scorer against the oracle on the same episodes), in percentage points.
 """
 
 from __future__ import annotations
@@ -25,6 +30,10 @@ from typing import Any
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
+from clipnav.tools.results.records import EpisodeRecord, as_record
+
+RecordLike = EpisodeRecord | Mapping[str, Any]
+"""A record, or its JSON object (checked when read: :meth:`EpisodeRecord.from_json`)."""
 
 OUTCOMES: tuple[str, ...] = (
     "success",
@@ -33,19 +42,24 @@ OUTCOMES: tuple[str, ...] = (
     "passed_goal",
     "never_reached",
     "no_waypoint",
-    "failed",
+    "error",
 )
 LABELS: dict[str, str] = {
     "success": "Success",
     "near_short": "Near, short",
-    "wrong_place": "Wrong place",
-    "passed_goal": "Passed goal",
-    "never_reached": "Never reached",
+    "wrong_place": "Stopped, wrong place",
+    "passed_goal": "Passed goal, no stop",
+    "never_reached": "Never near",
     "no_waypoint": "No waypoint",
-    "failed": "Error",
+    "error": "Error",
 }
 BUDGET_REASONS: frozenset[str] = frozenset({"budget", "max_decisions", "env_truncated"})
 """Stop reasons that mean the step budget (not the navigator) ended the episode."""
+BUDGET_WORDS: dict[str, str] = {
+    "budget": "the navigator's decision budget",
+    "max_decisions": "the runner's decision cap",
+    "env_truncated": "the environment's step limit",
+}
 STOP_KEYS: tuple[str, ...] = ("distance_to_target", "target_visible", "success_radius")
 
 
@@ -62,35 +76,79 @@ def stop_block(distance: float, visible: bool, radius: float) -> dict[str, Any]:
     }
 
 
-def has_stop_block(record: Mapping[str, Any]) -> bool:
+def has_stop_block(record: RecordLike) -> bool:
     """True for failed records and for ok records with a complete ``stop`` block."""
-    if record.get("status") != "ok":
+    r = as_record(record)
+    if r.status != "ok":
         return True
-    stop = record.get("stop")
-    return isinstance(stop, Mapping) and all(k in stop for k in STOP_KEYS)
+    return r.stop is not None and all(k in r.stop for k in STOP_KEYS)
 
 
-def outcome(record: Mapping[str, Any]) -> str:
+def outcome(record: RecordLike) -> str:
     """The record's outcome, one of :data:`OUTCOMES` (see the module docstring)."""
-    if record.get("status") == "failed":
-        return "failed"
-    if not has_stop_block(record):
-        missing = [k for k in STOP_KEYS if k not in (record.get("stop") or {})]
+    r = as_record(record)
+    if r.status == "failed":
+        return "error"
+    if not has_stop_block(r) or r.stop is None or r.metrics is None:
+        missing = [k for k in STOP_KEYS if k not in (r.stop or {})]
         raise TaxonomyError(
-            f"record {record.get('episode_id')!r} has no stop.{missing} (results written "
+            f"record {r.episode_id!r} has no stop.{missing} (results written "
             "before the failure taxonomy existed; re-run the evaluation)"
         )
-    metrics, stop = record["metrics"], record["stop"]
+    metrics, stop = r.metrics, r.stop
     if metrics["success"]:
         return "success"
     if stop["target_visible"] and stop["distance_to_target"] <= 2.0 * stop["success_radius"]:
         return "near_short"
-    reason = str(record.get("stop_reason"))
+    if metrics["oracle_success"]:
+        return "passed_goal"
+    reason = str(r.stop_reason)
     if reason == "no_waypoint":
         return "no_waypoint"
-    if reason not in BUDGET_REASONS:
-        return "wrong_place"
-    return "passed_goal" if metrics["oracle_success"] else "never_reached"
+    return "never_reached" if reason in BUDGET_REASONS else "wrong_place"
+
+
+def describe(record: RecordLike, target: str | None = None) -> str:
+    """The record's outcome in words, with where it stopped: ``"near, short: stopped 0.75 m
+    from the goal point, outside the sofa's success region (1.62 m from its footprint;
+    success: within 1.5 m, in view)"``. NE is the geodesic distance to the goal point;
+    success is judged against the target object's footprint. ``target``: the object's name
+    (None: a goal without an object, judged against the goal point)."""
+    r = as_record(record)
+    kind = outcome(r)
+    if kind == "error":
+        return f"error: the episode raised: {r.error}"
+    assert r.metrics is not None and r.stop is not None  # outcome() checked both
+    ne, stop = float(r.metrics["ne"]), r.stop
+    d, radius = float(stop["distance_to_target"]), float(stop["success_radius"])
+    where = f"stopped {ne:.2f} m from the goal point"
+    if target is None:
+        region = f"{d:.2f} m from the goal point, success within {radius:.1f} m"
+        inside = f"within the goal point's {radius:.1f} m success radius"
+        outside = f"outside the goal point's {radius:.1f} m success radius"
+    else:
+        seen = "in view" if stop["target_visible"] else "not in view"
+        region = f"{d:.2f} m from its footprint, {seen}; success: within {radius:.1f} m, in view"
+        inside = f"within the {target}'s success region ({d:.2f} m from it, in view)"
+        outside = f"outside the {target}'s success region ({region})"
+    reason = str(r.stop_reason)
+    if reason in BUDGET_WORDS:
+        ended = f"{BUDGET_WORDS[reason]} ran out"
+    elif reason == "no_waypoint":
+        ended = "the navigator found nowhere to go"
+    else:
+        ended = f"the navigator stopped ({reason})"
+    return {
+        "success": f"success: {where}, {inside}",
+        "near_short": f"near, short: {where}, {outside}",
+        "passed_goal": f"passed goal, no stop: met the success condition on the way, but "
+        f"{ended} elsewhere; {where}, {outside}",
+        "wrong_place": f"stopped, wrong place: {ended} {ne:.2f} m from the goal point, "
+        f"never having met the success condition; {outside}",
+        "never_reached": f"never near: {ended} without meeting the success condition; "
+        f"{where}, {outside}",
+        "no_waypoint": f"no waypoint: {ended}; {where}, {outside}",
+    }[kind]
 
 
 @dataclass(frozen=True)
@@ -110,12 +168,13 @@ class Taxonomy:
         return asdict(self)
 
 
-def taxonomy(records: Sequence[Mapping[str, Any]]) -> Taxonomy:
+def taxonomy(records: Sequence[RecordLike]) -> Taxonomy:
     """Outcome counts over ``records`` (every episode, failed ones included)."""
+    typed = [as_record(r) for r in records]
     counts = dict.fromkeys(OUTCOMES, 0)
-    for r in records:
+    for r in typed:
         counts[outcome(r)] += 1
-    dist = [float(r["stop"]["distance_to_target"]) for r in records if r.get("status") == "ok"]
+    dist = [float(r.stop["distance_to_target"]) for r in typed if r.status == "ok" and r.stop]
     return Taxonomy(
         count=len(records),
         counts=counts,
@@ -124,16 +183,17 @@ def taxonomy(records: Sequence[Mapping[str, Any]]) -> Taxonomy:
     )
 
 
-def taxonomy_by_split(records: Sequence[Mapping[str, Any]]) -> dict[str, Taxonomy] | None:
+def taxonomy_by_split(records: Sequence[RecordLike]) -> dict[str, Taxonomy] | None:
     """:func:`taxonomy` per split and ``"all"``; None when any ok record predates the
     ``stop`` block (old results: nothing to classify)."""
-    if not all(has_stop_block(r) for r in records):
+    typed = [as_record(r) for r in records]
+    if not all(has_stop_block(r) for r in typed):
         return None
-    by_split: dict[str, list[Mapping[str, Any]]] = {}
-    for r in records:
-        by_split.setdefault(str(r["split"]), []).append(r)
+    by_split: dict[str, list[RecordLike]] = {}
+    for r in typed:
+        by_split.setdefault(r.split, []).append(r)
     out = {name: taxonomy(rs) for name, rs in sorted(by_split.items())}
-    out["all"] = taxonomy(records)
+    out["all"] = taxonomy(typed)
     return out
 
 
@@ -147,6 +207,28 @@ def rows(table: Mapping[str, Taxonomy]) -> list[list[str]]:
         out.append(
             [name, str(t.count), *shares, _m(t.stop_distance_mean), _m(t.stop_distance_median)]
         )
+    return out
+
+
+def outcome_gap(first: Taxonomy, other: Taxonomy) -> dict[str, float | None]:
+    """Per outcome, ``other``'s share minus ``first``'s, in percentage points of each
+    run's episodes (None where either has no episode)."""
+    out: dict[str, float | None] = {}
+    for name in OUTCOMES:
+        a, b = first.fraction(name), other.fraction(name)
+        out[name] = None if a is None or b is None else 100.0 * (b - a)
+    return out
+
+
+def gap_rows(first: Mapping[str, Taxonomy], other: Mapping[str, Taxonomy]) -> list[list[str]]:
+    """Header + one row per outcome: :func:`outcome_gap` per split both tables have, in
+    signed percentage points."""
+    splits = [name for name in other if name in first]
+    gaps = {name: outcome_gap(first[name], other[name]) for name in splits}
+    out = [["Outcome", *splits]]
+    for o in OUTCOMES:
+        cells = [gaps[name][o] for name in splits]
+        out.append([LABELS[o], *("-" if v is None else f"{v:+.1f}" for v in cells)])
     return out
 
 
