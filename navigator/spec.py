@@ -17,9 +17,10 @@ from typing import TYPE_CHECKING, Any, Literal, get_args
 from clipnav.navigator.base import Navigator, Requirements
 from clipnav.navigator.policies.clip_nav import ClipNav
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.presets import PRESETS, Preset, apply_preset
 from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
 from clipnav.navigator.policies.value_map import ValueMapNavigator
-from clipnav.navigator.policies.value_map_config import ValueMapConfig
+from clipnav.navigator.policies.value_map_config import VALUE_MAP_AC_THRESHOLD, ValueMapConfig
 from clipnav.navigator.scorers import SCORERS, ScorerName
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.scorers.capability import PrecisionChoice
@@ -65,6 +66,10 @@ class NavigatorSpec:
     run's ac_threshold; not with --ac-threshold"""
     semantic_reference_share: float = 0.05
     """Pixel share that counts as full grounding for the semantic oracle."""
+    preset: Preset = "paper"
+    """clip-nav, seq-clip-nav: paper (the paper's rules) or continuous (approach, memory,
+    confirm-landmark, rank-ordinals, Seq: backtrack-to-anchor; activity threshold 0.1
+    unless given: what measured best, docs/NAVIGATION.md)"""
     clipnav: ClipNavConfig = field(default_factory=ClipNavConfig)
     valuemap: ValueMapConfig = field(default_factory=ValueMapConfig)
     random_steps: int = 8
@@ -75,6 +80,13 @@ class NavigatorSpec:
             raise ConfigError(f"unknown navigator {self.navigator!r}; choose from {NAVIGATORS}")
         if self.scorer not in SCORERS:
             raise ConfigError(f"unknown scorer {self.scorer!r}; choose from {SCORERS}")
+        if self.preset not in PRESETS:
+            raise ConfigError(f"unknown preset {self.preset!r}; choose from {PRESETS}")
+        if self.preset != "paper" and self.navigator not in ("clip-nav", "seq-clip-nav"):
+            raise ConfigError(
+                f"--preset {self.preset} is for clip-nav and seq-clip-nav, not "
+                f"{self.navigator!r} (the value map's defaults are its best settings)"
+            )
 
     @property
     def uses_clip(self) -> bool:
@@ -109,8 +121,12 @@ class NavigatorSpec:
 
     @property
     def policy_config(self) -> ClipNavConfig:
-        """``clipnav`` with ``sequence`` set from the navigator name."""
-        return replace(self.clipnav, sequence=self.navigator == "seq-clip-nav")
+        """``clipnav`` with ``sequence`` set from the navigator name, the preset's options
+        on, and the navigator's own activity threshold where none is given."""
+        config = replace(self.clipnav, sequence=self.navigator == "seq-clip-nav")
+        if self.navigator == "value-map":
+            return config.with_ac_default(VALUE_MAP_AC_THRESHOLD)
+        return apply_preset(config, self.preset)
 
     def with_learned_run(self, run: str | Path, explicit: Collection[str] = ()) -> NavigatorSpec:
         """This spec scoring with the grounder trained in run directory ``run``: its model
@@ -146,7 +162,7 @@ class NavigatorSpec:
     def to_json(self) -> dict[str, Any]:
         """The settings that matter for this navigator (the results-file fingerprint)."""
         d = asdict(self)
-        d["clipnav"] = self.policy_config.flat()
+        d["clipnav"] = self.policy_config.flat(stop=self.navigator == "value-map")
         if self.navigator == "random":
             return {
                 "navigator": "random",
@@ -169,6 +185,8 @@ class NavigatorSpec:
             d.pop("clip_threads")  # speed only
             d["clip_precision"] = self.resolved().clip_precision  # changes scores: recorded
         d.pop("random_steps")
+        if self.preset == "paper":
+            d.pop("preset")  # its options are in d["clipnav"]
         return d
 
 

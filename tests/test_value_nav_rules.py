@@ -3,6 +3,9 @@ ordinal keyphrases counted at the instance of their rank."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 import pytest
 from clipnav.navigator.base import NavContext
@@ -11,10 +14,12 @@ from clipnav.navigator.mapping.instances import InstanceConfig, Instances
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.policies.value_map import ValueMapNavigator
 from clipnav.navigator.policies.value_map_config import ValueMapConfig
+from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.scorers.semantic import SemanticScorer
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NavMap, NavMapConfig
+from clipnav.sim.types import Observation, Views
 
 from tests.grids import corridor
 
@@ -101,16 +106,22 @@ def test_confirm_ratio_must_be_a_fraction() -> None:
     assert ValueMapConfig(confirm_ratio=1.0).confirm_ratio == 1.0
 
 
+def obs_at(pose: Pose2D) -> Observation:
+    """Blank views with a wall 3 m away in every direction."""
+    rgb = np.zeros((4, 32, 32, 3), dtype=np.uint8)
+    return Observation(views=Views(rgb=rgb, depth=np.full((4, 32, 32), 3.0)), pose=pose)
+
+
 @pytest.mark.parametrize("confirmed", [True, False])
 def test_on_arrival_an_unconfirmed_target_is_rejected_not_stopped_at(confirmed: bool) -> None:
-    nav = navigator("Go to the kitchen and open the fridge.", ValueMapConfig())
+    nav = navigator("Go to the kitchen and open the fridge.", ValueMapConfig(confirm="frame"))
     here = Pose2D(5.0, 0.5, 0.0)
     nav._planner.plan_from(here.xy)
     nav.state.target = np.array([[5.6, 0.5], [5.6, 0.6]])  # 0.6 m away: within reach
     # the activity's best score now: at its threshold, or below confirm_ratio x it
     ac = np.full(4, nav.ac_threshold if confirmed else 0.5 * nav.ac_threshold)
     data: dict[str, object] = {}
-    out = nav._continue_approach(here, 3, ac, data)
+    out = nav._continue_approach(obs_at(here), 3, ac, data)
     if confirmed:
         assert out is not None and out[1].stop_reason == "activity_grounded"
         assert out[1].step == 3
@@ -128,3 +139,45 @@ def test_the_activity_stops_at_its_objects_threshold() -> None:
     ):
         nav.reset(instruction, NavContext(corridor(), np.random.default_rng(0)))
         assert nav.ac_threshold == threshold
+
+
+class ConstantScorer(GroundingScorer):
+    """Scores every view and crop ``value`` (not a pixel grounder)."""
+
+    name = "constant"
+    is_oracle = False
+    needs_segmentation = False
+
+    def __init__(self, value: float) -> None:
+        self.value = value
+
+    def score(self, views: Views, phrases: Sequence[str]) -> np.ndarray:
+        return np.full((len(views.rgb), len(phrases)), self.value)
+
+
+@pytest.mark.parametrize(
+    ("stop_threshold", "never_stop", "stops"),
+    [(0.7, False, True), (0.9, False, False), (0.7, True, False)],
+)
+def test_a_reached_target_is_stopped_at_when_its_fused_evidence_passes(
+    stop_threshold: float, never_stop: bool, stops: bool
+) -> None:
+    policy = ClipNavConfig(stop_threshold=stop_threshold)
+    nav = ValueMapNavigator(ConstantScorer(0.8), policy, ValueMapConfig(never_stop=never_stop))
+    nav.reset(
+        "Go to the kitchen and open the fridge.", NavContext(corridor(), np.random.default_rng(0))
+    )
+    here = Pose2D(5.0, 0.5, 0.0)
+    nav._planner.plan_from(here.xy)
+    points = np.array([[5.6, 0.45, 0.8], [5.6, 0.55, 0.8]])  # 0.6 m ahead
+    nav.state.target = points[:, :2]
+    nav.state.verifier.hold(points)
+    data: dict[str, Any] = {}
+    out = nav._continue_approach(obs_at(here), 3, np.full(4, 0.8), data)
+    # the front view and its crop both score 0.8: evidence 0.8 at weight 1 + 1
+    assert data["evidence"] == pytest.approx(0.8) and data["verify_weights"][0] == 1.0
+    if stops:
+        assert out is not None and out[1].stop_reason == "activity_grounded"
+    else:
+        assert out is None and data["rejected_target"] is True
+        assert nav.state.verifier.points is None and nav.state.target is None

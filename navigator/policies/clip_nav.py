@@ -50,6 +50,9 @@ the paper's method):
   robot looks elsewhere instead of entering the first bedroom again.
 - ``backtrack_to_anchor`` (Seq): back to where the last keyphrase was grounded once its
   SGS is lost, instead of the paper's rule (:mod:`navigator.policies.anchor`).
+- ``verify`` (with approach): on arrival STOP only when the target's activity evidence,
+  fused over views, crops and decisions, reaches ``stop_threshold``
+  (:mod:`navigator.mapping.verify`); else the target is rejected and the robot explores on.
 
 Per decision, after the budget check (:class:`~navigator.policies.base.InstructionPolicy`),
 :meth:`ClipNav._decide` takes the first of its modes that acts: check the activity (STOP,
@@ -66,14 +69,20 @@ from clipnav.navigator.base import NavContext
 from clipnav.navigator.instructions import NavHint
 from clipnav.navigator.instructions.llm import LLMConfig
 from clipnav.navigator.instructions.relations import relation_of
-from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, grounded_points
+from clipnav.navigator.mapping.approach import (
+    ApproachConfig,
+    approach_goal,
+    grounded_points,
+    grounded_points_3d,
+)
 from clipnav.navigator.mapping.coverage import ExploredMap, footprints
 from clipnav.navigator.mapping.instances import Ordinals
 from clipnav.navigator.mapping.planning import Planner
+from clipnav.navigator.mapping.verify import Verifier, candidate_points
 from clipnav.navigator.mapping.waypoints import WaypointChooser
 from clipnav.navigator.policies.anchor import AnchorTrail
 from clipnav.navigator.policies.base import NOT_RESET, InstructionPolicy, NavmapCache
-from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import PAPER_AC_THRESHOLD, ClipNavConfig
 from clipnav.navigator.policies.clip_nav_state import (
     ClipNavState,
     Look,
@@ -101,7 +110,7 @@ class ClipNav(InstructionPolicy):
         config: ClipNavConfig = ClipNavConfig(),
         llm: LLMConfig | None = None,
     ) -> None:
-        super().__init__(scorer, config, llm)
+        super().__init__(scorer, config.with_ac_default(PAPER_AC_THRESHOLD), llm)
         self.name = "seq-clip-nav" if config.sequence else "clip-nav"
         self._maps = NavmapCache(self._map_tools)
         self._state: ClipNavState | None = None
@@ -111,7 +120,7 @@ class ClipNav(InstructionPolicy):
         return policy.continuous.needs_depth
 
     def config_dict(self) -> dict[str, Any]:
-        return {"navigator": self.name, "scorer": self.scorer.name, **self.policy.flat()}
+        return {"navigator": self.name, "scorer": self.scorer.name, **self.policy.flat(stop=False)}
 
     @property
     def state(self) -> ClipNavState:
@@ -144,6 +153,7 @@ class ClipNav(InstructionPolicy):
             relation_thresholds=np.array(
                 [self.policy.activity_threshold(p) for p in relation or ()]
             ),
+            verifier=Verifier() if c.verify else None,
         )
 
     def _decision_data(self) -> dict[str, Any]:
@@ -208,24 +218,27 @@ class ClipNav(InstructionPolicy):
         if not self.policy.continuous.approach:
             return look.outcome("stop", stop="activity_grounded")
         landmark = None if s.relation is None else s.relation[1]
-        s.approach(
-            grounded_points(
-                look.obs, view, self.activity, self.scorer, self.policy.camera, 2, landmark
-            )
+        find = grounded_points_3d if s.verifier is None else candidate_points
+        s.approach_candidate(
+            find(look.obs, view, self.activity, self.scorer, self.policy.camera, 2, landmark)
         )
         return None
 
     def _continue_approach(self, look: Look) -> Outcome | None:
-        """Drive toward the activity's points; STOP within reach or when no closer."""
+        """Drive toward the activity's points; STOP within reach or when no closer (with
+        verify only on enough fused evidence; else the target is rejected: None)."""
         s = self.state
         if s.mode is not Mode.APPROACH or s.target is None:
             return None
+        s.observe_target(look, self.activity, self.scorer, self.policy.camera)
         planner = self._planner
         planner.plan_from(look.pose.xy)
         config = ApproachConfig(distance=self.policy.continuous.approach_distance)
         goal = approach_goal(self.episode.navmap, planner.distance, s.target, look.pose.xy, config)
         wp = None if goal is None else planner.waypoint_to(goal, 2.5)
         if wp is None:
+            if s.falls_short(self.policy.stop_threshold, look.data):
+                return None
             return look.outcome("stop", stop="activity_grounded")
         return look.outcome("approach", wp)
 

@@ -9,7 +9,7 @@ results written then still resume.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from clipnav.navigator.instructions import BREAKDOWN_METHODS, BreakdownMethod
@@ -17,6 +17,9 @@ from clipnav.navigator.mapping.projection import CameraModel
 from clipnav.navigator.mapping.waypoints import WaypointConfig
 from clipnav.navigator.policies.thresholds import activity_threshold
 from clipnav.sim.errors import ConfigError
+
+PAPER_AC_THRESHOLD = 0.6
+"""CLIP-Nav's activity threshold when none is given (the paper's rules)."""
 
 
 @dataclass(frozen=True)
@@ -41,6 +44,10 @@ class ContinuousConfig:
     rank_ordinals: bool = False
     """CLIP-Nav: "the second bedroom" counts only at the second-nearest bedroom seen (the
     value map always does; --no-count-ordinals there)"""
+    verify: bool = False
+    """approach: on arrival stop only when the target's activity evidence, fused over
+    views, crops and decisions, reaches --stop-threshold (navigator/mapping/verify.py);
+    else look on (the value map always does: --confirm)"""
     tie_margin: float = 0.05
     gain_radius: float = 1.5
 
@@ -61,7 +68,7 @@ class ContinuousConfig:
 class ClipNavConfig:
     """Every threshold, window and budget of CLIP-Nav and Seq CLIP-Nav.
 
-    kgs_threshold / ac_threshold: normalised scores in [0, 1].
+    kgs_threshold / ac_threshold / stop_threshold: normalised scores in [0, 1].
     max_steps: decisions before a forced STOP. breakdown: keyphrase method.
     max_words: keyphrase length limit (long phrases hurt CLIP).
     sequence: enable Seq CLIP-Nav backtracking with sgs_window (n), sgs_threshold,
@@ -72,8 +79,13 @@ class ClipNavConfig:
 
     kgs_threshold: float = 0.6
     """score in [0, 1] at which a keyphrase counts as grounded (the next one becomes current)"""
-    ac_threshold: float = 0.6
-    """score in [0, 1] at which the activity counts as grounded (STOP)"""
+    ac_threshold: float | None = None
+    """score in [0, 1] at which the activity counts as grounded (STOP); default: the
+    navigator's own (CLIP-Nav and Seq CLIP-Nav the paper's 0.6, the value map 0.1), or a
+    grounder run's calibrated one"""
+    stop_threshold: float = 0.2
+    """fused activity evidence in [0, 1] needed to stop at a reached target (--verify, the
+    value map); default: the semantic oracle's (docs/NAVIGATION.md), or a grounder run's"""
     ac_thresholds: tuple[tuple[str, float], ...] = ()
     """per-object activity thresholds, (object name, threshold): an activity naming one of
     them stops at its threshold, any other at ac_threshold (navigator/policies/thresholds.py; a
@@ -101,24 +113,34 @@ class ClipNavConfig:
     camera: CameraModel = field(default_factory=CameraModel)
 
     def activity_threshold(self, phrase: str) -> float:
-        """The stop threshold of activity ``phrase`` (its object's, else ac_threshold)."""
-        return activity_threshold(phrase, self.ac_threshold, self.ac_thresholds)
+        """The stop threshold of activity ``phrase`` (its object's, else ac_threshold,
+        else the paper's)."""
+        default = PAPER_AC_THRESHOLD if self.ac_threshold is None else self.ac_threshold
+        return activity_threshold(phrase, default, self.ac_thresholds)
 
-    def flat(self) -> dict[str, Any]:
+    def with_ac_default(self, value: float) -> ClipNavConfig:
+        """This config with ``ac_threshold`` ``value`` where it is None (a navigator's
+        own default)."""
+        return self if self.ac_threshold is not None else replace(self, ac_threshold=value)
+
+    def flat(self, stop: bool = True) -> dict[str, Any]:
         """``asdict`` with the fields of ``continuous`` in its place, not nested: the form
-        results files record (and fingerprint)."""
+        results files record (and fingerprint). ``stop=False``: without ``verify`` and
+        ``stop_threshold`` while verify is off (CLIP-Nav's form before they existed)."""
         out: dict[str, Any] = {}
         for name, value in asdict(self).items():
             if name == "continuous":
                 out.update(value)
             else:
                 out[name] = value
+        if not stop and not self.continuous.verify:
+            del out["verify"], out["stop_threshold"]
         return out
 
     def __post_init__(self) -> None:
-        for name in ("kgs_threshold", "ac_threshold", "sgs_threshold"):
+        for name in ("kgs_threshold", "ac_threshold", "sgs_threshold", "stop_threshold"):
             v = getattr(self, name)
-            if not 0.0 <= v <= 1.0:
+            if v is not None and not 0.0 <= v <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1] (scores are normalised), got {v}")
         for obj, v in self.ac_thresholds:
             if not obj.strip() or not 0.0 <= v <= 1.0:

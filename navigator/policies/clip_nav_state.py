@@ -15,9 +15,12 @@ from clipnav.navigator.mapping.coverage import ExploredMap
 from clipnav.navigator.mapping.instances import Ordinals
 from clipnav.navigator.mapping.memory import most_unexplored
 from clipnav.navigator.mapping.planning import Planner
+from clipnav.navigator.mapping.projection import CameraModel
+from clipnav.navigator.mapping.verify import Verifier
 from clipnav.navigator.mapping.waypoints import WaypointChooser
 from clipnav.navigator.policies.anchor import AnchorTrail
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig, ContinuousConfig
+from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.types import STOP, Action, Observation, Waypoint
 
@@ -74,10 +77,37 @@ class ClipNavState:
     excluded: list[Point] = field(default_factory=list)
     """nodes of abandoned branches, never chosen again"""
     backtracks: int = 0
+    verifier: Verifier | None = None
+    """verify: the approached target's fused evidence and the rejected targets"""
 
     def approach(self, points: np.ndarray) -> None:
         """Drive toward ``points`` from now on (a return in progress is dropped)."""
         self.mode, self.target, self.return_to = Mode.APPROACH, points, None
+
+    def approach_candidate(self, points: np.ndarray) -> None:
+        """Approach ``points`` (N, 3) metres; with verify, unless they lie near a target
+        rejected before (:mod:`navigator.mapping.verify`)."""
+        taken = points[:, :2] if self.verifier is None else self.verifier.take(points)
+        if taken is not None:
+            self.approach(taken)
+
+    def observe_target(
+        self, look: Look, phrase: str, scorer: GroundingScorer, camera: CameraModel
+    ) -> None:
+        """verify: this decision's views (and crops) of the target join its evidence."""
+        if self.verifier is not None:
+            ac = look.scores[:, 1]
+            look.data.update(self.verifier.observe(look.obs, ac, phrase, scorer, camera))
+
+    def falls_short(self, threshold: float, data: dict[str, Any]) -> bool:
+        """verify: whether the reached target's evidence is under ``threshold``; then it is
+        rejected and the robot explores on, never back to it."""
+        if self.verifier is None or self.verifier.evidence.value >= threshold:
+            return False
+        self.verifier.reject()
+        self.mode, self.target = Mode.EXPLORE, None
+        data["rejected_target"] = True
+        return True
 
     def begin_return(self, to: Point) -> None:
         self.mode, self.return_to = Mode.RETURN, to

@@ -7,14 +7,15 @@ as CLIP-Nav's, and only the exploration differs): score every phrase of the
 instruction (keyphrases and activity) on the four views with any
 :class:`~navigator.scorers.base.GroundingScorer`; project the scores onto the navmap
 cells each view shows (:mod:`navigator.mapping.value_grid`) and mark those cells explored
-(:mod:`navigator.mapping.coverage`). Keyphrases advance and the activity stops the episode
-with CLIP-Nav's thresholds (:mod:`navigator.policies.clip_nav`), the stop preceded by an approach
-toward the grounded points (:mod:`navigator.mapping.approach`); a target that is no longer
-grounded on arrival is dropped, and one where the last keyphrase (the room) was not
-grounded near it or near the robot is ignored (``context_gate``). A keyphrase with an
-ordinal ("the second bedroom") counts only at the instance of that rank by distance from
-the start (:mod:`navigator.mapping.instances`, ``count_ordinals``): until it is seen, the
-other instances' values are masked out of the guide, and afterwards out of the context gate.
+(:mod:`navigator.mapping.coverage`). Keyphrases advance on room evidence fused over seen
+cells (:mod:`navigator.mapping.rooms`); the activity stops the episode after an approach
+toward its points (:mod:`navigator.mapping.approach`) when their evidence fused over views
+and decisions passes (:mod:`navigator.mapping.verify`), else they are dropped; a target
+where the last keyphrase (the room) was not grounded near it or near the robot is ignored
+(``context_gate``). A keyphrase with an ordinal ("the second bedroom") counts only at the
+instance of that rank by distance from the start (:mod:`navigator.mapping.instances`,
+``count_ordinals``): until it is seen, the other instances' values are masked out of the
+guide, and afterwards out of the context gate.
 Otherwise the robot heads for the frontier (:mod:`navigator.mapping.frontiers`) of highest
 utility
 
@@ -38,15 +39,22 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from clipnav.navigator.base import Decision, NavContext, NavigatorMaps, decision
 from clipnav.navigator.instructions.llm import LLMConfig
-from clipnav.navigator.mapping.approach import ApproachConfig, approach_goal, grounded_points
-from clipnav.navigator.mapping.coverage import ExploredMap, footprints
+from clipnav.navigator.mapping.approach import (
+    ApproachConfig,
+    approach_goal,
+    grounded_points,
+    grounded_points_3d,
+)
+from clipnav.navigator.mapping.coverage import ExploredMap, Footprint, footprints
 from clipnav.navigator.mapping.frontiers import Frontier, beyond_frontier, frontier_clusters
 from clipnav.navigator.mapping.instances import Ordinals
 from clipnav.navigator.mapping.planning import Planner
+from clipnav.navigator.mapping.rooms import RoomEvidence, view_evidence
 from clipnav.navigator.mapping.value_grid import ValueMap
+from clipnav.navigator.mapping.verify import Verifier, localize
 from clipnav.navigator.policies.base import NOT_RESET, InstructionPolicy, NavmapCache
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
-from clipnav.navigator.policies.value_map_config import ValueMapConfig
+from clipnav.navigator.policies.value_map_config import VALUE_MAP_AC_THRESHOLD, ValueMapConfig
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.robot import CAMERA_NAMES
@@ -69,6 +77,12 @@ class ValueMapState:
     explored: ExploredMap
     values: ValueMap
     ordinals: Ordinals
+    verifier: Verifier
+    """the target's fused evidence (confirm fused)"""
+    rooms: RoomEvidence
+    """the current keyphrase's streak of fused room evidence"""
+    prints: list[Footprint] = field(default_factory=list)
+    """the last decision's view footprints"""
     start_distance: np.ndarray | None = None
     """(H, W) path metres from the start pose (set by the first decision)"""
     visited: list[tuple[float, float]] = field(default_factory=list)
@@ -93,11 +107,19 @@ class ValueMapState:
         apart = float(np.linalg.norm(points.mean(axis=0) - self.target.mean(axis=0)))
         return apart <= radius
 
+    def room_evidence(self, phrase: str, k: int, data: dict[str, Any]) -> np.ndarray:
+        """(n_views,) keyphrase ``k``'s (``phrase``) evidence fused over the cells each view
+        of the last decision shows (:mod:`navigator.mapping.rooms`)."""
+        room = view_evidence(self.values.of(phrase) * self.ordinals.mask(k), self.prints)
+        data["room_evidence"] = [float(v) for v in room]
+        return room
+
     def reject_target(self) -> None:
         """The target, looked at from close by, is not confirmed: never approach it again."""
         if self.target is not None:
             self.rejected.append(self.target.mean(axis=0))
         self.target = None
+        self.verifier.drop()
 
 
 class ValueMapNavigator(InstructionPolicy):
@@ -112,7 +134,7 @@ class ValueMapNavigator(InstructionPolicy):
         config: ValueMapConfig = ValueMapConfig(),
         llm: LLMConfig | None = None,
     ) -> None:
-        super().__init__(scorer, policy, llm)
+        super().__init__(scorer, policy.with_ac_default(VALUE_MAP_AC_THRESHOLD), llm)
         self.config = config
         self.approach = ApproachConfig(distance=policy.continuous.approach_distance)
         self._planners = NavmapCache(Planner)
@@ -146,6 +168,8 @@ class ValueMapNavigator(InstructionPolicy):
             explored=ExploredMap(navmap),
             values=ValueMap(navmap.shape, phrases),
             ordinals=Ordinals(self.keyphrases, self.config.count_ordinals),
+            verifier=Verifier(self.config.verify),
+            rooms=RoomEvidence(self.config.rooms),
         )
 
     def _decision_data(self) -> dict[str, Any]:
@@ -186,7 +210,7 @@ class ValueMapNavigator(InstructionPolicy):
             kgs=[float(v) for v in kgs], ac_scores=[float(v) for v in ac], ac_score=float(ac.max())
         )
         self._check_activity(obs, ac, data)
-        approach = self._continue_approach(obs.pose, step, ac, data)
+        approach = self._continue_approach(obs, step, ac, data)
         if approach is not None:
             return approach
         return self._explore(obs, step, kgs, data)
@@ -201,6 +225,7 @@ class ValueMapNavigator(InstructionPolicy):
         prints = footprints(obs.views.depth, pose, self.policy.camera, navmap, self.config.stride)
         s.explored.update(prints)
         s.values.update(prints, scores)
+        s.prints = prints
         self._planner.plan_from(pose.xy)
         if step == 0:
             s.start_distance = self._planner.distance.copy()
@@ -214,9 +239,10 @@ class ValueMapNavigator(InstructionPolicy):
         may_stop = self.episode.in_activity or not self.policy.stop_after_last_keyphrase
         if not (may_stop and ac.max() >= self.ac_threshold):
             return
-        view = int(np.argmax(ac))
-        camera, stride = self.policy.camera, self.approach.stride
-        points = grounded_points(obs, view, self.activity, self.scorer, camera, stride)
+        view, stride = int(np.argmax(ac)), self.approach.stride
+        find = localize if self.config.confirm == "fused" else grounded_points_3d  # centre third
+        points3 = find(obs, view, self.activity, self.scorer, self.policy.camera, stride)
+        points = points3[:, :2]
         if (
             len(points)
             and not self.state.was_rejected(points)
@@ -225,21 +251,23 @@ class ValueMapNavigator(InstructionPolicy):
         ):
             data["chosen_view"] = CAMERA_NAMES[view]
             self.state.target = points
+            self.state.verifier.hold(points3)
 
     def _continue_approach(
-        self, pose: Pose2D, step: int, ac: np.ndarray, data: dict[str, Any]
+        self, obs: Observation, step: int, ac: np.ndarray, data: dict[str, Any]
     ) -> Outcome | None:
         """The next approach action; None when there is no target, or when the target,
         looked at from close by, is not confirmed (it is rejected, exploration goes on)."""
-        s = self.state
+        s, pose = self.state, obs.pose
         if s.target is None:
             return None
+        confirmed = self._confirmed(obs, ac, data)
         goal = approach_goal(
             self.episode.navmap, self._planner.distance, s.target, pose.xy, self.approach
         )
         wp = None if goal is None else self._planner.waypoint_to(goal, self.config.step)
         if goal is None or wp is None:
-            if ac.max() < self.config.confirm_ratio * self.ac_threshold:
+            if not confirmed:
                 s.reject_target()
                 data["rejected_target"] = True
                 return None
@@ -252,18 +280,28 @@ class ValueMapNavigator(InstructionPolicy):
     ) -> Outcome:
         """Advance when the keyphrase is grounded (at the right instance), then a waypoint
         toward the best frontier, else toward the best unvisited value."""
-        if (
-            not self.episode.in_activity
-            and kgs.max() >= self.policy.kgs_threshold
-            and self._counts_here(obs, kgs, data)
-        ):
-            data["advanced_to"] = self.advance()
+        if not self.episode.in_activity:
+            fuse = self.config.rooms.fuse_rooms
+            room = self.state.room_evidence(self.phrase, self.episode.k, data) if fuse else kgs
+            if self.state.rooms.observe(float(room.max()), self.policy.kgs_threshold) and (
+                self._counts_here(obs, room, data)
+            ):
+                self.state.rooms.reset()
+                data["advanced_to"] = self.advance()
         wp = self._frontier_waypoint(obs.pose, data)
         if wp is None:
             return STOP, decision(step, "stop", obs.pose, stop_reason="no_waypoint", data=data)
         return Waypoint(*wp), decision(step, "waypoint", obs.pose, waypoint=wp, data=data)
 
     # ---- helpers of the modes
+
+    def _confirmed(self, obs: Observation, ac: np.ndarray, data: dict[str, Any]) -> bool:
+        """Whether the target, if reached now, is the activity's (``confirm``)."""
+        if self.config.confirm == "frame":
+            return bool(ac.max() >= self.config.confirm_ratio * self.ac_threshold)
+        v = self.state.verifier
+        data.update(v.observe(obs, ac, self.activity, self.scorer, self.policy.camera))
+        return v.evidence.value >= self.policy.stop_threshold and not self.config.never_stop
 
     def _counts_here(self, obs: Observation, kgs: np.ndarray, data: dict[str, Any]) -> bool:
         """Whether the current keyphrase's grounding counts (:class:`Ordinals`)."""

@@ -3,9 +3,16 @@ adds to CLIP-Nav's thresholds, budget and breakdown, checked when it is made."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Literal
 
+from clipnav.navigator.mapping.rooms import RoomConfig
+from clipnav.navigator.mapping.verify import VerifyConfig
 from clipnav.sim.errors import ConfigError
+
+VALUE_MAP_AC_THRESHOLD = 0.1
+"""The value map's activity threshold when none is given (best on the development
+apartments with the semantic oracle: docs/NAVIGATION.md)."""
 
 
 @dataclass(frozen=True)
@@ -40,6 +47,14 @@ class ValueMapConfig:
     count_ordinals: bool = True
     """value-map: ignore ordinals (by default "the second bedroom" counts only at the bedroom
     second nearest the start among those seen)"""
+    confirm: Literal["fused", "frame"] = "fused"
+    """value-map: on arrival stop when the target's evidence fused over views, crops and
+    decisions reaches --stop-threshold (fused, navigator/mapping/verify.py), or when one
+    frame's best activity score reaches --confirm-ratio of --ac-threshold (frame)"""
+    never_stop: bool = False
+    """value-map: verify every target and never stop at one (for `clipnav stop-calibrate`)"""
+    verify: VerifyConfig = field(default_factory=VerifyConfig)
+    rooms: RoomConfig = field(default_factory=RoomConfig)
     value_radius: float = 0.3
     min_frontier: int = 8
     visited_radius: float = 1.0
@@ -50,6 +65,8 @@ class ValueMapConfig:
             raise ConfigError(f"confirm_ratio must be in (0, 1], got {self.confirm_ratio}")
         if not 0.0 <= self.context_gate <= 1.0:
             raise ConfigError(f"context_gate must be in [0, 1], got {self.context_gate}")
+        if self.confirm not in ("fused", "frame"):
+            raise ConfigError(f"confirm must be 'fused' or 'frame', got {self.confirm!r}")
         if self.min_frontier < 1 or self.stride < 1:
             raise ConfigError(
                 f"min_frontier and stride must be >= 1, got {self.min_frontier}, {self.stride}"

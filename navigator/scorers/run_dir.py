@@ -8,8 +8,9 @@ their schemas, in one place for training, calibration and the learned scorer.
     RUN/card.json        {"format": "clipnav-grounder", "version": 1, "kind": "learned",
                          data, steps, wall time, validation numbers, ...}
     RUN/thresholds.json  navigation thresholds chosen for it (``grounding-calibrate``);
-                         optional: {"kgs_threshold", "ac_threshold", "sgs_threshold":
-                         numbers in [0, 1], "ac_thresholds": {object: number in [0, 1]}, ...}
+                         optional: {"kgs_threshold", "ac_threshold", "sgs_threshold",
+                         "stop_threshold" (``stop-calibrate``): numbers in [0, 1],
+                         "ac_thresholds": {object: number in [0, 1]}, ...}
     RUN/loss.png         the loss curve
 
 A card without ``version`` is version 1; a card of another format, or a version from the
@@ -38,7 +39,12 @@ from pydantic import Field
 
 RUN_FORMAT = "clipnav-grounder"
 RUN_VERSION = 1
-THRESHOLD_FIELDS: tuple[str, ...] = ("kgs_threshold", "ac_threshold", "sgs_threshold")
+THRESHOLD_FIELDS: tuple[str, ...] = (
+    "kgs_threshold",
+    "ac_threshold",
+    "sgs_threshold",
+    "stop_threshold",
+)
 """The ClipNavConfig fields a run may store, one number each."""
 STATE_KEYS: tuple[str, ...] = ("settings", "model", "optimizer", "state")
 """What a training state holds (tools.grounding.train)."""
@@ -90,6 +96,7 @@ class ThresholdsModel(StrictOpen):
     kgs_threshold: Unit | None = None
     ac_threshold: Unit | None = None
     sgs_threshold: Unit | None = None
+    stop_threshold: Unit | None = None
     ac_thresholds: dict[Name, Unit] = {}
 
 

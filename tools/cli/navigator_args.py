@@ -19,6 +19,7 @@ NAVIGATOR = Options(
     NavigatorSpec,
     (
         "navigator",
+        "preset",
         "scorer",
         "clip_model",
         "clip_pretrained",
@@ -40,6 +41,8 @@ NAVIGATOR = Options(
         "clipnav.continuous.memory",
         "clipnav.continuous.confirm_landmark",
         "clipnav.continuous.rank_ordinals",
+        "clipnav.continuous.verify",
+        "clipnav.stop_threshold",
         "valuemap.step",
         "valuemap.distance_weight",
         "valuemap.gain_weight",
@@ -51,12 +54,17 @@ NAVIGATOR = Options(
         "valuemap.retarget_radius",
         "valuemap.confirm_ratio",
         "valuemap.count_ordinals",
+        "valuemap.confirm",
+        "valuemap.never_stop",
+        "valuemap.rooms.fuse_rooms",
+        "valuemap.rooms.room_decisions",
         "clipnav.follow_hints",
         "random_steps",
     ),
     flags={
         "clipnav.follow_hints": "--no-follow-hints",
         "valuemap.count_ordinals": "--no-count-ordinals",
+        "valuemap.rooms.fuse_rooms": "--no-fuse-rooms",
     },
 )
 """`run`, `eval` and `demo`: the navigator group."""
@@ -69,9 +77,11 @@ def add_navigator_args(p: argparse.ArgumentParser) -> None:
     defaults = ClipNavConfig()
     for action in p._actions:
         if action.dest in THRESHOLD_FIELDS:
+            default = getattr(defaults, action.dest)
+            given = "" if default is None else f"default: {default}, or "
             action.help = (
-                f"{action.help} (default: {getattr(defaults, action.dest)}, or the stored "
-                "threshold of a grounder run given with --clip-pretrained RUN)"
+                f"{action.help} ({given}the stored threshold of a grounder run given with "
+                "--clip-pretrained RUN)"
             )
 
 
