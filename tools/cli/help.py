@@ -108,6 +108,12 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "Choose a grounder run's navigation thresholds on seen-style scenes it was not trained on.",
         "clipnav grounding-calibrate --model out/grounder --data out/calib-data",
     ),
+    "stop-calibrate": (
+        "Choose the fused-evidence stop threshold from a never-stop value-map run on "
+        "calibration scenes.",
+        "clipnav stop-calibrate --results out/calib-never-stop --benchmark out/calib "
+        "--model out/grounder",
+    ),
 }
 """Subcommand (nested ones as ``"episodes make"``) -> (description, example)."""
 
