@@ -61,6 +61,8 @@ def test_calibration_of_a_perfect_scorer_separates_the_cases(data):
 
     out = calibrate(by_truth, _with_room(data))
     assert 0.0 < out["ac_threshold"] <= 0.8 and out["ac_f05"] == 1.0
+    # the candidate threshold (F2) of a perfect scorer separates the cases as well
+    assert 0.0 < out["candidate_threshold"] <= 0.8 and out["candidate_f2"] == 1.0
     assert out["sgs_threshold"] == pytest.approx(out["kgs_threshold"] * 0.25 / 0.6, abs=1e-4)
 
 

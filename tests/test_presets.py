@@ -60,7 +60,7 @@ def test_the_value_map_defaults_are_its_best_measured_settings() -> None:
     spec = NavigatorSpec(navigator="value-map", scorer="semantic")
     assert spec.policy_config.ac_threshold == 0.1
     cfg = spec.valuemap
-    assert (cfg.confirm, cfg.rooms.fuse_rooms, cfg.overshoot) == ("fused", True, 0.0)
+    assert (cfg.confirm, cfg.rooms.fuse_rooms, cfg.overshoot) == ("fused", False, 0.0)
     nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), ValueMapConfig())
     assert nav.policy.ac_threshold == 0.1  # the same through the Python API
     assert spec.to_json()["clipnav"]["ac_threshold"] == 0.1

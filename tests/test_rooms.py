@@ -42,7 +42,8 @@ def test_the_evidence_must_hold_on_consecutive_decisions() -> None:
 
 
 def test_one_high_frame_over_cells_seen_low_does_not_decide_the_room() -> None:
-    nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), ValueMapConfig())
+    config = ValueMapConfig(rooms=RoomConfig(fuse_rooms=True))
+    nav = ValueMapNavigator(SemanticScorer({}, 1), ClipNavConfig(), config)
     nav.reset(
         "Go to the kitchen and open the fridge.", NavContext(corridor(), np.random.default_rng(0))
     )

@@ -181,3 +181,19 @@ def test_a_reached_target_is_stopped_at_when_its_fused_evidence_passes(
     else:
         assert out is None and data["rejected_target"] is True
         assert nav.state.verifier.points is None and nav.state.target is None
+
+
+@pytest.mark.parametrize(("confirm", "taken"), [("fused", True), ("frame", False)])
+def test_a_verified_target_is_taken_at_the_candidate_threshold(confirm: str, taken: bool) -> None:
+    policy = ClipNavConfig(ac_threshold=0.9, candidate_threshold=0.5)
+    config = ValueMapConfig(confirm=confirm, context_gate=0.0)  # type: ignore[arg-type]
+    nav = ValueMapNavigator(ConstantScorer(0.6), policy, config)
+    nav.reset(
+        "Go to the kitchen and open the fridge.", NavContext(corridor(), np.random.default_rng(0))
+    )
+    nav.advance()  # the activity phase
+    data: dict[str, Any] = {}
+    nav._check_activity(obs_at(Pose2D(2.0, 0.5, 0.0)), np.full(4, 0.6), data)
+    # 0.6 passes the candidate threshold 0.5, not the activity threshold 0.9
+    assert (nav.state.target is not None) is taken
+    assert (nav.state.verifier.points is not None) is taken

@@ -29,9 +29,10 @@ from clipnav.sim.errors import ConfigError
 class RoomConfig:
     """How keyphrases advance (see the module docstring)."""
 
-    fuse_rooms: bool = True
-    """value-map: advance a keyphrase on one frame's best score (by default on room
-    evidence fused over the seen cells, navigator/mapping/rooms.py)"""
+    fuse_rooms: bool = False
+    """value-map: advance a keyphrase on room evidence fused over the seen cells
+    (navigator/mapping/rooms.py) instead of one frame's best score (off by default: with
+    a learned grounder it lost recall and gained no precision, docs/NAVIGATION.md)"""
     room_decisions: int = 1
     """value-map: decisions in a row the keyphrase's evidence must reach --kgs-threshold"""
 

@@ -192,7 +192,8 @@ class ClipNav(InstructionPolicy):
             ac_scores=[float(v) for v in ac],
             ac_score=float(ac.max()),
         )
-        grounded = ac >= self.ac_threshold
+        verify = s.verifier is not None  # a candidate at the candidate threshold
+        grounded = ac >= (self.policy.candidate(self.ac_threshold) if verify else self.ac_threshold)
         if s.relation is not None:
             both = (scores[:, -2:] >= s.relation_thresholds).all(axis=1)
             data["landmark_views"] = [CAMERA_NAMES[v] for v in np.flatnonzero(both)]

@@ -83,9 +83,12 @@ class ClipNavConfig:
     """score in [0, 1] at which the activity counts as grounded (STOP); default: the
     navigator's own (CLIP-Nav and Seq CLIP-Nav the paper's 0.6, the value map 0.1), or a
     grounder run's calibrated one"""
+    candidate_threshold: float | None = None
+    """activity score in [0, 1] at which the value map (and --verify) takes a target as a
+    candidate to approach and verify; default: the activity threshold"""
     stop_threshold: float = 0.2
     """fused activity evidence in [0, 1] needed to stop at a reached target (--verify, the
-    value map); default: the semantic oracle's (docs/NAVIGATION.md), or a grounder run's"""
+    value map; the default is the semantic oracle's, docs/NAVIGATION.md)"""
     ac_thresholds: tuple[tuple[str, float], ...] = ()
     """per-object activity thresholds, (object name, threshold): an activity naming one of
     them stops at its threshold, any other at ac_threshold (navigator/policies/thresholds.py; a
@@ -118,6 +121,12 @@ class ClipNavConfig:
         default = PAPER_AC_THRESHOLD if self.ac_threshold is None else self.ac_threshold
         return activity_threshold(phrase, default, self.ac_thresholds)
 
+    def candidate(self, activity_threshold: float) -> float:
+        """The score at which a target becomes a candidate: ``candidate_threshold``, else
+        the activity's ``activity_threshold``."""
+        c = self.candidate_threshold
+        return activity_threshold if c is None else c
+
     def with_ac_default(self, value: float) -> ClipNavConfig:
         """This config with ``ac_threshold`` ``value`` where it is None (a navigator's
         own default)."""
@@ -125,8 +134,9 @@ class ClipNavConfig:
 
     def flat(self, stop: bool = True) -> dict[str, Any]:
         """``asdict`` with the fields of ``continuous`` in its place, not nested: the form
-        results files record (and fingerprint). ``stop=False``: without ``verify`` and
-        ``stop_threshold`` while verify is off (CLIP-Nav's form before they existed)."""
+        results files record (and fingerprint). ``stop=False``: without ``verify`` and the
+        candidate and stop thresholds while verify is off (CLIP-Nav's form before they
+        existed)."""
         out: dict[str, Any] = {}
         for name, value in asdict(self).items():
             if name == "continuous":
@@ -134,11 +144,17 @@ class ClipNavConfig:
             else:
                 out[name] = value
         if not stop and not self.continuous.verify:
-            del out["verify"], out["stop_threshold"]
+            del out["verify"], out["candidate_threshold"], out["stop_threshold"]
         return out
 
     def __post_init__(self) -> None:
-        for name in ("kgs_threshold", "ac_threshold", "sgs_threshold", "stop_threshold"):
+        for name in (
+            "kgs_threshold",
+            "ac_threshold",
+            "sgs_threshold",
+            "candidate_threshold",
+            "stop_threshold",
+        ):
             v = getattr(self, name)
             if v is not None and not 0.0 <= v <= 1.0:
                 raise ConfigError(f"{name} must be in [0, 1] (scores are normalised), got {v}")

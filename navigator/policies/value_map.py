@@ -237,10 +237,12 @@ class ValueMapNavigator(InstructionPolicy):
         target, unless rejected before, another than the one approached, or out of
         context."""
         may_stop = self.episode.in_activity or not self.policy.stop_after_last_keyphrase
-        if not (may_stop and ac.max() >= self.ac_threshold):
+        fused = self.config.confirm == "fused"  # a candidate at its threshold, verified later
+        detect = self.policy.candidate(self.ac_threshold) if fused else self.ac_threshold
+        if not (may_stop and ac.max() >= detect):
             return
         view, stride = int(np.argmax(ac)), self.approach.stride
-        find = localize if self.config.confirm == "fused" else grounded_points_3d  # centre third
+        find = localize if fused else grounded_points_3d  # the view's centre third
         points3 = find(obs, view, self.activity, self.scorer, self.policy.camera, stride)
         points = points3[:, :2]
         if (

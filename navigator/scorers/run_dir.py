@@ -9,7 +9,8 @@ their schemas, in one place for training, calibration and the learned scorer.
                          data, steps, wall time, validation numbers, ...}
     RUN/thresholds.json  navigation thresholds chosen for it (``grounding-calibrate``);
                          optional: {"kgs_threshold", "ac_threshold", "sgs_threshold",
-                         "stop_threshold" (``stop-calibrate``): numbers in [0, 1],
+                         "candidate_threshold", "stop_threshold" (``stop-calibrate``):
+                         numbers in [0, 1],
                          "ac_thresholds": {object: number in [0, 1]}, ...}
     RUN/loss.png         the loss curve
 
@@ -43,6 +44,7 @@ THRESHOLD_FIELDS: tuple[str, ...] = (
     "kgs_threshold",
     "ac_threshold",
     "sgs_threshold",
+    "candidate_threshold",
     "stop_threshold",
 )
 """The ClipNavConfig fields a run may store, one number each."""
@@ -96,6 +98,7 @@ class ThresholdsModel(StrictOpen):
     kgs_threshold: Unit | None = None
     ac_threshold: Unit | None = None
     sgs_threshold: Unit | None = None
+    candidate_threshold: Unit | None = None
     stop_threshold: Unit | None = None
     ac_thresholds: dict[Name, Unit] = {}
 

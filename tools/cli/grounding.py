@@ -95,7 +95,8 @@ def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
     print(
         f"wrote {Path(a.model) / 'thresholds.json'}: kgs_threshold {result['kgs_threshold']} "
         f"(F1 {result['kgs_f1']}), ac_threshold {result['ac_threshold']} "
-        f"(F0.5 {result['ac_f05']}), sgs_threshold {result['sgs_threshold']}; "
+        f"(F0.5 {result['ac_f05']}), candidate_threshold {result['candidate_threshold']} "
+        f"(F2 {result['candidate_f2']}), sgs_threshold {result['sgs_threshold']}; "
         f"{len(result['ac_thresholds'])} objects with their own ac threshold"
     )
     for name, v in result["ac_objects"].items():

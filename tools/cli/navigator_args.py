@@ -42,6 +42,7 @@ NAVIGATOR = Options(
         "clipnav.continuous.confirm_landmark",
         "clipnav.continuous.rank_ordinals",
         "clipnav.continuous.verify",
+        "clipnav.candidate_threshold",
         "clipnav.stop_threshold",
         "valuemap.step",
         "valuemap.distance_weight",
@@ -64,7 +65,6 @@ NAVIGATOR = Options(
     flags={
         "clipnav.follow_hints": "--no-follow-hints",
         "valuemap.count_ordinals": "--no-count-ordinals",
-        "valuemap.rooms.fuse_rooms": "--no-fuse-rooms",
     },
 )
 """`run`, `eval` and `demo`: the navigator group."""

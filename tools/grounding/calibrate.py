@@ -14,6 +14,10 @@ pose the best of the four views' scores, as the navigator compares them:
   positive when a view shows that object (``labels.shows``), negative when no view shows
   any of it. The threshold maximising F0.5: a false stop ends the episode, a miss only
   costs steps, so precision weighs double.
+- ``candidate_threshold`` (the value map, and CLIP-Nav with ``--verify``, take a target as
+  a candidate to approach and verify): the same cases, the threshold maximising F2. The
+  verification before the stop (:mod:`navigator.mapping.verify`) gives the precision, so
+  here recall weighs double.
 - ``ac_thresholds``: the same rule per object category, for categories with
   ``MIN_OBJECT_CASES`` positive and negative cases. With ``--object-thresholds`` the
   navigator stops at an object's own threshold for an activity that names it (the single
@@ -106,19 +110,22 @@ def calibrate(score_fn: Any, data: GroundingData) -> dict[str, Any]:
             a_obj.append(p.query.name)
     kgs, f1 = best_threshold(np.array(k_s), np.array(k_y), beta=1.0)
     ac, f05 = best_threshold(np.array(a_s), np.array(a_y), beta=0.5)
+    candidate, f2 = best_threshold(np.array(a_s), np.array(a_y), beta=2.0)
     per_object = object_thresholds(np.array(a_s), np.array(a_y), np.array(a_obj))
     return {
         "kgs_threshold": round(kgs, 4),
         "ac_threshold": round(ac, 4),
         "sgs_threshold": round(kgs * SGS_RATIO, 4),
+        "candidate_threshold": round(candidate, 4),
         "kgs_f1": round(f1, 4),
         "ac_f05": round(f05, 4),
+        "candidate_f2": round(f2, 4),
         "kgs_cases": [int(np.sum(k_y)), len(k_y)],
         "ac_cases": [int(np.sum(a_y)), len(a_y)],
         "ac_thresholds": {k: v["threshold"] for k, v in per_object.items()},
         "ac_objects": per_object,
         "rule": "tools.grounding.calibrate: kgs max F1 (robot in the room), ac max F0.5 "
-        "(a view shows the object), per object where it has "
+        "(a view shows the object), candidate max F2 (the same cases), per object where it has "
         f"{MIN_OBJECT_CASES} positive and negative cases, sgs = kgs * 0.25 / 0.6; best of "
         "four views per pose",
     }
