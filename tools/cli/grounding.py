@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 from clipnav.tools.cli.options import Options
@@ -15,7 +16,7 @@ from clipnav.tools.grounding.config import DEFAULT_APARTMENTS, DataConfig, Train
 
 DATA = Options(
     DataConfig,
-    ("views_per_scene", "size", "seed", "appearance", "variants", "val_scenes"),
+    ("views_per_scene", "size", "seed", "appearance", "variants", "val_scenes", "door_share"),
     flags={"variants": "--no-variants"},
 )
 TRAIN = Options(
@@ -26,15 +27,18 @@ TRAIN = Options(
         "minutes",
         "steps",
         "batch",
+        "pose_groups",
+        "exclude_true",
         "precision",
         "threads",
         "recolour",
         "repaint",
         "through_doors",
     ),
-    flags={"through_doors": "--no-through-doors"},
+    flags={"through_doors": "--no-through-doors", "exclude_true": "--no-exclude-true"},
 )
-TRAIN_MINUTES = TrainConfig().minutes
+TRAIN_STEPS = TrainConfig().steps
+DATA_WORKERS = min(2, os.cpu_count() or 1)
 
 
 def cmd_grounding_data(a: argparse.Namespace) -> int:
@@ -53,7 +57,7 @@ def cmd_grounding_data(a: argparse.Namespace) -> int:
         sources = benchmark_sources(Path(a.benchmark))
     else:
         sources = scene_sources([Path(s) for s in a.scene], config, a.split)
-    path = build_data(sources, out, config, progress=not a.no_progress)
+    path = build_data(sources, out, config, progress=not a.no_progress, workers=a.workers)
     manifest = json.loads(path.read_text())
     splits = sorted({s["split"] for s in manifest["scenes"]})
     print(f"wrote {path}: {manifest['views']} views of {len(manifest['scenes'])} scenes ({splits})")
@@ -63,9 +67,9 @@ def cmd_grounding_data(a: argparse.Namespace) -> int:
 def cmd_grounding_train(a: argparse.Namespace) -> int:
     from clipnav.tools.grounding.train import train
 
-    # --steps alone replaces the default time budget; both given is an error.
-    minutes = a.minutes if a.minutes is not None else (None if a.steps else TRAIN_MINUTES)
-    config = TRAIN.build(a, minutes=minutes)
+    # --minutes alone replaces the default step count; both given is an error.
+    steps = a.steps if a.steps is not None else (None if a.minutes else TRAIN_STEPS)
+    config = TRAIN.build(a, steps=steps)
     card = train(Path(a.data), Path(a.out), config, progress=not a.no_progress)
     val = card["validation"]
     aucs = ", ".join(f"{k} AUC {v['auc']}" for k, v in val.items()) if val else "no val split"
@@ -114,6 +118,13 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     )
     s.add_argument("--out", required=True, help="data directory (resumes when it exists)")
     s.add_argument("--split", default=None, help="split of all --scene scenes (default: train/val)")
+    s.add_argument(
+        "--workers",
+        type=int,
+        default=DATA_WORKERS,
+        help=f"processes rendering scenes side by side (default {DATA_WORKERS}: one per core, "
+        "at most 2; the data is the same for any number)",
+    )
     DATA.add(s)
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_grounding_data)
@@ -122,7 +133,7 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     s.add_argument("--data", required=True, help="directory from grounding-data")
     s.add_argument("--out", required=True, help="run directory")
     TRAIN.add(s)
-    s.set_defaults(minutes=None)  # resolved in cmd_grounding_train
+    s.set_defaults(steps=None)  # resolved in cmd_grounding_train
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_grounding_train)
 

@@ -7,12 +7,20 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from clipnav.sim.errors import ConfigError
+from clipnav.sim.errors import ClipNavError, ConfigError
 
 DEFAULT_MODEL = "clipnav-grounder-s"
 """The default architecture (:data:`tools.grounding.model.DEFAULT_CONFIG`)."""
 DEFAULT_APARTMENTS = "A:1000-1055"
-"""The README's training apartments (56 layouts; data + 8 minutes of training fit 15)."""
+"""The recipe's training apartments (56 layouts; docs/GROUNDER.md)."""
+TRAIN_SPLITS: tuple[str, ...] = ("train", "val")
+"""Splits of training data: only they get door poses (``DataConfig.door_share``)."""
+RECIPE_STEPS = 3118
+"""The recipe's training steps (docs/GROUNDER.md gives their time on two CPUs)."""
+
+
+class TrainError(ClipNavError):
+    """Training cannot start or resume."""
 
 
 @dataclass(frozen=True)
@@ -29,6 +37,10 @@ class DataConfig:
     """seed of the pose sampling"""
     episode_share: float = 0.25
     """fraction of poses near episode starts and goals (scenes with episodes)"""
+    door_share: float = 0.4
+    """fraction of the poses of training scenes (splits train and val) 0.3-1.5 m from a
+    door between two rooms, turned so that one camera (drawn at random) faces the doorway:
+    views into the next room; evaluation and calibration data sample uniformly"""
     appearance: Literal["mixed", "random", "style"] = "mixed"
     """colours of generated --apartments: mixed (every other one randomised, the rest the
     style's own; training), randomised, or the style's own (see --no-variants for what
@@ -47,6 +59,11 @@ class DataConfig:
             raise ConfigError(f"size must be in [16, render_size], got {self.size}")
         if not 0.0 <= self.episode_share <= 1.0:
             raise ConfigError(f"episode_share must be in [0, 1], got {self.episode_share}")
+        if not 0.0 <= self.door_share <= 1.0 - self.episode_share:
+            raise ConfigError(
+                f"door_share must be in [0, 1 - episode_share = {1.0 - self.episode_share}], "
+                f"got {self.door_share}"
+            )
         if self.appearance not in ("mixed", "random", "style"):
             raise ConfigError(
                 f"appearance must be 'mixed', 'random' or 'style', got {self.appearance!r}"
@@ -68,12 +85,21 @@ class TrainConfig:
     """clipnav-grounder-s, an open_clip model name, or a model-config JSON"""
     init: str | None = None
     """pretrained tag of --model or a checkpoint file to fine-tune (default: from scratch)"""
-    minutes: float | None = 8.0
-    """training-time budget (8 unless --steps is given); the LR schedule follows it"""
-    steps: int | None = None
-    """train this many steps instead of for --minutes"""
+    minutes: float | None = None
+    """train for this many minutes instead of --steps (the LR schedule follows the
+    elapsed time, so the result depends on the machine's speed that day)"""
+    steps: int | None = RECIPE_STEPS
+    """training steps (the LR schedule follows the step)"""
     batch: int = 128
     """image-caption pairs per step"""
+    pose_groups: float = 0.5
+    """share of each batch drawn as all the views of whole poses: the other cameras of a
+    pose (same room, light and colours; at a door, the next room) are a view's hardest
+    negatives"""
+    exclude_true: bool = True
+    """a caption that is true, or may be true, of another view of the batch (that view
+    shows its room or object, or a little of it) is no negative for that view;
+    --no-exclude-true: every other caption is (open_clip.ClipLoss)"""
     precision: Literal["bf16", "fp32"] = "bf16"
     """bf16: CPU autocast (1.8x faster here); fp32"""
     lr: float = 1e-3
@@ -115,6 +141,8 @@ class TrainConfig:
             raise ConfigError(f"steps must be >= 1, got {self.steps}")
         if self.batch < 2:
             raise ConfigError(f"batch must be >= 2 (contrastive pairs), got {self.batch}")
+        if not 0.0 <= self.pose_groups <= 1.0:
+            raise ConfigError(f"pose_groups must be a share in [0, 1], got {self.pose_groups}")
         if self.precision not in ("bf16", "fp32"):
             raise ConfigError(f"precision must be 'bf16' or 'fp32', got {self.precision!r}")
         if not 0.0 <= self.warmup < 1.0:

@@ -4,20 +4,26 @@ Sources: generated training apartments (``A:1000-1055``; mixed appearance by def
 never the benchmark's seeds, never style B), scene directories (apartments or imported
 scans with ``.house`` semantics), or a benchmark directory (its seen / unseen scenes, for
 evaluation only). Poses are drawn uniformly over the navigable cells, plus a share near
-the starts and goals of the scene's episodes when it has ``episodes.json``; yaw uniform.
-Views are rendered at the navigation resolution with segmentation and downscaled with
-the same antialiased bicubic resize the CLIP scorer uses.
+the starts and goals of the scene's episodes when it has ``episodes.json`` and, in
+training scenes, a share near the doors between rooms, turned so that one camera looks
+through the doorway (what "enter the kitchen" needs: the next room seen from this one);
+yaw uniform otherwise. Views are rendered at the navigation resolution with segmentation
+and downscaled with the same antialiased bicubic resize the CLIP scorer uses.
 
-Deterministic for a seed: scene ``k`` draws its poses from ``PCG64([seed, k])``.
-Resumable: a scene whose shard exists is not rendered again.
+Deterministic for a seed: scene ``k`` draws its poses from ``PCG64([seed, k])``, in
+whichever worker process renders it. Resumable: a scene whose shard exists is not
+rendered again.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import multiprocessing
+import os
 import re
 import time
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -25,7 +31,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from clipnav.sim.errors import ConfigError
-from clipnav.tools.grounding.config import DataConfig
+from clipnav.sim.scene import SceneMeta
+from clipnav.tools.grounding.config import TRAIN_SPLITS, DataConfig
 from clipnav.tools.grounding.labels import (
     ViewRecord,
     label_shares,
@@ -174,22 +181,72 @@ def _episode_points(directory: Path) -> np.ndarray:
     return np.asarray(pts, dtype=np.float64).reshape(-1, 2)
 
 
+DOOR_RANGE = (0.3, 1.5)
+"""Door poses stand this far from the doorway's centre (metres), on either side. Facing
+the doorway, a camera within about a metre of it sees the next room's floor and ceiling
+cover 15 % of the view (the share at which the ground truth counts a room seen through a
+door as shown); from 2 m about 3 %."""
+DOOR_YAW_SD = 0.15
+"""Spread (radians, normal) of the facing camera's yaw about the doorway's direction."""
+
+
 def sample_poses(
-    free: np.ndarray, anchors: np.ndarray, count: int, share: float, rng: np.random.Generator
+    free: np.ndarray,
+    anchors: np.ndarray,
+    count: int,
+    share: float,
+    rng: np.random.Generator,
+    doors: np.ndarray | None = None,
+    door_share: float = 0.0,
 ) -> np.ndarray:
     """(count, 3) poses (x, y, yaw): ``share`` of them at free cells within 1 m of an
-    anchor (when there are anchors), the rest uniform over ``free`` (K, 2) cells."""
+    anchor (when there are anchors), ``door_share`` at door poses (:func:`door_poses`,
+    when there are ``doors``), the rest uniform over ``free`` (K, 2) cells, yaw uniform."""
     n_near = round(count * share) if len(anchors) else 0
-    idx = list(rng.integers(0, len(free), count - n_near))
+    n_door = round(count * door_share) if doors is not None and len(doors) else 0
+    n_near = min(n_near, count - n_door)
+    idx = list(rng.integers(0, len(free), count - n_near - n_door))
     for _ in range(n_near):
         a = anchors[int(rng.integers(len(anchors)))]
         near = np.flatnonzero(np.linalg.norm(free - a, axis=1) <= 1.0)
         idx.append(
             int(near[int(rng.integers(len(near)))]) if len(near) else int(rng.integers(len(free)))
         )
-    xy = free[np.asarray(idx, dtype=np.int64)]
-    yaw = rng.uniform(-math.pi, math.pi, count)
-    return np.column_stack([xy, yaw])
+    xy = free[np.asarray(idx, dtype=np.int64)].reshape(-1, 2)
+    yaw = rng.uniform(-math.pi, math.pi, len(xy))
+    poses = np.column_stack([xy, yaw])
+    if n_door and doors is not None:
+        poses = np.concatenate([poses, door_poses(free, doors, n_door, rng)])
+    return poses
+
+
+def door_poses(
+    free: np.ndarray, doors: np.ndarray, count: int, rng: np.random.Generator
+) -> np.ndarray:
+    """(count, 3) poses at free cells ``DOOR_RANGE`` from a random door of ``doors`` ((D, 2)
+    doorway centres, metres), the base turned so that one camera, drawn at random, looks at
+    the doorway (yaw spread ``DOOR_YAW_SD``)."""
+    from clipnav.sim.robot import CAMERA_YAW_OFFSETS
+
+    out = np.empty((count, 3))
+    lo, hi = DOOR_RANGE
+    for k in range(count):
+        door = doors[int(rng.integers(len(doors)))]
+        d = np.linalg.norm(free - door, axis=1)
+        near = np.flatnonzero((d >= lo) & (d <= hi))
+        cell = near[int(rng.integers(len(near)))] if len(near) else int(rng.integers(len(free)))
+        x, y = free[cell]
+        facing = math.atan2(door[1] - y, door[0] - x)
+        offset = CAMERA_YAW_OFFSETS[int(rng.integers(len(CAMERA_YAW_OFFSETS)))]
+        yaw = facing - offset + float(rng.normal(0.0, DOOR_YAW_SD))
+        out[k] = (x, y, math.atan2(math.sin(yaw), math.cos(yaw)))
+    return out
+
+
+def interior_doors(meta: SceneMeta) -> np.ndarray:
+    """(D, 2) centres of the doors between two rooms (not the front door), metres."""
+    pts = [d.position for d in meta.doors if None not in d.rooms]
+    return np.asarray(pts, dtype=np.float64).reshape(-1, 2)
 
 
 def shard_name(source: SceneSource) -> str:
@@ -237,6 +294,8 @@ def render_scene(
             config.poses_per_scene,
             config.episode_share,
             rng,
+            interior_doors(meta),
+            config.door_share if source.split in TRAIN_SPLITS else 0.0,
         )
         env.reset(seed=config.seed)
         images, records, surfaces = [], [], []
@@ -270,13 +329,52 @@ def _ensure_scene(source: SceneSource, config: DataConfig) -> None:
     )
 
 
+def _render_into(job: tuple[SceneSource, int, DataConfig, Path]) -> SceneEntry:
+    """Make (if needed) and render one scene, write its shard; returns its entry."""
+    source, k, config, out = job
+    _ensure_scene(source, config)
+    entry, images, records, surfaces = render_scene(source, k, config)
+    write_shard(out / entry.shard, images, records, surfaces)
+    return entry
+
+
+def _start_worker() -> None:
+    """A render worker: one torch thread (the downscale) and, on Mesa's software
+    renderer, one render thread, so that N workers use N cores."""
+    torch.set_num_threads(1)
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+
+
+def _rendered(
+    jobs: list[tuple[SceneSource, int, DataConfig, Path]], workers: int
+) -> Iterator[SceneEntry]:
+    """The entries of ``jobs`` in order, rendered by ``workers`` processes (1: here)."""
+    if workers <= 1 or len(jobs) <= 1:
+        before = torch.get_num_threads()
+        torch.set_num_threads(1)  # the downscale: 2 threads cost a third more CPU here
+        try:
+            yield from map(_render_into, jobs)
+        finally:
+            torch.set_num_threads(before)
+        return
+    ctx = multiprocessing.get_context("spawn")  # a fresh GL context per worker
+    with ctx.Pool(min(workers, len(jobs)), initializer=_start_worker) as pool:
+        yield from pool.imap(_render_into, jobs)
+
+
 def build_data(
-    sources: list[SceneSource], out: Path, config: DataConfig, progress: bool = True
+    sources: list[SceneSource],
+    out: Path,
+    config: DataConfig,
+    progress: bool = True,
+    workers: int = 1,
 ) -> Path:
     """Render every source into ``out`` (resuming), write the manifest; returns its path.
 
-    A directory that already holds data made with another config is refused. Rendering
-    imports mujoco: call ``sim.gl.configure()`` before anything imports it (the CLI does)."""
+    workers: processes rendering scenes side by side (the data is the same for any
+    number). A directory that already holds data made with another config is refused.
+    Rendering imports mujoco: call ``sim.gl.configure()`` before anything imports it (the
+    CLI does)."""
     if not sources:
         raise ConfigError("no scenes to render: give scenes, a benchmark or apartments")
     out = Path(out)
@@ -292,17 +390,17 @@ def build_data(
             raise DataError(f"{out} holds data made with {was}, not {now}; use another --out")
         entries = {s["name"]: SceneEntry.from_json(s) for s in old["scenes"]}
     done = {e.shard for e in entries.values()}
+    jobs = [
+        (source, k, config, out)
+        for k, source in enumerate(sources)
+        if not (shard_name(source) in done and (out / shard_name(source)).is_file())
+    ]
     bar = tqdm(total=len(sources), desc="grounding data", unit="scene", disable=not progress)
+    bar.update(len(sources) - len(jobs))
     t0, views = time.perf_counter(), 0
-    for k, source in enumerate(sources):
-        if shard_name(source) in done and (out / shard_name(source)).is_file():
-            bar.update(1)
-            continue
-        _ensure_scene(source, config)
-        entry, images, records, surfaces = render_scene(source, k, config)
-        write_shard(out / entry.shard, images, records, surfaces)
+    for entry in _rendered(jobs, workers):
         entries[entry.name] = entry
-        views += len(records)
+        views += entry.views
         write_manifest(out, config.size, cfg, list(entries.values()), {})
         bar.update(1)
         bar.set_postfix(views=views, views_per_s=f"{views / (time.perf_counter() - t0):.0f}")

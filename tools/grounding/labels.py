@@ -83,12 +83,14 @@ class LabelError(ClipNavError):
 @dataclass(frozen=True)
 class Thing:
     """A labelled thing of a scene: a room (kind "room", name = its type) or an object
-    (kind "object", name = its category, colours = its colour words)."""
+    (kind "object", name = its category, colours = its colour words, room = the id of the
+    room it stands in, None where unknown)."""
 
     id: str
     kind: str
     name: str
     colors: tuple[str, ...] = ()
+    room: str | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ("room", "object"):
@@ -101,7 +103,7 @@ def things_of(meta: SceneMeta) -> dict[str, Thing]:
     for r in meta.rooms:
         out[r.id] = Thing(r.id, "room", r.type)
     for o in meta.objects:
-        out[o.id] = Thing(o.id, "object", o.category, tuple(o.colors))
+        out[o.id] = Thing(o.id, "object", o.category, tuple(o.colors), o.room_id)
     return out
 
 

@@ -60,3 +60,35 @@ def build_model(config_file: Path, arch: str, init: str | None) -> torch.nn.Modu
 def image_size(config: dict[str, Any]) -> int:
     size = config["vision_cfg"]["image_size"]
     return int(size if isinstance(size, int) else size[0])
+
+
+def trims_text(model: Any) -> bool:
+    """True when :func:`text_features` may cut the context of ``model``'s text tower:
+    open_clip's CLIP text transformer with a causal mask and argmax (end-token) pooling."""
+    return (
+        isinstance(model, open_clip.CLIP)
+        and getattr(model, "text_pool_type", None) == "argmax"
+        and isinstance(getattr(model, "attn_mask", None), torch.Tensor)
+    )
+
+
+def text_features(model: Any, tokens: torch.Tensor) -> torch.Tensor:
+    """``model.encode_text(tokens, normalize=True)`` ([U, n_ctx] int64 -> [U, D]), run
+    over only the first L positions, L = the last end token's position + 1. The same
+    numbers (to float rounding): with a causal mask a position sees only those before it,
+    and pooling reads the end token (the highest token id), so the padding after it never
+    reaches the output. Captions of 2-7 words fill about half of the grounder's 16 tokens.
+    Models without that structure (:func:`trims_text`) run ``encode_text`` as it is."""
+    if not trims_text(model):
+        return model.encode_text(tokens, normalize=True)  # type: ignore[no-any-return]
+    n = int(tokens.argmax(dim=-1).max()) + 1
+    t = tokens[:, :n]
+    cast = model.transformer.get_cast_dtype()
+    x = model.token_embedding(t).to(cast) + model.positional_embedding[:n].to(cast)
+    x = model.transformer(x, attn_mask=model.attn_mask[:n, :n])  # [U, n, width]
+    x = model.ln_final(x)
+    x = x[torch.arange(len(t)), t.argmax(dim=-1)]  # [U, width]: the end tokens
+    proj = model.text_projection
+    if proj is not None:
+        x = proj(x) if isinstance(proj, torch.nn.Linear) else x @ proj
+    return torch.nn.functional.normalize(x, dim=-1)

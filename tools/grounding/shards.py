@@ -59,6 +59,7 @@ class SceneEntry:
             "style": self.style,
             "things": {
                 k: {"kind": t.kind, "name": t.name, "colors": list(t.colors)}
+                | ({} if t.room is None else {"room": t.room})
                 for k, t in self.things.items()
             },
         }
@@ -66,7 +67,8 @@ class SceneEntry:
     @classmethod
     def from_json(cls, d: Mapping[str, Any]) -> SceneEntry:
         things = {
-            k: Thing(k, v["kind"], v["name"], tuple(v["colors"])) for k, v in d["things"].items()
+            k: Thing(k, v["kind"], v["name"], tuple(v["colors"]), v.get("room"))
+            for k, v in d["things"].items()
         }
         return cls(d["name"], d["split"], d["shard"], int(d["views"]), d["style"], things)
 

@@ -1,18 +1,23 @@
-"""Train an open_clip grounder on grounding data with ``open_clip.ClipLoss``.
+"""Train an open_clip grounder on grounding data with CLIP's contrastive loss.
 
 AdamW (no weight decay on gains, biases and the logit scale), linear warm-up then cosine
-decay, driven by elapsed training time when training for ``minutes`` (step-time estimates
-from the first steps are wrong on a loaded machine) or by the step when for ``steps``.
-Captions are re-drawn from the templates every step; images get colour-safe augmentation
-(brightness and contrast, horizontal flips); with ``recolour`` > 0 (off by default) a
-view whose caption names no colour ("the bathroom", "water the plant") has its colour
-channels permuted with that chance, so that rooms and objects are told by shape and
-layout rather than one style's palette, while every caption with a colour word still sees
-the true colours; with ``repaint`` > 0 (0.5 by default) a view's walls, ceiling, doors and
-door and window frames are repainted in random colours of the table with that chance (data
-keeps each pixel's surface class), which is true for every caption. Step ``k`` draws its
-batch from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint continues
-exactly as an uninterrupted one.
+decay, driven by the step when training for ``steps`` (the default) or by elapsed
+training time when for ``minutes`` (step-time estimates from the first steps are wrong
+on a loaded machine). Each step's batch (:mod:`tools.grounding.batches`) is half whole
+poses (the four views of a place: each other's hardest negatives) and half views drawn
+uniformly; captions are re-drawn from the templates every step, and a caption that is
+true of another view of the batch is no negative for it (:mod:`tools.grounding.loss`).
+Images get colour-safe augmentation (:mod:`tools.grounding.augment`): brightness and
+contrast, horizontal flips, with ``repaint`` > 0 (0.5 by default) walls, ceiling, doors
+and door and window frames repainted in random colours of the table (data keeps each
+pixel's surface class), which is true for every caption, and with ``recolour`` > 0 (off
+by default) the colour channels of a view whose caption names no colour permuted.
+
+Speed: background processes prepare the next batches while the model trains; the text
+tower runs once per distinct caption of the batch (about half of them repeat) over the
+tokens up to the last end token (about half of the context). Step ``k`` draws its batch
+from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint continues
+exactly as an uninterrupted one, with or without the background processes.
 
 The run directory:
 
@@ -38,100 +43,30 @@ from typing import Any
 import numpy as np
 import open_clip
 import torch
-import torch.nn.functional as F
 from clipnav.navigator.scorers.precision import training_autocast
-from clipnav.sim.apartment.styles import COLOURS
-from clipnav.sim.errors import ClipNavError
-from clipnav.tools.grounding.captions import ViewContent, content_of, sample_caption
-from clipnav.tools.grounding.config import TrainConfig
-from clipnav.tools.grounding.labels import SURFACES
-from clipnav.tools.grounding.model import build_model, image_size, model_config
-from clipnav.tools.grounding.shards import GroundingData, load_data
+from clipnav.tools.grounding.augment import names_colour, permute_channels, recolour, repaint
+from clipnav.tools.grounding.batches import Batch, Batcher, batch_stream
+from clipnav.tools.grounding.config import TrainConfig, TrainError
+from clipnav.tools.grounding.loss import clip_loss
+from clipnav.tools.grounding.model import build_model, image_size, model_config, text_features
+from clipnav.tools.grounding.shards import load_data
 from tqdm import tqdm
 
 RUN_FORMAT = "clipnav-grounder"
-COLOUR_WORDS: frozenset[str] = frozenset(w for c in COLOURS.values() for w in c.words)
-RECOLOUR_STREAM = 0xC010
-"""Third word of the recolouring generator's seed (the batch stream stays as it was)."""
-REPAINT_STREAM = 0x5EF1
-"""Third word of the repainting generator's seed."""
-REPAINTED: tuple[str, ...] = ("wall", "ceiling", "trim")
-"""The surfaces ``--repaint`` repaints (names of :data:`SURFACES`; "trim" is doors and
-door and window frames). Not floors: repainting them too (measured at 0.5 and 0.25) cost
-seen-style bedrooms, dining rooms and offices more room AUC than it gained unseen;
-carpet, wood and tile colours tell those rooms apart."""
-COLOUR_TABLE = torch.tensor([c.rgb for c in COLOURS.values()], dtype=torch.float32)
-"""[C, 3] the colour table's RGB, the colours ``repaint`` draws from."""
-PERMUTATIONS = torch.tensor([[0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]])
-"""The colour-channel orders other than RGB."""
-
-
-def permute_channels(x: torch.Tensor, rows: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
-    """``x`` ([B, 3, H, W]) with each ``rows`` (bool (B,)) image's channels in a random
-    order other than RGB; the other images unchanged."""
-    which = torch.from_numpy(np.flatnonzero(rows))
-    order = PERMUTATIONS[rng.integers(0, len(PERMUTATIONS), len(which))]
-    out = x.clone()
-    out[which] = torch.gather(x[which], 1, order[:, :, None, None].expand(-1, -1, *x.shape[2:]))
-    return out
-
-
-def recolour(
-    pixels: torch.Tensor, texts: list[str], chance: float, seed: int, step: int
-) -> torch.Tensor:
-    """``pixels`` with the channels of images whose caption names no colour permuted with
-    ``chance``, drawn from its own stream ``PCG64([seed, step, RECOLOUR_STREAM])``."""
-    rng = np.random.Generator(np.random.PCG64([seed, step, RECOLOUR_STREAM]))
-    rows = np.array([not names_colour(t) for t in texts]) & (rng.random(len(texts)) < chance)
-    return permute_channels(pixels, rows, rng) if rows.any() else pixels
-
-
-def repaint(
-    pixels: torch.Tensor,
-    surfaces: torch.Tensor,
-    chance: float,
-    seed: int,
-    step: int,
-    kinds: tuple[str, ...] = REPAINTED,
-) -> torch.Tensor:
-    """``pixels`` ([B, 3, H, W] in [0, 1]) with, in each image chosen with ``chance``, every
-    surface of ``kinds`` (by ``surfaces``, [B, H, W] SURFACES ids) repainted: its pixels
-    scaled per channel so that their mean becomes a random colour of the table (shading
-    and tile patterns stay). No caption names the colour of a wall, ceiling or frame, so
-    every caption stays true. Drawn from its own stream ``PCG64([seed, step,
-    REPAINT_STREAM])``."""
-    rng = np.random.Generator(np.random.PCG64([seed, step, REPAINT_STREAM]))
-    b = len(pixels)
-    rows = torch.from_numpy(np.flatnonzero(rng.random(b) < chance))
-    table = COLOUR_TABLE.to(pixels.dtype)
-    target = table[torch.from_numpy(rng.integers(0, len(table), (len(rows), len(kinds))))]
-    target = target * torch.from_numpy(rng.uniform(0.8, 1.1, (len(rows), len(kinds), 1))).to(
-        pixels.dtype
-    )  # [R, K, 3]
-    if not len(rows):
-        return pixels
-    x, ids = pixels[rows], surfaces[rows]
-    painted = x.clone()
-    for j, kind in enumerate(kinds):
-        mask = ids == SURFACES.index(kind)  # [R, H, W]
-        count = mask.sum(dim=(1, 2))
-        if not count.any():
-            continue
-        mean = (x * mask[:, None]).sum(dim=(2, 3)) / count.clamp(min=1)[:, None]  # [R, 3]
-        gain = (target[:, j] / mean.clamp(min=0.02)).clamp(0.2, 5.0)
-        painted = torch.where(mask[:, None], x * gain[:, :, None, None], painted)
-    out = pixels.clone()
-    out[rows] = painted.clamp_(0.0, 1.0)
-    return out
-
-
-def names_colour(caption: str) -> bool:
-    """True when the caption has a colour word ("the green plant")."""
-    return not COLOUR_WORDS.isdisjoint(caption.split())
-
-
-class TrainError(ClipNavError):
-    """Training cannot start or resume."""
+__all__ = [
+    "Batcher",
+    "TrainConfig",
+    "TrainError",
+    "lr_at",
+    "make_optimizer",
+    "names_colour",
+    "permute_channels",
+    "recolour",
+    "repaint",
+    "tokenizer_for",
+    "train",
+    "train_steps",
+]
 
 
 def lr_at(progress: float, config: TrainConfig) -> float:
@@ -141,81 +76,6 @@ def lr_at(progress: float, config: TrainConfig) -> float:
         return config.lr * p / config.warmup
     q = (p - config.warmup) / (1.0 - config.warmup)
     return config.lr * 0.5 * (1.0 + math.cos(math.pi * q))
-
-
-class Batcher:
-    """Image tensors and re-drawn captions for training steps (views without a caption
-    are left out)."""
-
-    def __init__(
-        self,
-        data: GroundingData,
-        indices: np.ndarray,
-        model: Any,
-        size: int,
-        through_doors: bool = False,
-    ) -> None:
-        self.data = data
-        contents = [
-            content_of(data.records[i], data.things(int(i)), through_doors=through_doors)
-            for i in indices
-        ]
-        keep = [k for k, c in enumerate(contents) if c.room is not None or c.objects]
-        if not keep:
-            raise TrainError("no training view has a caption (no room or object in view)")
-        self.indices = indices[keep]
-        self.contents: list[ViewContent] = [contents[k] for k in keep]
-        self.size = size
-        cfg = open_clip.get_model_preprocess_cfg(model)
-        self.mean = torch.tensor(cfg.get("mean", open_clip.OPENAI_DATASET_MEAN)).view(1, 3, 1, 1)
-        self.std = torch.tensor(cfg.get("std", open_clip.OPENAI_DATASET_STD)).view(1, 3, 1, 1)
-
-    def __len__(self) -> int:
-        return len(self.indices)
-
-    def pixels(
-        self,
-        rows: np.ndarray,
-        rng: np.random.Generator | None,
-        repainted: tuple[float, int, int] | None = None,
-    ) -> torch.Tensor:
-        """[B, 3, s, s] float32 in [0, 1] for data rows; augmented when ``rng`` is given;
-        with ``repainted`` = (chance, seed, step) structure surfaces repainted first."""
-        x = torch.from_numpy(self.data.images[self.indices[rows]]).permute(0, 3, 1, 2).float()
-        x = x.div_(255.0)  # [B, 3, S, S] in [0, 1]
-        if repainted is not None:
-            if self.data.surfaces is None:
-                raise TrainError("--repaint needs data with surface masks")
-            surfaces = torch.from_numpy(self.data.surfaces[self.indices[rows]])
-            x = repaint(x, surfaces, *repainted)
-        if rng is not None:
-            b = len(rows)
-            gain = torch.from_numpy(rng.uniform(0.75, 1.25, (b, 1, 1, 1))).float()
-            contrast = torch.from_numpy(rng.uniform(0.75, 1.25, (b, 1, 1, 1))).float()
-            mean = x.mean(dim=(1, 2, 3), keepdim=True)
-            x = ((x - mean) * contrast + mean) * gain
-            flip = torch.from_numpy(rng.random(b) < 0.5)
-            x[flip] = x[flip].flip(-1)
-            x = x.clamp_(0.0, 1.0)
-        if x.shape[-1] != self.size:
-            x = F.interpolate(x, size=(self.size, self.size), mode="bicubic", antialias=True)
-            x = x.clamp_(0.0, 1.0)
-        return x
-
-    def normalise(self, x: torch.Tensor) -> torch.Tensor:
-        """Model input from :meth:`pixels`."""
-        return (x - self.mean) / self.std
-
-    def images(self, rows: np.ndarray, rng: np.random.Generator | None) -> torch.Tensor:
-        """[B, 3, s, s] float32 model input for data rows; augmented when ``rng`` is given."""
-        return self.normalise(self.pixels(rows, rng))
-
-    def captions(self, rows: np.ndarray, rng: np.random.Generator) -> list[str]:
-        out = []
-        for r in rows:
-            c = sample_caption(self.contents[int(r)], rng)
-            out.append(c if c is not None else "a photo of a room")
-        return out
 
 
 def _param_groups(model: torch.nn.Module, weight_decay: float) -> list[dict[str, Any]]:
@@ -269,53 +129,28 @@ def train_steps(
     stop: int | None = None,
     progress: bool = False,
     on_checkpoint: Any = None,
+    workers: int = 0,
 ) -> dict[str, Any]:
-    """Run steps from ``state["step"]`` until the budget (or step ``stop``) is spent.
+    """Run steps from ``state["step"]`` until the budget (or step ``stop``) is spent, the
+    batches prepared by ``workers`` background processes (0: between the steps).
 
     state: step, elapsed (training seconds), losses [(step, loss)]; updated in place."""
-    loss_fn = open_clip.ClipLoss()
-    tokens: dict[str, torch.Tensor] = {}
     budget = None if config.minutes is None else config.minutes * 60.0
     total = config.steps
+    end = min(s for s in (stop, total, 2**62) if s is not None)
     bar = tqdm(total=total, initial=state["step"], unit="step", disable=not progress)
     model.train()
-    while True:
+    stream = batch_stream(batcher, config, tokenizer, state["step"], end, workers)
+    while state["step"] < end and (budget is None or state["elapsed"] < budget):
         step = state["step"]
-        if stop is not None and step >= stop:
-            break
-        if total is not None and step >= total:
-            break
-        if budget is not None and state["elapsed"] >= budget:
-            break
         t0 = time.perf_counter()
         done = step / total if total is not None else state["elapsed"] / (budget or 1.0)
         for g in optimizer.param_groups:
             g["lr"] = lr_at(done, config)
-        rng = np.random.Generator(np.random.PCG64([config.seed, step]))
-        rows = rng.choice(len(batcher), size=min(config.batch, len(batcher)), replace=False)
-        repaints = config.augment and config.repaint > 0
-        repainted = (config.repaint, config.seed, step) if repaints else None
-        pixels = batcher.pixels(rows, rng if config.augment else None, repainted)
-        texts = batcher.captions(rows, rng)
-        if config.augment and config.recolour > 0:
-            pixels = recolour(pixels, texts, config.recolour, config.seed, step)
-        images = batcher.normalise(pixels)
-        missing = [t for t in dict.fromkeys(texts) if t not in tokens]
-        if missing:
-            for t, tok in zip(missing, tokenizer(missing), strict=True):
-                tokens[t] = tok
-        text = torch.stack([tokens[t] for t in texts])  # [B, context_length] int64
-        with training_autocast(config.precision), _math_attention():
-            out = model(images, text)
-            if isinstance(out, dict):
-                img_f, txt_f, scale = (
-                    out["image_features"],
-                    out["text_features"],
-                    out["logit_scale"],
-                )
-            else:
-                img_f, txt_f, scale = out[:3]
-            loss = loss_fn(img_f.float(), txt_f.float(), scale.float())
+        batch = next(stream)
+        if batch.step != step:
+            raise TrainError(f"the batch stream gave step {batch.step} for step {step}")
+        loss = step_loss(model, batch, config)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
@@ -326,13 +161,23 @@ def train_steps(
         value = float(loss.detach())
         state["losses"].append((step, value))
         bar.update(1)
-        bar.set_postfix(
-            loss=f"{value:.3f}", images_per_s=f"{len(rows) / (time.perf_counter() - t0):.0f}"
-        )
+        rate = len(batch.texts) / (time.perf_counter() - t0)
+        bar.set_postfix(loss=f"{value:.3f}", images_per_s=f"{rate:.0f}")
         if on_checkpoint is not None and state["step"] % config.checkpoint_every == 0:
             on_checkpoint(state)
     bar.close()
+    del stream  # ends the workers
     return state
+
+
+def step_loss(model: Any, batch: Batch, config: TrainConfig) -> torch.Tensor:
+    """The loss of one batch (:func:`loss.clip_loss`), the text tower run once per
+    distinct caption over the captions' tokens only (:func:`model.text_features`)."""
+    with training_autocast(config.precision), _math_attention():
+        image = model.encode_image(batch.images, normalize=True)  # [B, D]
+        text = text_features(model, batch.tokens)[batch.inverse]  # [U, D] -> [B, D]
+        scale = model.logit_scale.exp()
+        return clip_loss(image.float(), text.float(), scale.float(), batch.exclude)
 
 
 def tokenizer_for(cfg_file: Path, arch: str, init: str | None) -> Any:
@@ -351,12 +196,14 @@ def train(
     config: TrainConfig,
     progress: bool = True,
     stop_at: int | None = None,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """Train (or resume) into run directory ``out``; returns the card.
 
     Resuming needs the same config and data as the run in ``out`` was started with.
     stop_at: leave off after that step, checkpointed, as a killed run would (a later call
-    resumes there)."""
+    resumes there). workers: background processes preparing batches (0: none; the
+    result is the same)."""
     from clipnav.tools.grounding.evaluate import validate
 
     wall0 = time.perf_counter()
@@ -426,6 +273,7 @@ def train(
         stop=stop_at,
         progress=progress,
         on_checkpoint=checkpoint,
+        workers=workers,
     )
     checkpoint(state)
     model.eval()
