@@ -61,6 +61,21 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
     assert (plain.clipnav.kgs_threshold, plain.clipnav.ac_threshold) == (0.6, 0.6)
 
 
+def test_the_defaults_are_the_recipe_and_minutes_replace_its_steps():
+    from clipnav.tools.cli.grounding import train_config
+
+    parser = build_parser()
+    base = ["grounding-train", "--data", "d", "--out", "r"]
+    config = train_config(parser.parse_args(base))
+    assert (config.steps, config.minutes, config.batch) == (3118, None, 128)
+    assert (config.pose_groups, config.exclude_true) == (0.5, True)
+    timed = train_config(parser.parse_args([*base, "--minutes", "2"]))
+    assert (timed.steps, timed.minutes) == (None, 2.0)
+    flags = ["--steps", "10", "--pose-groups", "0", "--no-exclude-true"]
+    plain = train_config(parser.parse_args([*base, *flags]))
+    assert (plain.steps, plain.pose_groups, plain.exclude_true) == (10, 0.0, False)
+
+
 def test_both_budgets_are_refused(tmp_path, capsys):
     data = write_tiny_data(tmp_path / "data")
     argv = [

@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-from clipnav.tools.grounding.captions import captions, content_of, sample_caption
+from clipnav.tools.grounding.captions import (
+    captions,
+    content_of,
+    plausible_keys,
+    sample_caption,
+    sample_caption_keys,
+)
 from clipnav.tools.grounding.labels import Query, Thing, ViewRecord, label_shares, shows
 
 THINGS = {
@@ -113,3 +119,53 @@ def test_label_shares_count_pixels_per_thing():
     assert label_shares(seg, {7: "room_1", 3: "obj_1", 4: "obj_1"}) == [
         {"obj_1": 0.15, "room_1": 0.5}
     ]
+
+
+ROOMS_AND_COUNTER = {
+    "room_d": Thing("room_d", "room", "dining room"),
+    "room_k": Thing("room_k", "room", "kitchen"),
+    "obj_c": Thing("obj_c", "object", "counter", ("white",), "room_k"),
+    "obj_t": Thing("obj_t", "object", "dining table", ("brown",), "room_d"),
+}
+
+
+def test_a_kitchen_counter_seen_from_the_dining_room_is_paired_with_the_kitchen():
+    glimpse = _view("room_d", {"room_d": 0.3, "room_k": 0.05, "obj_c": 0.1, "obj_t": 0.2})
+    content = content_of(glimpse, ROOMS_AND_COUNTER, through_doors=True)
+    assert content.objects == (("dining table", ("brown",)), ("counter", ("white",)))
+    assert content.homes == (("dining room",), ())  # the kitchen shows too little to name
+    texts = captions(content)
+    assert "the counter" in texts and "the dining table in the dining room" in texts
+    assert not any("counter in" in t or "with a counter" in t for t in texts)
+    through = _view("room_d", {"room_d": 0.3, "room_k": 0.2, "obj_c": 0.1})
+    texts = captions(content_of(through, ROOMS_AND_COUNTER, through_doors=True))
+    assert "the counter in the kitchen" in texts and "a kitchen with a white counter" in texts
+    assert "the counter in the dining room" not in texts
+
+
+def test_a_drawn_caption_says_what_it_claims():
+    view = _view("room_d", {"room_d": 0.3, "room_k": 0.2, "obj_c": 0.1})
+    content = content_of(view, ROOMS_AND_COUNTER, through_doors=True)
+    rng = np.random.default_rng(0)
+    drawn = [sample_caption_keys(content, rng) for _ in range(300)]
+    claims = {text: keys for text, keys in drawn}  # type: ignore[misc]
+    assert claims["the kitchen"] == ("room:kitchen",) and claims["a dining room"] == (
+        "room:dining room",
+    )
+    assert claims["the white counter"] == ("object:counter:white",)
+    assert claims["the counter in the kitchen"] == ("room:kitchen", "object:counter")
+    rng = np.random.default_rng(0)
+    assert [sample_caption(content, rng) for _ in range(300)] == [t for t, _ in drawn]
+
+
+def test_plausible_keys_are_those_the_ground_truth_does_not_call_false():
+    view = _view("room_d", {"room_d": 0.3, "room_k": 0.001, "obj_c": 0.004, "obj_t": 0.2})
+    assert plausible_keys(view, ROOMS_AND_COUNTER) == {
+        "room:dining room",  # the camera's room; the kitchen's 0.1 % counts as absent
+        "object:counter",  # 0.4 %: a little of it, neither shown nor absent
+        "object:counter:white",
+        "object:dining table",
+        "object:dining table:brown",
+    }
+    wall = _view("room_d", {})  # a bare wall: its room is still not false
+    assert plausible_keys(wall, ROOMS_AND_COUNTER) == {"room:dining room"}

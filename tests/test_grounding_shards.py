@@ -67,3 +67,20 @@ def test_surfaces_of_another_shape_are_refused(tmp_path):
     images, records = tiny_views("t", 4, 0)
     with pytest.raises(DataError, match=r"surfaces must be \(4, 32, 32\) uint8, got \(4, 32, 9\)"):
         write_shard(tmp_path / "x.npz", images, records, np.zeros((4, 32, 9), np.uint8))
+
+
+def test_an_object_s_room_survives_the_manifest_and_old_entries_have_none():
+    from clipnav.tools.grounding.labels import Thing
+    from clipnav.tools.grounding.shards import SceneEntry
+
+    things = {
+        "room_k": Thing("room_k", "room", "kitchen"),
+        "obj_c": Thing("obj_c", "object", "counter", ("white",), "room_k"),
+    }
+    entry = SceneEntry("s", "train", "shards/s.npz", 4, "A", things)
+    as_json = entry.to_json()
+    assert as_json["things"]["obj_c"]["room"] == "room_k"
+    assert "room" not in as_json["things"]["room_k"]
+    assert SceneEntry.from_json(as_json) == entry
+    del as_json["things"]["obj_c"]["room"]  # data made before objects kept their room
+    assert SceneEntry.from_json(as_json).things["obj_c"].room is None

@@ -122,6 +122,16 @@ def test_kill_and_resume_equals_an_uninterrupted_run(tmp_path):
     assert set(card["validation"]) == {"room", "object", "object+colour", "activity"}
 
 
+def test_batches_prepared_in_the_loop_train_the_same_model(tmp_path):
+    data = write_tiny_data(tmp_path / "data")
+    config = _config(tmp_path, steps=3)
+    train(data, tmp_path / "background", config, progress=False)  # workers=1, the default
+    train(data, tmp_path / "inline", config, progress=False, workers=0)
+    a = torch.load(tmp_path / "background" / "model.pt")
+    b = torch.load(tmp_path / "inline" / "model.pt")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
 def test_resume_with_another_config_is_refused(tmp_path):
     data = write_tiny_data(tmp_path / "data")
     train(data, tmp_path / "run", _config(tmp_path), progress=False, stop_at=3)

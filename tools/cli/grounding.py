@@ -64,12 +64,17 @@ def cmd_grounding_data(a: argparse.Namespace) -> int:
     return 0
 
 
+def train_config(a: argparse.Namespace) -> TrainConfig:
+    """The config of parsed grounding-train arguments: the recipe's steps unless
+    --minutes is given alone (both given is an error)."""
+    steps = a.steps if a.steps is not None else (None if a.minutes else TRAIN_STEPS)
+    return TRAIN.build(a, steps=steps)
+
+
 def cmd_grounding_train(a: argparse.Namespace) -> int:
     from clipnav.tools.grounding.train import train
 
-    # --minutes alone replaces the default step count; both given is an error.
-    steps = a.steps if a.steps is not None else (None if a.minutes else TRAIN_STEPS)
-    config = TRAIN.build(a, steps=steps)
+    config = train_config(a)
     card = train(Path(a.data), Path(a.out), config, progress=not a.no_progress)
     val = card["validation"]
     aucs = ", ".join(f"{k} AUC {v['auc']}" for k, v in val.items()) if val else "no val split"
