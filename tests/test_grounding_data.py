@@ -8,14 +8,10 @@ from clipnav.sim.errors import ConfigError
 from clipnav.tools.episodes.benchmark_set import BenchmarkConfig
 from clipnav.tools.grounding.data import (
     BENCHMARK_SEEDS,
-    DOOR_RANGE,
     DataConfig,
     apartment_sources,
     build_data,
-    door_poses,
-    interior_doors,
     parse_apartments,
-    sample_poses,
     scene_sources,
 )
 from clipnav.tools.grounding.labels import SURFACES, surface_of
@@ -47,41 +43,6 @@ def test_views_carry_true_labels_and_rebuild_identically(house, tmp_path):
     assert a.surfaces is not None and a.surfaces.shape == (8, 32, 32)
     np.testing.assert_array_equal(a.surfaces, b.surfaces)
     assert set(np.unique(a.surfaces)) == {0, 1, 2}  # objects, walls, floors (no ceiling)
-
-
-def test_door_poses_turn_one_camera_to_the_doorway():
-    from clipnav.sim.robot import CAMERA_YAW_OFFSETS
-
-    xs, ys = np.meshgrid(np.arange(-3, 3.01, 0.1), np.arange(-3, 3.01, 0.1))
-    free = np.column_stack([xs.ravel(), ys.ravel()])
-    doors = np.array([[0.0, 0.0], [10.0, 10.0]])  # the second has no free cell in range
-    poses = door_poses(free, doors[:1], 200, np.random.default_rng(0))
-    dist = np.linalg.norm(poses[:, :2], axis=1)
-    assert ((dist >= DOOR_RANGE[0] - 1e-9) & (dist <= DOOR_RANGE[1] + 1e-9)).all()
-    facing = np.arctan2(-poses[:, 1], -poses[:, 0])  # towards the door at the origin
-    cams = poses[:, 2:3] + np.array(CAMERA_YAW_OFFSETS)[None]  # [200, 4] camera yaws
-    off = np.abs(np.angle(np.exp(1j * (cams - facing[:, None]))))
-    assert (off.min(axis=1) < 4 * 0.15).all()  # one camera within 4 sd of the doorway
-    assert len(set(off.argmin(axis=1).tolist())) == 4  # and each camera in turn
-    np.testing.assert_array_equal(poses, door_poses(free, doors[:1], 200, np.random.default_rng(0)))
-    mixed = sample_poses(free, np.zeros((0, 2)), 10, 0.25, np.random.default_rng(1), doors, 0.4)
-    assert mixed.shape == (10, 3)  # 6 uniform, then 4 at doors (no anchors: none near them)
-    plain = sample_poses(free, np.zeros((0, 2)), 10, 0.25, np.random.default_rng(1), None, 0.4)
-    rng = np.random.default_rng(1)
-    idx = rng.integers(0, len(free), 10)
-    np.testing.assert_array_equal(
-        plain, np.column_stack([free[idx], rng.uniform(-np.pi, np.pi, 10)])
-    )
-
-
-def test_only_doors_between_two_rooms_get_door_poses(house):
-    from dataclasses import replace
-
-    from clipnav.sim.scene import Door, load_meta
-
-    meta = load_meta(house)
-    front = Door("door_1", ("room_1", None), (0.0, 2.0), 1.0)
-    assert interior_doors(replace(meta, doors=(*meta.doors, front))).tolist() == [[4.0, 2.0]]
 
 
 def test_worker_processes_render_the_same_data(house, tmp_path):

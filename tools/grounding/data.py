@@ -18,7 +18,6 @@ rendered again.
 from __future__ import annotations
 
 import json
-import math
 import multiprocessing
 import os
 import re
@@ -26,12 +25,12 @@ import time
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from clipnav.sim.errors import ConfigError
-from clipnav.sim.scene import SceneMeta
 from clipnav.tools.grounding.config import TRAIN_SPLITS, DataConfig
 from clipnav.tools.grounding.labels import (
     ViewRecord,
@@ -41,6 +40,7 @@ from clipnav.tools.grounding.labels import (
     surface_of,
     things_of,
 )
+from clipnav.tools.grounding.poses import scene_poses
 from clipnav.tools.grounding.shards import (
     DataError,
     SceneEntry,
@@ -166,92 +166,30 @@ def _downscale(rgb: np.ndarray, size: int) -> np.ndarray:
     return x.permute(0, 2, 3, 1).contiguous().numpy()
 
 
-def _episode_points(directory: Path) -> np.ndarray:
-    """(K, 2) episode start and goal points of a scene directory, metres (empty if none)."""
-    path = directory / "episodes.json"
-    if not path.is_file():
-        return np.zeros((0, 2))
-    from clipnav.tools.episodes.episode import load_episodes
-
-    pts = []
-    for ep in load_episodes(path):
-        pts.append((ep.start.x, ep.start.y))
-        if ep.goal.point is not None:
-            pts.append(ep.goal.point)
-    return np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-
-
-DOOR_RANGE = (0.3, 1.5)
-"""Door poses stand this far from the doorway's centre (metres), on either side. Facing
-the doorway, a camera within about a metre of it sees the next room's floor and ceiling
-cover 15 % of the view (the share at which the ground truth counts a room seen through a
-door as shown); from 2 m about 3 %."""
-DOOR_YAW_SD = 0.15
-"""Spread (radians, normal) of the facing camera's yaw about the doorway's direction."""
-
-
-def sample_poses(
-    free: np.ndarray,
-    anchors: np.ndarray,
-    count: int,
-    share: float,
-    rng: np.random.Generator,
-    doors: np.ndarray | None = None,
-    door_share: float = 0.0,
-) -> np.ndarray:
-    """(count, 3) poses (x, y, yaw): ``share`` of them at free cells within 1 m of an
-    anchor (when there are anchors), ``door_share`` at door poses (:func:`door_poses`,
-    when there are ``doors``), the rest uniform over ``free`` (K, 2) cells, yaw uniform."""
-    n_near = round(count * share) if len(anchors) else 0
-    n_door = round(count * door_share) if doors is not None and len(doors) else 0
-    n_near = min(n_near, count - n_door)
-    idx = list(rng.integers(0, len(free), count - n_near - n_door))
-    for _ in range(n_near):
-        a = anchors[int(rng.integers(len(anchors)))]
-        near = np.flatnonzero(np.linalg.norm(free - a, axis=1) <= 1.0)
-        idx.append(
-            int(near[int(rng.integers(len(near)))]) if len(near) else int(rng.integers(len(free)))
-        )
-    xy = free[np.asarray(idx, dtype=np.int64)].reshape(-1, 2)
-    yaw = rng.uniform(-math.pi, math.pi, len(xy))
-    poses = np.column_stack([xy, yaw])
-    if n_door and doors is not None:
-        poses = np.concatenate([poses, door_poses(free, doors, n_door, rng)])
-    return poses
-
-
-def door_poses(
-    free: np.ndarray, doors: np.ndarray, count: int, rng: np.random.Generator
-) -> np.ndarray:
-    """(count, 3) poses at free cells ``DOOR_RANGE`` from a random door of ``doors`` ((D, 2)
-    doorway centres, metres), the base turned so that one camera, drawn at random, looks at
-    the doorway (yaw spread ``DOOR_YAW_SD``)."""
-    from clipnav.sim.robot import CAMERA_YAW_OFFSETS
-
-    out = np.empty((count, 3))
-    lo, hi = DOOR_RANGE
-    for k in range(count):
-        door = doors[int(rng.integers(len(doors)))]
-        d = np.linalg.norm(free - door, axis=1)
-        near = np.flatnonzero((d >= lo) & (d <= hi))
-        cell = near[int(rng.integers(len(near)))] if len(near) else int(rng.integers(len(free)))
-        x, y = free[cell]
-        facing = math.atan2(door[1] - y, door[0] - x)
-        offset = CAMERA_YAW_OFFSETS[int(rng.integers(len(CAMERA_YAW_OFFSETS)))]
-        yaw = facing - offset + float(rng.normal(0.0, DOOR_YAW_SD))
-        out[k] = (x, y, math.atan2(math.sin(yaw), math.cos(yaw)))
-    return out
-
-
-def interior_doors(meta: SceneMeta) -> np.ndarray:
-    """(D, 2) centres of the doors between two rooms (not the front door), metres."""
-    pts = [d.position for d in meta.doors if None not in d.rooms]
-    return np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-
-
 def shard_name(source: SceneSource) -> str:
     """Shard path of a source, relative to the data directory."""
     return f"shards/{source.directory.name}.npz"
+
+
+def _scene_env(source: SceneSource, config: DataConfig) -> Any:
+    """A NavEnv of the source's scene rendering segmentation at ``render_size``; a
+    benchmark's scene is never written to (its navmap cache read, or built in memory)."""
+    from clipnav.sim.env import EnvConfig, NavEnv
+    from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import load_scene
+
+    robot = RobotConfig(width=config.render_size, height=config.render_size, segmentation=True)
+    scene = load_scene(source.directory, robot)
+    navmap = None
+    if source.read_only:
+        try:
+            navmap = NavMap.load(
+                source.directory / NAVMAP_FILE, model=scene.model, config=NavMapConfig()
+            )
+        except NavMapError:
+            navmap = NavMap.from_model(scene.model, NavMapConfig())
+    return NavEnv(scene, EnvConfig(robot=robot, navmap_cache=not source.read_only), navmap=navmap)
 
 
 def render_scene(
@@ -259,23 +197,11 @@ def render_scene(
 ) -> tuple[SceneEntry, np.ndarray, list[ViewRecord], np.ndarray]:
     """Render one scene's views: (entry, images (N, S, S, 3) uint8, records, surfaces
     (N, S, S) uint8)."""
-    from clipnav.sim.env import EnvConfig, NavEnv
     from clipnav.sim.geometry import Pose2D
-    from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
-    from clipnav.sim.robot import CAMERA_NAMES, RobotConfig
-    from clipnav.sim.scene import load_scene
+    from clipnav.sim.robot import CAMERA_NAMES
 
-    robot = RobotConfig(width=config.render_size, height=config.render_size, segmentation=True)
-    scene = load_scene(source.directory, robot)
-    navmap = None
-    if source.read_only:  # never write into a benchmark: read its cache or build in memory
-        try:
-            navmap = NavMap.load(
-                source.directory / NAVMAP_FILE, model=scene.model, config=NavMapConfig()
-            )
-        except NavMapError:
-            navmap = NavMap.from_model(scene.model, NavMapConfig())
-    env = NavEnv(scene, EnvConfig(robot=robot, navmap_cache=not source.read_only), navmap=navmap)
+    env = _scene_env(source, config)
+    scene = env.scene
     try:
         meta = scene.meta
         geom_label = {}
@@ -287,16 +213,9 @@ def render_scene(
         geom_surface = np.array(
             [surface_of(scene.model.geom(g).name) for g in range(scene.model.ngeom)], np.uint8
         )
-        rng = np.random.Generator(np.random.PCG64([config.seed, index]))
-        poses = sample_poses(
-            env.navmap.free_points(),
-            _episode_points(source.directory),
-            config.poses_per_scene,
-            config.episode_share,
-            rng,
-            interior_doors(meta),
-            config.door_share if source.split in TRAIN_SPLITS else 0.0,
-        )
+        doors = config.door_share if source.split in TRAIN_SPLITS else 0.0
+        free = env.navmap.free_points()
+        poses = scene_poses(source.directory, meta, free, config, index, doors)
         env.reset(seed=config.seed)
         images, records, surfaces = [], [], []
         for x, y, yaw in poses:

@@ -49,7 +49,7 @@ from clipnav.tools.grounding.batches import Batch, Batcher, batch_stream
 from clipnav.tools.grounding.config import TrainConfig, TrainError
 from clipnav.tools.grounding.loss import clip_loss
 from clipnav.tools.grounding.model import build_model, image_size, model_config, text_features
-from clipnav.tools.grounding.shards import load_data
+from clipnav.tools.grounding.shards import GroundingData, load_data
 from tqdm import tqdm
 
 RUN_FORMAT = "clipnav-grounder"
@@ -205,12 +205,52 @@ def train(
     resumes there). workers: background processes preparing batches (0: none; the
     result is the same)."""
     from clipnav.tools.grounding.evaluate import validate
+    from clipnav.tools.grounding.plots import plot_loss
 
     wall0 = time.perf_counter()
     if config.threads is not None:
         torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
-    data = load_data(Path(data_dir))
+    data, train_idx, val_idx = training_data(Path(data_dir), config)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    settings = {"config": asdict(config), "data": str(Path(data_dir).resolve())}
+    name, model, optimizer, state = _start(out, config, settings)
+    size = image_size(json.loads((out / "model.json").read_text()))
+    batcher = Batcher(data, train_idx, model, size, config.through_doors)
+
+    def checkpoint(st: dict[str, Any]) -> None:
+        saved = {"model": model.state_dict(), "optimizer": optimizer.state_dict(), "state": st}
+        _atomic_save({"settings": settings, **saved}, out / "state.pt")
+
+    tokenizer = tokenizer_for(out / "model.json", name, config.init)
+    train_steps(
+        model,
+        optimizer,
+        batcher,
+        config,
+        state,
+        tokenizer,
+        stop=stop_at,
+        progress=progress,
+        on_checkpoint=checkpoint,
+        workers=workers,
+    )
+    checkpoint(state)
+    model.eval()
+    _atomic_save(model.state_dict(), out / "model.pt")
+    val = validate(model, tokenizer, data, val_idx) if len(val_idx) else {}
+    plot_loss(state["losses"], out / "loss.png", title=f"{name} on {Path(data_dir).name}")
+    card = _card(out, config, settings, name, model, data, len(batcher), val_idx, state, val)
+    card["wall_seconds"] = round(card["wall_seconds"] + time.perf_counter() - wall0, 1)
+    (out / "card.json").write_text(json.dumps(card, indent=1) + "\n")
+    return card
+
+
+def training_data(data_dir: Path, config: TrainConfig) -> tuple[GroundingData, Any, Any]:
+    """(data, train indices, val indices) of a data directory, refused where it has no
+    "train" split, holds style-B scenes, or lacks the surface masks ``repaint`` needs."""
+    data = load_data(data_dir)
     train_idx = data.split_indices("train")
     val_idx = data.split_indices("val")
     if len(train_idx) == 0:
@@ -228,60 +268,47 @@ def train(
             "grounding-data kept them: render it again into a new --out, or train with "
             "--repaint 0"
         )
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    name, model_cfg = model_config(config.model)
-    cfg_file = out / "model.json"
-    settings = {"config": asdict(config), "data": str(Path(data_dir).resolve())}
-    state_file = out / "state.pt"
-    if state_file.is_file():
-        saved = torch.load(state_file, weights_only=False)
+    return data, train_idx, val_idx
+
+
+def _start(
+    out: Path, config: TrainConfig, settings: dict[str, Any]
+) -> tuple[str, Any, torch.optim.Optimizer, dict[str, Any]]:
+    """(model name, model, optimizer, state): fresh, or resumed from ``out/state.pt``
+    when it holds a run of the same ``settings`` (another run's is refused)."""
+    saved = None
+    if (out / "state.pt").is_file():
+        saved = torch.load(out / "state.pt", weights_only=False)
         if saved["settings"] != settings:
             raise TrainError(
                 f"{out} holds a run started with {saved['settings']}, not {settings}; "
                 "use another --out to start a new run"
             )
-    cfg_file.write_text(json.dumps(model_cfg, indent=1) + "\n")
-    model: Any = build_model(cfg_file, name, config.init)
+    name, model_cfg = model_config(config.model)
+    (out / "model.json").write_text(json.dumps(model_cfg, indent=1) + "\n")
+    model: Any = build_model(out / "model.json", name, config.init)
     optimizer = make_optimizer(model, config)
     state: dict[str, Any] = {"step": 0, "elapsed": 0.0, "losses": []}
-    if state_file.is_file():
+    if saved is not None:
         model.load_state_dict(saved["model"])
         optimizer.load_state_dict(saved["optimizer"])
         state = saved["state"]
-    batcher = Batcher(data, train_idx, model, image_size(model_cfg), config.through_doors)
+    return name, model, optimizer, state
 
-    def checkpoint(st: dict[str, Any]) -> None:
-        _atomic_save(
-            {
-                "settings": settings,
-                "model": model.state_dict(),
-                "optimizer": optimizer.state_dict(),
-                "state": st,
-            },
-            state_file,
-        )
 
-    tokenizer = tokenizer_for(cfg_file, name, config.init)
-    train_steps(
-        model,
-        optimizer,
-        batcher,
-        config,
-        state,
-        tokenizer,
-        stop=stop_at,
-        progress=progress,
-        on_checkpoint=checkpoint,
-        workers=workers,
-    )
-    checkpoint(state)
-    model.eval()
-    _atomic_save(model.state_dict(), out / "model.pt")
-    val = validate(model, tokenizer, data, val_idx) if len(val_idx) else {}
-    from clipnav.tools.grounding.plots import plot_loss
-
-    plot_loss(state["losses"], out / "loss.png", title=f"{name} on {Path(data_dir).name}")
+def _card(
+    out: Path,
+    config: TrainConfig,
+    settings: dict[str, Any],
+    name: str,
+    model: Any,
+    data: GroundingData,
+    train_views: int,
+    val_idx: Any,
+    state: dict[str, Any],
+    validation: dict[str, Any],
+) -> dict[str, Any]:
+    """The run card (``wall_seconds``: the earlier sessions' wall time of a resumed run)."""
     previous = _card_json(out / "card.json")
     card = {
         "format": RUN_FORMAT,
@@ -290,14 +317,14 @@ def train(
         "init": config.init,
         "data": settings["data"],
         "data_scenes": sorted(e.name for e in data.scenes.values() if e.split == "train"),
-        "train_views": len(batcher),
+        "train_views": train_views,
         "val_views": int(len(val_idx)),
         "steps": state["step"],
-        "samples_seen": state["step"] * min(config.batch, len(batcher)),
+        "samples_seen": state["step"] * min(config.batch, train_views),
         "train_seconds": round(state["elapsed"], 1),
-        "wall_seconds": round(previous.get("wall_seconds", 0.0) + time.perf_counter() - wall0, 1),
+        "wall_seconds": previous.get("wall_seconds", 0.0),
         "final_loss": round(float(np.mean([v for _, v in state["losses"][-20:]])), 4),
-        "validation": val,
+        "validation": validation,
         "config": asdict(config),
         "parameters": sum(p.numel() for p in model.parameters()),
         "machine": {
@@ -308,5 +335,4 @@ def train(
     }
     if "thresholds" in previous:
         card["thresholds"] = previous["thresholds"]
-    (out / "card.json").write_text(json.dumps(card, indent=1) + "\n")
     return card
