@@ -6,6 +6,9 @@ The public face: the few names a script needs. Everything else lives in
 mujoco nor torch (the offscreen GL backend is chosen when the first renderer is made).
 
     from clipnav import EnvConfig, NavEnv, load_scene
+
+``clipnav.register_envs()`` registers the Gymnasium environments ``clipnav/Apartment-v0``
+and ``clipnav/Scene-v0`` (needs the ``gym`` extra; see :mod:`clipnav.sim.gym_env`).
 """
 
 from __future__ import annotations
@@ -23,8 +26,8 @@ _PUBLIC = {
     "NavEnv": "clipnav.sim.env",
     "EnvConfig": "clipnav.sim.env",
     "load_scene": "clipnav.sim.scene",
-    "Waypoint": "clipnav.sim.env",
-    "STOP": "clipnav.sim.env",
+    "Waypoint": "clipnav.sim.types",
+    "STOP": "clipnav.sim.types",
     "NavigatorSpec": "clipnav.navigator.spec",
     "make_navigator": "clipnav.navigator.spec",
     "evaluate": "clipnav.tools.evaluation.evaluate",
@@ -40,13 +43,21 @@ __all__ = [
     "evaluate",
     "load_scene",
     "make_navigator",
+    "register_envs",
 ]
 
 if TYPE_CHECKING:
     from clipnav.navigator.spec import NavigatorSpec, make_navigator
-    from clipnav.sim.env import STOP, EnvConfig, NavEnv, Waypoint
+    from clipnav.sim.env import EnvConfig, NavEnv
     from clipnav.sim.scene import load_scene
+    from clipnav.sim.types import STOP, Waypoint
     from clipnav.tools.evaluation.evaluate import evaluate
+
+
+def register_envs() -> tuple[str, ...]:
+    """Register clipnav's Gymnasium environments and return their ids; raises
+    MissingDependencyError (an ImportError) when gymnasium is not installed."""
+    return import_module("clipnav.sim.gym_env").register_envs()  # type: ignore[no-any-return]
 
 
 def __getattr__(name: str) -> Any:

@@ -1,8 +1,9 @@
 """Build navigators from one frozen spec, the same for `clipnav run`, `eval` and `demo`.
 
 A :class:`NavigatorSpec` answers what a run needs to know before any navigator exists
-(does it load CLIP, must the cameras render segmentation, how many torch threads) and is
-the results-file fingerprint (:meth:`NavigatorSpec.to_json`). Its fields are the
+(does it load CLIP; :attr:`NavigatorSpec.requirements`: must the cameras render depth or
+segmentation, how many torch threads, as the navigator's policy class answers from its
+config) and is the results-file fingerprint (:meth:`NavigatorSpec.to_json`). Its fields are the
 command-line options of the navigator (``tools/cli/options.py`` reads their docs).
 """
 
@@ -13,11 +14,16 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
-from clipnav.navigator.base import Navigator
-from clipnav.navigator.policies import ClipNav, ClipNavConfig, RandomWalk, RandomWalkConfig
+from clipnav.navigator.base import Navigator, Requirements
+from clipnav.navigator.policies.clip_nav import ClipNav
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.policies.random_walk import RandomWalk, RandomWalkConfig
+from clipnav.navigator.policies.value_map import ValueMapNavigator
+from clipnav.navigator.policies.value_map_config import ValueMapConfig
+from clipnav.navigator.scorers import SCORERS, ScorerName
 from clipnav.navigator.scorers.base import GroundingScorer
-from clipnav.navigator.scorers.precision import Precision, resolve_precision
-from clipnav.navigator.value_nav import ValueMapConfig, ValueMapNavigator
+from clipnav.navigator.scorers.capability import PrecisionChoice
+from clipnav.navigator.scorers.precision import Precision, precision_choice
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.scene import Scene
 
@@ -25,9 +31,7 @@ if TYPE_CHECKING:  # open_clip (torch) loads on first use only
     from clipnav.navigator.scorers.clip import ClipScorer
 
 NavigatorName = Literal["random", "clip-nav", "seq-clip-nav", "value-map"]
-ScorerName = Literal["clip", "semantic"]
 NAVIGATORS: tuple[str, ...] = get_args(NavigatorName)
-SCORERS: tuple[str, ...] = get_args(ScorerName)
 
 
 @dataclass(frozen=True)
@@ -39,6 +43,9 @@ class NavigatorSpec:
     """
 
     navigator: NavigatorName = "seq-clip-nav"
+    """random: random walk baseline; clip-nav: CLIP-Nav; seq-clip-nav: CLIP-Nav with
+    backtracking on a falling Sequence Grounding Score; value-map: VLFM-style value map
+    over frontiers"""
     scorer: ScorerName = "clip"
     """clip: open_clip model; semantic: segmentation oracle (upper bound, not CLIP)"""
     clip_model: str = "ViT-B-32"
@@ -47,7 +54,8 @@ class NavigatorSpec:
     """open_clip pretrained tag, a local checkpoint file, or a grounder run directory
     (`clipnav grounding-train`: its model, weights and calibrated thresholds)"""
     clip_threads: int | None = None
-    """torch CPU threads for CLIP"""
+    """torch CPU threads for CLIP (default: the smaller of the physical cores and the CPUs
+    this process may use; 1 per worker with --workers / --ray)"""
     clip_precision: Precision = "auto"
     """CLIP inference precision; auto: bf16 where the CPU (AMX / AVX-512-BF16) or GPU runs
     it natively, else fp32. The precision that ran is recorded with the results"""
@@ -74,29 +82,30 @@ class NavigatorSpec:
         return self.navigator != "random" and self.scorer == "clip"
 
     @property
-    def needs_segmentation(self) -> bool:
-        """Whether the cameras must render segmentation (the semantic oracle reads it)."""
-        return self.navigator != "random" and self.scorer == "semantic"
+    def random_config(self) -> RandomWalkConfig:
+        """The random walk's config: ``random_steps`` and the waypoint rule."""
+        return RandomWalkConfig(steps=self.random_steps, waypoints=self.clipnav.waypoints)
 
     @property
-    def needs_depth(self) -> bool:
-        """Whether the cameras must render depth (value map, approach, memory)."""
-        c = self.clipnav
-        return self.navigator == "value-map" or (
-            self.navigator != "random" and (c.approach or c.memory)
-        )
+    def requirements(self) -> Requirements:
+        """What the navigator needs rendered (depth, segmentation) and its torch threads
+        (``clip_threads``, else 1), as its policy class answers from its config."""
+        if self.navigator == "random":
+            return RandomWalk.requirements(self.random_config, self.clip_threads)
+        policy = ValueMapNavigator if self.navigator == "value-map" else ClipNav
+        return policy.requirements(self.policy_config, self.scorer, self.clip_threads)
 
-    @property
-    def threads(self) -> int:
-        """Torch CPU threads a worker process gives this navigator (1 unless set)."""
-        return self.clip_threads or 1
+    def precision_choice(self) -> PrecisionChoice | None:
+        """The CLIP precision this spec runs at on this machine and why (None: no CLIP)."""
+        return precision_choice(self.clip_precision) if self.uses_clip else None
 
     def resolved(self) -> NavigatorSpec:
         """This spec with ``clip_precision`` ``auto`` decided for this machine's CPU, so
         that every worker runs (and the results record) one precision."""
-        if not self.uses_clip or self.clip_precision != "auto":
+        choice = self.precision_choice()
+        if choice is None or self.clip_precision != "auto":
             return self
-        return replace(self, clip_precision=resolve_precision("auto"))  # type: ignore[arg-type]
+        return replace(self, clip_precision=choice.precision)  # type: ignore[arg-type]
 
     @property
     def policy_config(self) -> ClipNavConfig:
@@ -137,7 +146,7 @@ class NavigatorSpec:
     def to_json(self) -> dict[str, Any]:
         """The settings that matter for this navigator (the results-file fingerprint)."""
         d = asdict(self)
-        d["clipnav"] = asdict(self.policy_config)
+        d["clipnav"] = self.policy_config.flat()
         if self.navigator == "random":
             return {
                 "navigator": "random",
@@ -207,9 +216,7 @@ class NavigatorFactory:
     def for_scene(self, scene: Scene) -> Navigator:
         spec = self.spec
         if spec.navigator == "random":
-            return RandomWalk(
-                RandomWalkConfig(steps=spec.random_steps, waypoints=spec.clipnav.waypoints)
-            )
+            return RandomWalk(spec.random_config)
         if spec.navigator == "value-map":
             return ValueMapNavigator(self.scorer_for(scene), spec.policy_config, spec.valuemap)
         return self.clip_nav(scene)

@@ -87,7 +87,8 @@ def test_episodes_make_on_an_imported_mp3d_scan(
     assert "2 of 2 objects qualified as targets" in text
     assert {e.goal.object_id for e in episodes} == {"obj_0", "obj_1"}  # couch, dining table
     _check_true_reachable_visible(mp3d, episodes)
-    again, _ = make_episodes(mp3d, EpisodeGenConfig(count=4, seed=3, split="val_seen"), out)
+    config = EpisodeGenConfig(count=4, seed=3, split="val_seen")
+    again, _ = make_episodes(mp3d, config, out, force=True)
     assert [e.to_json() for e in again] == [e.to_json() for e in episodes]
 
 
@@ -99,12 +100,15 @@ def test_hm3d_scan_gets_episodes_and_runs_eval_with_the_oracle(
     assert len(episodes) == 3
     _check_true_reachable_visible(hm3d, episodes)
     results = tmp_path / "results"
-    args = ["eval", "--scene", str(hm3d), "--navigator", "seq-clip-nav", "--scorer", "semantic"]
-    assert main([*args, "--out", str(results), "--no-progress"]) == 0
+    [hint] = [s for s in capsys.readouterr().out.splitlines() if s.startswith("run them with")]
+    command = hint.removeprefix("run them with: clipnav ").split(" (")[0]
+    assert command == f"eval --scene {hm3d} --scorer semantic --out RESULTS"  # names a scorer
+    args = command.replace("RESULTS", str(results)).split()
+    assert main([*args, "--no-progress"]) == 0  # the hint runs as printed
     lines = (results / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 3
     summary = json.loads((results / "summary.json").read_text())
-    assert summary["overall"]["count"] == 3 and summary["overall"]["failed"] == 0
+    assert summary["overall"]["count"] == 3 and summary["overall"]["errors"] == 0
 
 
 def test_the_report_says_why_objects_were_skipped(hm3d: Path) -> None:

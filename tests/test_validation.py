@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import json
+import math
 import pickle
 import warnings
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from clipnav.navigator.llm import ENV_BASE_URL, ENV_MODEL
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.instructions.llm import ENV_BASE_URL, ENV_MODEL
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer, ClipWeightsError
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.env import EnvConfig, NavEnv
@@ -108,8 +109,8 @@ def test_a_nan_goal_point_is_refused_at_load_naming_the_field(copy_of_house: Pat
     with pytest.raises(EpisodeError) as exc:
         load_episodes(path)
     assert str(exc.value) == (
-        f"{path}: episodes[1]: episode 'house_001': goal.point must be finite numbers, "
-        "got [nan, 1.0]"
+        f"{path}: episode 'house_001' (episodes[1]): field goal.point[0]: Input should be a "
+        "finite number, got nan"
     )
 
 
@@ -184,6 +185,10 @@ def test_pose_parse_errors_are_config_errors() -> None:
     with pytest.raises(ConfigError, match=r"got '1,2' \(2 values\)"):
         Pose2D.parse("1,2")
     assert Pose2D.parse(" 1.5, 2,0.25") == Pose2D(1.5, 2.0, 0.25)
+    assert Pose2D.parse("1,2,90deg").yaw == pytest.approx(math.pi / 2)
+    assert Pose2D.parse("1,2, -45 DEG").yaw == pytest.approx(-math.pi / 4)
+    with pytest.raises(ConfigError, match=r"or degrees with a deg suffix\), e\.g\."):
+        Pose2D.parse("1,2,90degrees")
 
 
 def test_eval_out_naming_a_file_is_one_line_exit_2(
@@ -258,6 +263,19 @@ def test_worker_runs_read_the_checkpoint_before_writing(house: Path, tmp_path: P
     assert not out.exists()
 
 
+def test_worker_runs_check_a_run_directory_named_without_a_slash(
+    house: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from clipnav.navigator.scorers.learned import LearnedRunError
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "grounder").mkdir()  # a run directory, but an empty one
+    spec = NavigatorSpec(scorer="clip", clip_pretrained="grounder")
+    with pytest.raises(LearnedRunError, match=r"grounder is not a grounder run: it lacks"):
+        evaluate(jobs_from_scenes([house]), spec, tmp_path / "r", parallel=ParallelConfig(2))
+    assert not (tmp_path / "r").exists()
+
+
 # ------------------------------------------------------------------ LLM configuration
 def test_llm_breakdown_without_a_model_stops_eval_before_the_first_episode(
     house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
@@ -297,18 +315,19 @@ def test_retry_failed_reruns_failed_episodes_and_resume_says_what_it_skips(
     assert main([*args, "--unnavigable", "fail"]) == 0
     err = capsys.readouterr().err
     assert (
-        f"resuming {out}: 2 of 2 episodes already recorded (1 ok, 1 failed); skipping 2, "
+        f"resuming {out}: 2 of 2 episodes already recorded (1 ok, 1 error); skipping 2, "
         "running 0" in err
     )
     good = load_episodes(copy_of_house / "episodes.json")
     fixed = replace(good[1], start=good[0].start)  # the cause fixed
     save_episodes(copy_of_house / "episodes.json", "house", [good[0], fixed])
-    assert main(args) == 0  # without --retry-failed the failure stays
-    assert status_of(out, "house_001") == "failed"
     capsys.readouterr()
+    assert main(args) == 2  # without --retry-failed the failure of another episode stays
+    assert "house/house_001 (its episode changed)" in one_line_error(capsys, "eval")
+    assert status_of(out, "house_001") == "failed"
     assert main([*args, "--retry-failed"]) == 0
     err = capsys.readouterr().err
-    assert "(1 ok, 1 failed, the 1 failed run again); skipping 1, running 1" in err
+    assert "(1 ok, 1 error; the errors run again); skipping 1, running 1" in err
     assert status_of(out, "house_001") == "ok"
     assert len((out / "episodes.jsonl").read_text().splitlines()) == 3  # the retry appended
 

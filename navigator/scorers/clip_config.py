@@ -9,15 +9,19 @@ the model with them.
 from __future__ import annotations
 
 import difflib
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import open_clip
 import torch
 from clipnav.navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.clip_weights import ClipWeightsError as ClipWeightsError
 from clipnav.navigator.scorers.precision import PRECISIONS, Precision
+from clipnav.navigator.scorers.run_dir import check_model_config
+from clipnav.navigator.scorers.weights import CHECKPOINT_SUFFIXES as CHECKPOINT_SUFFIXES
+from clipnav.navigator.scorers.weights import is_local_weights
 from clipnav.sim.errors import ConfigError
+from clipnav.sim.schema import read_json
 
 DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
     "a photo of a room",
@@ -25,22 +29,18 @@ DEFAULT_NEUTRAL_PROMPTS: tuple[str, ...] = (
     "a photo of a floor",
 )
 _SCHEMAS = ("hf-hub:", "local-dir:")
-CHECKPOINT_SUFFIXES = (".pt", ".pth", ".bin", ".safetensors", ".npz", ".ckpt")
 WEIGHTS_HOW_TO = (
     "Provide CLIP weights in one of three ways: (1) network access to the Hugging Face hub, "
-    "so open_clip downloads and caches them on first use; (2) an existing open_clip / "
-    "Hugging Face cache that holds them (set HF_HOME, or ClipConfig.cache_dir; "
-    "HF_HUB_OFFLINE=1 skips the network retries); (3) a local checkpoint file, passed with "
-    "--clip-pretrained PATH (ClipConfig(pretrained=PATH))."
+    "so open_clip downloads and caches them on first use; (2) a Hugging Face cache that "
+    "holds them (HF_HOME points at it; with HF_HUB_OFFLINE=1 the network is never tried); "
+    "(3) a local checkpoint file, passed with --clip-pretrained PATH. Or run with "
+    "--scorer semantic, or train a grounder here (`clipnav grounding-train`) and pass its "
+    "run directory with --clip-pretrained"
 )
 
 
 class ClipModelError(ScorerError):
     """The open_clip model name is unknown."""
-
-
-class ClipWeightsError(ScorerError):
-    """CLIP weights could not be found, downloaded or loaded."""
 
 
 @dataclass(frozen=True)
@@ -52,9 +52,11 @@ class ClipConfig:
     ``local-dir:`` name. pretrained: a tag of that architecture
     (``open_clip.list_pretrained_tags_by_model``), a local checkpoint file, or None for
     random weights (benchmarks only). device: torch device, e.g. "cpu" or "cuda".
-    threads: ``torch.set_num_threads`` at load (process-wide); None leaves it. image_cache_size:
-    image embeddings kept, least recently used dropped (0: no cache). cache_dir: download
-    cache for tags (default: open_clip's / Hugging Face's). precision: one of
+    threads: ``torch.set_num_threads`` at load (process-wide); None: at most
+    :func:`~navigator.scorers.capability.auto_threads` (lowered to it, never raised).
+    image_cache_size: image embeddings kept, least recently used dropped (0: no cache).
+    cache_dir: download cache for tags (default: Hugging Face's, ``HF_HUB_CACHE`` / ``HF_HOME``; see
+    :mod:`navigator.scorers.clip_weights`). precision: one of
     ``PRECISIONS`` (see :mod:`navigator.scorers.precision`; ``auto`` is resolved at load,
     and the scorer's ``precision`` says what runs).
     """
@@ -88,13 +90,9 @@ class ClipConfig:
 
     @property
     def pretrained_is_path(self) -> bool:
-        """Whether ``pretrained`` names a file rather than a tag (tags have no slashes)."""
-        p = self.pretrained
-        if p is None:
-            return False
-        return (
-            os.path.isfile(p) or "/" in p or os.sep in p or p.lower().endswith(CHECKPOINT_SUFFIXES)
-        )
+        """Whether ``pretrained`` names a file or directory rather than a tag
+        (:func:`~.weights.weights_kind`)."""
+        return is_local_weights(self.pretrained)
 
 
 def register_config_file(model_name: str) -> str:
@@ -105,6 +103,7 @@ def register_config_file(model_name: str) -> str:
         return model_name
     if not path.is_file():
         raise ClipModelError(f"model config file {model_name} does not exist")
+    check_model_config(read_json(path, ClipModelError, "model config"), path)
     open_clip.add_model_config(path)
     return path.stem
 
@@ -130,6 +129,12 @@ def resolve_pretrained(config: ClipConfig) -> tuple[str | None, str]:
         return None, "random"
     if config.pretrained_is_path:
         path = Path(p).expanduser()
+        if path.is_dir():
+            raise ClipWeightsError(
+                f"{str(path)!r} is a directory, not a CLIP checkpoint file; a grounder run "
+                "directory loads through the navigator factory (--clip-pretrained RUN) or "
+                "navigator.scorers.learned.load_run_scorer"
+            )
         if not path.is_file():
             raise ClipWeightsError(
                 f"CLIP checkpoint file {str(path)!r} does not exist. {WEIGHTS_HOW_TO}"

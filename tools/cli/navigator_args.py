@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from clipnav.navigator.policies import ClipNavConfig
+from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
 from clipnav.navigator.spec import NavigatorSpec
 from clipnav.sim.errors import ConfigError
@@ -34,12 +34,12 @@ NAVIGATOR = Options(
         "clipnav.sgs_threshold",
         "clipnav.backtrack_nodes",
         "clipnav.max_backtracks",
-        "clipnav.backtrack_to_anchor",
-        "clipnav.approach",
-        "clipnav.approach_distance",
-        "clipnav.memory",
-        "clipnav.confirm_landmark",
-        "clipnav.rank_ordinals",
+        "clipnav.continuous.backtrack_to_anchor",
+        "clipnav.continuous.approach",
+        "clipnav.continuous.approach_distance",
+        "clipnav.continuous.memory",
+        "clipnav.continuous.confirm_landmark",
+        "clipnav.continuous.rank_ordinals",
         "valuemap.step",
         "valuemap.distance_weight",
         "valuemap.gain_weight",
@@ -66,6 +66,13 @@ def add_navigator_args(p: argparse.ArgumentParser) -> None:
     NAVIGATOR.add(p.add_argument_group("navigator"))
     # None = not given: a grounder run's stored thresholds, else ClipNavConfig's defaults
     p.set_defaults(**dict.fromkeys(THRESHOLD_FIELDS))
+    defaults = ClipNavConfig()
+    for action in p._actions:
+        if action.dest in THRESHOLD_FIELDS:
+            action.help = (
+                f"{action.help} (default: {getattr(defaults, action.dest)}, or the stored "
+                "threshold of a grounder run given with --clip-pretrained RUN)"
+            )
 
 
 def explicit_thresholds(a: argparse.Namespace) -> set[str]:

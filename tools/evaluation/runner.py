@@ -9,11 +9,13 @@ from typing import Any
 
 import numpy as np
 from clipnav.navigator.base import NavContext, Navigator, NavigatorMaps
-from clipnav.sim.env import NavEnv, Stop
+from clipnav.sim.env import NavEnv
 from clipnav.sim.errors import ConfigError, NavMapError
+from clipnav.sim.types import Stop
 from clipnav.tools.episodes.episode import Episode
 from clipnav.tools.evaluation.success import SuccessChecker
 from clipnav.tools.results.metrics import episode_metrics
+from clipnav.tools.results.records import EpisodeRecord
 from clipnav.tools.results.taxonomy import stop_block
 
 
@@ -43,23 +45,18 @@ class EpisodeResult:
     stop: dict[str, Any]
     """Where it stopped relative to the target (:func:`tools.results.taxonomy.stop_block`)."""
 
-    def record(self) -> dict[str, Any]:
-        return {
-            "scene": self.episode.scene,
-            "episode_id": self.episode.id,
-            "split": self.episode.split,
-            "navigator": self.navigator,
-            "status": "ok",
-            "error": None,
-            "instruction": self.episode.instruction,
-            "metrics": self.metrics,
-            "stop_reason": self.stop_reason,
-            "stop": self.stop,
-            "trajectory": [[round(float(x), 4), round(float(y), 4)] for x, y in self.trajectory],
-            "decisions": self.decisions,
-            "timings": self.timings,
-            "seed": self.seed,
-        }
+    def record(self) -> EpisodeRecord:
+        return EpisodeRecord.ok(
+            self.episode,
+            navigator=self.navigator,
+            seed=self.seed,
+            metrics=self.metrics,
+            stop_reason=self.stop_reason,
+            stop=self.stop,
+            trajectory=self.trajectory,
+            decisions=self.decisions,
+            timings=self.timings,
+        )
 
 
 class StepObserver:
@@ -132,33 +129,74 @@ def _run(
     seed: int,
     t0: float,
 ) -> EpisodeResult:
-    decisions: list[dict[str, Any]] = []
-    t_nav = t_env = 0.0
-    stop_reason = "max_decisions"
+    loop = _act_until_stop(env, navigator, obs, observer, config)
+    trajectory = np.asarray(env.trajectory, dtype=np.float64).reshape(-1, 2)
+    metrics, stop = score_episode(env, episode, checker, trajectory)
+    timings = {
+        "total_s": time.perf_counter() - t0,
+        "navigator_s": loop.navigator_s,
+        "env_s": loop.env_s,
+        "decisions": float(len(loop.decisions)),
+    }
+    return EpisodeResult(
+        episode=episode,
+        navigator=navigator.name,
+        seed=seed,
+        trajectory=trajectory,
+        decisions=loop.decisions,
+        metrics=metrics,
+        timings=timings,
+        stop_reason=loop.stop_reason,
+        stop=stop,
+    )
+
+
+@dataclass
+class _Loop:
+    """What the decision loop produced: records, why it ended, seconds spent in each."""
+
+    decisions: list[dict[str, Any]]
+    stop_reason: str = "max_decisions"
+    navigator_s: float = 0.0
+    env_s: float = 0.0
+
+
+def _act_until_stop(
+    env: NavEnv, navigator: Navigator, obs: Any, observer: StepObserver, config: RunnerConfig
+) -> _Loop:
+    """Let the navigator act until STOP, the environment ends or the decision cap."""
+    loop = _Loop(decisions=[])
     for _ in range(config.max_decisions):
         ta = time.perf_counter()
         action, decision = navigator.act(obs)
-        t_nav += time.perf_counter() - ta
+        loop.navigator_s += time.perf_counter() - ta
         record = decision.to_json()
         maps = navigator_maps(navigator) if observer.wants_maps else None
         info: dict[str, Any] = {} if maps is None else {"maps": maps}
         if isinstance(action, Stop):
-            stop_reason = decision.stop_reason or "stop"
-            decisions.append(record)
+            loop.stop_reason = decision.stop_reason or "stop"
+            loop.decisions.append(record)
             observer.on_decision(env, record, obs, info)
             break
         te = time.perf_counter()
         obs, _, terminated, truncated, info = env.step(action)
         if maps is not None:
             info["maps"] = maps
-        t_env += time.perf_counter() - te
+        loop.env_s += time.perf_counter() - te
         record["control"] = str(info.get("status", ""))
-        decisions.append(record)
+        loop.decisions.append(record)
         observer.on_decision(env, record, obs, info)
         if truncated or terminated:
-            stop_reason = "env_truncated" if truncated else "env_terminated"
+            loop.stop_reason = "env_truncated" if truncated else "env_terminated"
             break
-    trajectory = np.asarray(env.trajectory, dtype=np.float64).reshape(-1, 2)
+    return loop
+
+
+def score_episode(
+    env: NavEnv, episode: Episode, checker: SuccessChecker, trajectory: np.ndarray
+) -> tuple[dict[str, float], dict[str, Any]]:
+    """The episode's metrics (:func:`episode_metrics`) and its ``stop`` block
+    (:func:`stop_block`) for the (K, 2) ``trajectory``, metres, stop last."""
     stop_xy = trajectory[-1]
     goal = episode.goal
     success = checker.at(stop_xy, goal)
@@ -174,24 +212,6 @@ def _run(
         reference_path=episode.reference_array,
         shortest_length=episode.shortest_path_length,
         navigation_error=ne,
-        success_distance=goal.radius,
     )
-    timings = {
-        "total_s": time.perf_counter() - t0,
-        "navigator_s": t_nav,
-        "env_s": t_env,
-        "decisions": float(len(decisions)),
-    }
-    return EpisodeResult(
-        episode=episode,
-        navigator=navigator.name,
-        seed=seed,
-        trajectory=trajectory,
-        decisions=decisions,
-        metrics={k: float(v) for k, v in metrics.items()},
-        timings=timings,
-        stop_reason=stop_reason,
-        stop=stop_block(
-            checker.distance(stop_xy, goal), checker.visible(stop_xy, goal), goal.radius
-        ),
-    )
+    stop = stop_block(checker.distance(stop_xy, goal), checker.visible(stop_xy, goal), goal.radius)
+    return {k: float(v) for k, v in metrics.items()}, stop

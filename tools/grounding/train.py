@@ -19,13 +19,10 @@ tokens up to the last end token (about half of the context). Step ``k`` draws it
 from ``PCG64([seed, k])``, so a run killed and resumed from its checkpoint continues
 exactly as an uninterrupted one, with or without the background processes.
 
-The run directory:
-
-    RUN/model.json    open_clip model config (load with --clip-model RUN/model.json)
-    RUN/model.pt      open_clip-loadable state dict (--clip-pretrained RUN/model.pt)
-    RUN/state.pt      training state for resuming (model, optimiser, step, losses)
-    RUN/card.json     data, steps, wall time, validation numbers
-    RUN/loss.png      the loss curve
+The run directory is :class:`~navigator.scorers.run_dir.RunDir` (model.json, model.pt,
+state.pt, card.json, loss.png). ``state.pt`` (model, optimiser, step, losses) holds
+tensors and plain values only and is read back with ``torch.load(weights_only=True)``:
+a file that holds anything else is refused, and nothing in it runs.
 """
 
 from __future__ import annotations
@@ -34,7 +31,6 @@ import contextlib
 import json
 import math
 import os
-import platform
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -43,7 +39,9 @@ from typing import Any
 import numpy as np
 import open_clip
 import torch
-from clipnav.navigator.scorers.precision import training_autocast
+from clipnav.navigator.scorers import capability
+from clipnav.navigator.scorers.precision import training_autocast, training_precision
+from clipnav.navigator.scorers.run_dir import RUN_FORMAT, RunDir
 from clipnav.tools.grounding.augment import names_colour, permute_channels, recolour, repaint
 from clipnav.tools.grounding.batches import Batch, Batcher, batch_stream
 from clipnav.tools.grounding.config import TrainConfig, TrainError
@@ -52,7 +50,6 @@ from clipnav.tools.grounding.model import build_model, image_size, model_config,
 from clipnav.tools.grounding.shards import GroundingData, load_data
 from tqdm import tqdm
 
-RUN_FORMAT = "clipnav-grounder"
 __all__ = [
     "Batcher",
     "TrainConfig",
@@ -186,8 +183,32 @@ def tokenizer_for(cfg_file: Path, arch: str, init: str | None) -> Any:
     return open_clip.get_tokenizer(name)
 
 
-def _card_json(path: Path) -> dict[str, Any]:
-    return dict(json.loads(path.read_text())) if path.is_file() else {}
+def machine_card(threads: capability.ThreadChoice) -> dict[str, Any]:
+    """The card's machine: CPU, usable CPUs, torch threads and why, torch version."""
+    cpu = capability.probe_cpu()
+    return {
+        "cpu": cpu.model,
+        "cpu_flags": list(cpu.flags),
+        "bf16": cpu.bf16_note,
+        "cpus": capability.usable_cpus()[0],
+        "threads": threads.threads,
+        "threads_reason": threads.reason,
+        "torch": torch.__version__,
+    }
+
+
+def _resumed(run: RunDir, settings: dict[str, Any]) -> dict[str, Any] | None:
+    """The saved training state of ``run`` (None for a new run); TrainError when it is
+    not a state this code wrote, or a run started with other settings."""
+    if not run.state.is_file():
+        return None
+    saved = run.read_state()
+    if saved["settings"] != settings:
+        raise TrainError(
+            f"{run.path} holds a run started with {saved['settings']}, not {settings}; "
+            "use another --out to start a new run"
+        )
+    return saved
 
 
 def train(
@@ -208,22 +229,26 @@ def train(
     from clipnav.tools.grounding.plots import plot_loss
 
     wall0 = time.perf_counter()
-    if config.threads is not None:
-        torch.set_num_threads(config.threads)
+    threads = capability.thread_count(config.threads)
+    torch.set_num_threads(threads.threads)
+    precision = training_precision(config.precision)  # recorded in the card, with why
     torch.manual_seed(config.seed)
-    data, train_idx, val_idx = training_data(Path(data_dir), config)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    run = RunDir(out)
     settings = {"config": asdict(config), "data": str(Path(data_dir).resolve())}
-    name, model, optimizer, state = _start(out, config, settings)
-    size = image_size(json.loads((out / "model.json").read_text()))
+    saved = _resumed(run, settings)  # before the data is read: a bad state stops it all
+    previous = run.read_card()  # a malformed card stops the run before anything is written
+    data, train_idx, val_idx = training_data(Path(data_dir), config)
+    out.mkdir(parents=True, exist_ok=True)
+    name, model, optimizer, state = _start(run, config, saved)
+    size = image_size(json.loads(run.model_config.read_text()))
     batcher = Batcher(data, train_idx, model, size, config.through_doors)
 
     def checkpoint(st: dict[str, Any]) -> None:
         saved = {"model": model.state_dict(), "optimizer": optimizer.state_dict(), "state": st}
-        _atomic_save({"settings": settings, **saved}, out / "state.pt")
+        _atomic_save({"settings": settings, **saved}, run.state)
 
-    tokenizer = tokenizer_for(out / "model.json", name, config.init)
+    tokenizer = tokenizer_for(run.model_config, name, config.init)
     train_steps(
         model,
         optimizer,
@@ -238,12 +263,12 @@ def train(
     )
     checkpoint(state)
     model.eval()
-    _atomic_save(model.state_dict(), out / "model.pt")
+    _atomic_save(model.state_dict(), run.checkpoint)
     val = validate(model, tokenizer, data, val_idx) if len(val_idx) else {}
-    plot_loss(state["losses"], out / "loss.png", title=f"{name} on {Path(data_dir).name}")
-    card = _card(out, config, settings, name, model, data, len(batcher), val_idx, state, val)
-    card["wall_seconds"] = round(card["wall_seconds"] + time.perf_counter() - wall0, 1)
-    (out / "card.json").write_text(json.dumps(card, indent=1) + "\n")
+    plot_loss(state["losses"], run.loss_plot, title=f"{name} on {Path(data_dir).name}")
+    card = _card(config, settings, name, model, data, len(batcher), val_idx, state, val)
+    card |= _run_facts(previous, time.perf_counter() - wall0, precision, threads)
+    run.write_card(card)
     return card
 
 
@@ -272,21 +297,13 @@ def training_data(data_dir: Path, config: TrainConfig) -> tuple[GroundingData, A
 
 
 def _start(
-    out: Path, config: TrainConfig, settings: dict[str, Any]
+    run: RunDir, config: TrainConfig, saved: dict[str, Any] | None
 ) -> tuple[str, Any, torch.optim.Optimizer, dict[str, Any]]:
-    """(model name, model, optimizer, state): fresh, or resumed from ``out/state.pt``
-    when it holds a run of the same ``settings`` (another run's is refused)."""
-    saved = None
-    if (out / "state.pt").is_file():
-        saved = torch.load(out / "state.pt", weights_only=False)
-        if saved["settings"] != settings:
-            raise TrainError(
-                f"{out} holds a run started with {saved['settings']}, not {settings}; "
-                "use another --out to start a new run"
-            )
+    """(model name, model, optimizer, state): fresh, or resumed from ``saved`` (the run's
+    state, :func:`_resumed`); writes the run's model config."""
     name, model_cfg = model_config(config.model)
-    (out / "model.json").write_text(json.dumps(model_cfg, indent=1) + "\n")
-    model: Any = build_model(out / "model.json", name, config.init)
+    run.write_model_config(model_cfg)
+    model: Any = build_model(run.model_config, name, config.init)
     optimizer = make_optimizer(model, config)
     state: dict[str, Any] = {"step": 0, "elapsed": 0.0, "losses": []}
     if saved is not None:
@@ -296,8 +313,26 @@ def _start(
     return name, model, optimizer, state
 
 
+def _run_facts(
+    previous: dict[str, Any],
+    wall: float,
+    precision: capability.PrecisionChoice,
+    threads: capability.ThreadChoice,
+) -> dict[str, Any]:
+    """The card's wall time (with the earlier sessions' of a resumed run: ``previous`` is
+    the card it left), the precision that ran and why, the machine, kept thresholds."""
+    facts = {
+        "wall_seconds": round(previous.get("wall_seconds", 0.0) + wall, 1),
+        "precision": precision.precision,
+        "precision_reason": precision.reason,
+        "machine": machine_card(threads),
+    }
+    if "thresholds" in previous:
+        facts["thresholds"] = previous["thresholds"]
+    return facts
+
+
 def _card(
-    out: Path,
     config: TrainConfig,
     settings: dict[str, Any],
     name: str,
@@ -308,9 +343,9 @@ def _card(
     state: dict[str, Any],
     validation: dict[str, Any],
 ) -> dict[str, Any]:
-    """The run card (``wall_seconds``: the earlier sessions' wall time of a resumed run)."""
-    previous = _card_json(out / "card.json")
-    card = {
+    """The run card, less what :func:`train` adds (wall time, precision, machine,
+    thresholds)."""
+    return {
         "format": RUN_FORMAT,
         "kind": "learned",
         "model": name,
@@ -322,17 +357,8 @@ def _card(
         "steps": state["step"],
         "samples_seen": state["step"] * min(config.batch, train_views),
         "train_seconds": round(state["elapsed"], 1),
-        "wall_seconds": previous.get("wall_seconds", 0.0),
         "final_loss": round(float(np.mean([v for _, v in state["losses"][-20:]])), 4),
         "validation": validation,
         "config": asdict(config),
         "parameters": sum(p.numel() for p in model.parameters()),
-        "machine": {
-            "cpus": os.cpu_count(),
-            "torch": torch.__version__,
-            "cpu": platform.processor(),
-        },
     }
-    if "thresholds" in previous:
-        card["thresholds"] = previous["thresholds"]
-    return card

@@ -55,7 +55,9 @@ def worker_init(
     spec: NavigatorSpec, parallel: ParallelConfig, observer_for: ObserverFor | None
 ) -> WorkerInit:
     """The init of every worker of a run; raises ConfigError if it cannot be pickled."""
-    init = WorkerInit(spec, observer_for, parallel.threads(spec.threads), parallel.max_open_scenes)
+    init = WorkerInit(
+        spec, observer_for, parallel.threads(spec.requirements.threads), parallel.max_open_scenes
+    )
     try:
         pickle.dumps(init)
     except Exception as exc:  # noqa: BLE001 - pickling raises many types
@@ -135,7 +137,9 @@ class TaskQueue:
         """Count a record a worker sent back; add ``worker_deaths`` if attempts died."""
         self._finished += 1
         deaths = self.deaths(task)
-        return {**record, "worker_deaths": deaths} if deaths else record
+        if not deaths:
+            return record
+        return replace(record, extra={**record.extra, "worker_deaths": deaths})
 
     def check_hopeless(self) -> None:
         """Raise when workers die on every episode (a systematic crash, not one episode)."""
@@ -144,7 +148,8 @@ class TaskQueue:
             raise WorkerDiedError(
                 f"worker processes died on every attempt of the first {self._exhausted} "
                 f"episodes and finished none (last: {last}); stopping, as this looks "
-                "systematic. `clipnav run` on one episode shows the crash in the foreground"
+                "systematic. `clipnav run --scene DIR --episode ID` with the same navigator and "
+                "scorer flags shows the crash in the foreground"
             )
 
 
