@@ -13,11 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FOLDERS: tuple[str, ...] = ("navigator", "tools")
 """The folders whose modules keep to the limits; add one here to check it too."""
 MAX_FUNCTION, MAX_CLASS, MAX_MODULE = 60, 250, 400
-KNOWN: dict[str, str] = {
-    "tools/grounding/train.py": "its training loop is being reworked for speed",
-    "tools/grounding/train.py::train_steps": "its training loop is being reworked for speed",
-    "tools/grounding/train.py::train": "its training loop is being reworked for speed",
-}
+KNOWN: dict[str, str] = {}
 """Oversized items allowed for now, with the reason; each must still be oversized."""
 
 

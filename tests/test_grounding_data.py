@@ -45,6 +45,26 @@ def test_views_carry_true_labels_and_rebuild_identically(house, tmp_path):
     assert set(np.unique(a.surfaces)) == {0, 1, 2}  # objects, walls, floors (no ceiling)
 
 
+def test_worker_processes_render_the_same_data(house, tmp_path):
+    from dataclasses import replace
+
+    from clipnav.sim.scene import write_scene_dir
+
+    from tests.scenes import house_meta, house_xml
+
+    second = tmp_path / "house_2"
+    write_scene_dir(second, house_xml(), replace(house_meta(), name="house_2"))
+    sources = scene_sources([house, second], CONFIG)
+    build_data(sources, tmp_path / "one", CONFIG, progress=False, workers=1)
+    build_data(sources, tmp_path / "two", CONFIG, progress=False, workers=2)
+    a, b = load_data(tmp_path / "one"), load_data(tmp_path / "two")
+    np.testing.assert_array_equal(a.images, b.images)
+    assert a.records == b.records and read_manifest(tmp_path / "one") == read_manifest(
+        tmp_path / "two"
+    )
+    assert [r.scene for r in a.records] == ["house"] * 8 + ["house_2"] * 8
+
+
 def test_surface_ids_by_geom_name():
     names = {
         "wall_3/s0": "wall",

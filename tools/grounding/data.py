@@ -4,28 +4,34 @@ Sources: generated training apartments (``A:1000-1055``; mixed appearance by def
 never the benchmark's seeds, never style B), scene directories (apartments or imported
 scans with ``.house`` semantics), or a benchmark directory (its seen / unseen scenes, for
 evaluation only). Poses are drawn uniformly over the navigable cells, plus a share near
-the starts and goals of the scene's episodes when it has ``episodes.json``; yaw uniform.
-Views are rendered at the navigation resolution with segmentation and downscaled with
-the same antialiased bicubic resize the CLIP scorer uses.
+the starts and goals of the scene's episodes when it has ``episodes.json`` and, in
+training scenes, a share near the doors between rooms, turned so that one camera looks
+through the doorway (what "enter the kitchen" needs: the next room seen from this one);
+yaw uniform otherwise. Views are rendered at the navigation resolution with segmentation
+and downscaled with the same antialiased bicubic resize the CLIP scorer uses.
 
-Deterministic for a seed: scene ``k`` draws its poses from ``PCG64([seed, k])``.
-Resumable: a scene whose shard exists is not rendered again.
+Deterministic for a seed: scene ``k`` draws its poses from ``PCG64([seed, k])``, in
+whichever worker process renders it. Resumable: a scene whose shard exists is not
+rendered again.
 """
 
 from __future__ import annotations
 
 import json
-import math
+import multiprocessing
+import os
 import re
 import time
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from clipnav.sim.errors import ConfigError
-from clipnav.tools.grounding.config import DataConfig
+from clipnav.tools.grounding.config import TRAIN_SPLITS, DataConfig
 from clipnav.tools.grounding.labels import (
     ViewRecord,
     label_shares,
@@ -34,6 +40,7 @@ from clipnav.tools.grounding.labels import (
     surface_of,
     things_of,
 )
+from clipnav.tools.grounding.poses import scene_poses
 from clipnav.tools.grounding.shards import (
     DataError,
     SceneEntry,
@@ -159,42 +166,30 @@ def _downscale(rgb: np.ndarray, size: int) -> np.ndarray:
     return x.permute(0, 2, 3, 1).contiguous().numpy()
 
 
-def _episode_points(directory: Path) -> np.ndarray:
-    """(K, 2) episode start and goal points of a scene directory, metres (empty if none)."""
-    path = directory / "episodes.json"
-    if not path.is_file():
-        return np.zeros((0, 2))
-    from clipnav.tools.episodes.episode import load_episodes
-
-    pts = []
-    for ep in load_episodes(path):
-        pts.append((ep.start.x, ep.start.y))
-        if ep.goal.point is not None:
-            pts.append(ep.goal.point)
-    return np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-
-
-def sample_poses(
-    free: np.ndarray, anchors: np.ndarray, count: int, share: float, rng: np.random.Generator
-) -> np.ndarray:
-    """(count, 3) poses (x, y, yaw): ``share`` of them at free cells within 1 m of an
-    anchor (when there are anchors), the rest uniform over ``free`` (K, 2) cells."""
-    n_near = round(count * share) if len(anchors) else 0
-    idx = list(rng.integers(0, len(free), count - n_near))
-    for _ in range(n_near):
-        a = anchors[int(rng.integers(len(anchors)))]
-        near = np.flatnonzero(np.linalg.norm(free - a, axis=1) <= 1.0)
-        idx.append(
-            int(near[int(rng.integers(len(near)))]) if len(near) else int(rng.integers(len(free)))
-        )
-    xy = free[np.asarray(idx, dtype=np.int64)]
-    yaw = rng.uniform(-math.pi, math.pi, count)
-    return np.column_stack([xy, yaw])
-
-
 def shard_name(source: SceneSource) -> str:
     """Shard path of a source, relative to the data directory."""
     return f"shards/{source.directory.name}.npz"
+
+
+def _scene_env(source: SceneSource, config: DataConfig) -> Any:
+    """A NavEnv of the source's scene rendering segmentation at ``render_size``; a
+    benchmark's scene is never written to (its navmap cache read, or built in memory)."""
+    from clipnav.sim.env import EnvConfig, NavEnv
+    from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
+    from clipnav.sim.robot import RobotConfig
+    from clipnav.sim.scene import load_scene
+
+    robot = RobotConfig(width=config.render_size, height=config.render_size, segmentation=True)
+    scene = load_scene(source.directory, robot)
+    navmap = None
+    if source.read_only:
+        try:
+            navmap = NavMap.load(
+                source.directory / NAVMAP_FILE, model=scene.model, config=NavMapConfig()
+            )
+        except NavMapError:
+            navmap = NavMap.from_model(scene.model, NavMapConfig())
+    return NavEnv(scene, EnvConfig(robot=robot, navmap_cache=not source.read_only), navmap=navmap)
 
 
 def render_scene(
@@ -202,23 +197,11 @@ def render_scene(
 ) -> tuple[SceneEntry, np.ndarray, list[ViewRecord], np.ndarray]:
     """Render one scene's views: (entry, images (N, S, S, 3) uint8, records, surfaces
     (N, S, S) uint8)."""
-    from clipnav.sim.env import EnvConfig, NavEnv
     from clipnav.sim.geometry import Pose2D
-    from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig, NavMapError
-    from clipnav.sim.robot import CAMERA_NAMES, RobotConfig
-    from clipnav.sim.scene import load_scene
+    from clipnav.sim.robot import CAMERA_NAMES
 
-    robot = RobotConfig(width=config.render_size, height=config.render_size, segmentation=True)
-    scene = load_scene(source.directory, robot)
-    navmap = None
-    if source.read_only:  # never write into a benchmark: read its cache or build in memory
-        try:
-            navmap = NavMap.load(
-                source.directory / NAVMAP_FILE, model=scene.model, config=NavMapConfig()
-            )
-        except NavMapError:
-            navmap = NavMap.from_model(scene.model, NavMapConfig())
-    env = NavEnv(scene, EnvConfig(robot=robot, navmap_cache=not source.read_only), navmap=navmap)
+    env = _scene_env(source, config)
+    scene = env.scene
     try:
         meta = scene.meta
         geom_label = {}
@@ -230,14 +213,9 @@ def render_scene(
         geom_surface = np.array(
             [surface_of(scene.model.geom(g).name) for g in range(scene.model.ngeom)], np.uint8
         )
-        rng = np.random.Generator(np.random.PCG64([config.seed, index]))
-        poses = sample_poses(
-            env.navmap.free_points(),
-            _episode_points(source.directory),
-            config.poses_per_scene,
-            config.episode_share,
-            rng,
-        )
+        doors = config.door_share if source.split in TRAIN_SPLITS else 0.0
+        free = env.navmap.free_points()
+        poses = scene_poses(source.directory, meta, free, config, index, doors)
         env.reset(seed=config.seed)
         images, records, surfaces = [], [], []
         for x, y, yaw in poses:
@@ -270,13 +248,52 @@ def _ensure_scene(source: SceneSource, config: DataConfig) -> None:
     )
 
 
+def _render_into(job: tuple[SceneSource, int, DataConfig, Path]) -> SceneEntry:
+    """Make (if needed) and render one scene, write its shard; returns its entry."""
+    source, k, config, out = job
+    _ensure_scene(source, config)
+    entry, images, records, surfaces = render_scene(source, k, config)
+    write_shard(out / entry.shard, images, records, surfaces)
+    return entry
+
+
+def _start_worker() -> None:
+    """A render worker: one torch thread (the downscale) and, on Mesa's software
+    renderer, one render thread, so that N workers use N cores."""
+    torch.set_num_threads(1)
+    os.environ.setdefault("LP_NUM_THREADS", "1")
+
+
+def _rendered(
+    jobs: list[tuple[SceneSource, int, DataConfig, Path]], workers: int
+) -> Iterator[SceneEntry]:
+    """The entries of ``jobs`` in order, rendered by ``workers`` processes (1: here)."""
+    if workers <= 1 or len(jobs) <= 1:
+        before = torch.get_num_threads()
+        torch.set_num_threads(1)  # the downscale: 2 threads cost a third more CPU here
+        try:
+            yield from map(_render_into, jobs)
+        finally:
+            torch.set_num_threads(before)
+        return
+    ctx = multiprocessing.get_context("spawn")  # a fresh GL context per worker
+    with ctx.Pool(min(workers, len(jobs)), initializer=_start_worker) as pool:
+        yield from pool.imap(_render_into, jobs)
+
+
 def build_data(
-    sources: list[SceneSource], out: Path, config: DataConfig, progress: bool = True
+    sources: list[SceneSource],
+    out: Path,
+    config: DataConfig,
+    progress: bool = True,
+    workers: int = 1,
 ) -> Path:
     """Render every source into ``out`` (resuming), write the manifest; returns its path.
 
-    A directory that already holds data made with another config is refused. Rendering
-    imports mujoco: call ``sim.gl.configure()`` before anything imports it (the CLI does)."""
+    workers: processes rendering scenes side by side (the data is the same for any
+    number). A directory that already holds data made with another config is refused.
+    Rendering imports mujoco: call ``sim.gl.configure()`` before anything imports it (the
+    CLI does)."""
     if not sources:
         raise ConfigError("no scenes to render: give scenes, a benchmark or apartments")
     out = Path(out)
@@ -292,17 +309,17 @@ def build_data(
             raise DataError(f"{out} holds data made with {was}, not {now}; use another --out")
         entries = {s["name"]: SceneEntry.from_json(s) for s in old["scenes"]}
     done = {e.shard for e in entries.values()}
+    jobs = [
+        (source, k, config, out)
+        for k, source in enumerate(sources)
+        if not (shard_name(source) in done and (out / shard_name(source)).is_file())
+    ]
     bar = tqdm(total=len(sources), desc="grounding data", unit="scene", disable=not progress)
+    bar.update(len(sources) - len(jobs))
     t0, views = time.perf_counter(), 0
-    for k, source in enumerate(sources):
-        if shard_name(source) in done and (out / shard_name(source)).is_file():
-            bar.update(1)
-            continue
-        _ensure_scene(source, config)
-        entry, images, records, surfaces = render_scene(source, k, config)
-        write_shard(out / entry.shard, images, records, surfaces)
+    for entry in _rendered(jobs, workers):
         entries[entry.name] = entry
-        views += len(records)
+        views += entry.views
         write_manifest(out, config.size, cfg, list(entries.values()), {})
         bar.update(1)
         bar.set_postfix(views=views, views_per_s=f"{views / (time.perf_counter() - t0):.0f}")
