@@ -18,12 +18,13 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any, Generic, TypeVar
 
 from clipnav.sim.errors import ClipNavError
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, RootModel, ValidationError
 
 M = TypeVar("M", bound=BaseModel)
+T = TypeVar("T")
 Loc = tuple[str | int, ...]
 ItemOf = Callable[[Loc], tuple[str, Loc]]
 """Maps an error location to (the item's name, the field's location inside the item)."""
@@ -42,6 +43,13 @@ class StrictOpen(BaseModel):
     """Strict types, but unknown keys are kept (files that others extend)."""
 
     model_config = ConfigDict(strict=True, extra="allow", frozen=True)
+
+
+class RootList(RootModel[list[T]], Generic[T]):
+    """A file that is a JSON list of items (``RootList[ItemModel]``), strict and immutable;
+    the items are at ``.root``."""
+
+    model_config = ConfigDict(strict=True, frozen=True)
 
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -169,12 +177,29 @@ def items_named(key: str, kind: str, data: Any, id_field: str = "id") -> ItemOf:
             items = data.get(key) if isinstance(data, dict) else None
             entry = items[loc[1]] if isinstance(items, list) and loc[1] < len(items) else None
             ident = entry.get(id_field) if isinstance(entry, dict) else None
-            name = (
-                f"{kind} {ident!r} ({key}[{loc[1]}])"
-                if isinstance(ident, str)
-                else f"{key}[{loc[1]}]"
-            )
-            return name, loc[2:]
+            return _item_name(kind, ident, f"{key}[{loc[1]}]"), loc[2:]
         return "", loc
 
     return item_of
+
+
+def list_items_named(kind: str, data: Any, id_field: str = "id") -> ItemOf:
+    """An :data:`ItemOf` for a file that is a list of objects with an ``id``:
+    ``(3, "heading")`` -> ``("<kind> 'ID' ([3])", ("heading",))``."""
+
+    def item_of(loc: Loc) -> tuple[str, Loc]:
+        if loc and isinstance(loc[0], int):
+            entry = data[loc[0]] if isinstance(data, list) and loc[0] < len(data) else None
+            ident = entry.get(id_field) if isinstance(entry, dict) else None
+            return _item_name(kind, ident, f"[{loc[0]}]"), loc[1:]
+        return "", loc
+
+    return item_of
+
+
+def _item_name(kind: str, ident: Any, where: str) -> str:
+    """``episode 'x' (episodes[3])``; an int id as it is (``episode 7 (...)``); no usable id:
+    the place alone."""
+    if isinstance(ident, str) or (isinstance(ident, int) and not isinstance(ident, bool)):
+        return f"{kind} {ident!r} ({where})"
+    return where

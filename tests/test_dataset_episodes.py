@@ -146,7 +146,9 @@ def test_malformed_inputs_fail_clearly_and_write_nothing(
     del data[0]["heading"]
     bad = tmp_path / "bad_reverie.json"
     bad.write_text(json.dumps(data))
-    with pytest.raises(DatasetError, match=r"path '11_1' has no field 'heading'"):
+    with pytest.raises(
+        DatasetError, match=r"bad_reverie.json: path '11_1' \(\[0\]\): field heading: is required"
+    ):
         import_episodes(
             scan=fx.SCAN, out=files["out"], reverie=bad, connectivity=files["connectivity"]
         )
@@ -169,7 +171,9 @@ def test_malformed_inputs_fail_clearly_and_write_nothing(
     del ce["episodes"][0]["goals"]  # type: ignore[index]
     bad_ce = tmp_path / "bad.json"
     bad_ce.write_text(json.dumps(ce))
-    with pytest.raises(DatasetError, match=r"episode 1 has no field 'goals'"):
+    with pytest.raises(
+        DatasetError, match=r"bad.json: episode 1 \(episodes\[0\]\): field goals: is required"
+    ):
         import_episodes(scan=fx.SCAN, out=files["out"], r2rce=bad_ce)
     with pytest.raises(DatasetError, match=r"pass --connectivity DIR"):
         import_episodes(scan=fx.SCAN, out=files["out"], reverie=files["reverie"])

@@ -46,6 +46,7 @@ def cmd_episodes_import(a: argparse.Namespace) -> int:
         house=Path(a.house) if a.house else None,
         split=a.split,
         scene=a.scene_name,
+        force=a.force,
     )
     kind = "REVERIE" if a.reverie else "R2R-CE"
     targets = sum(e.goal.object_id is not None for e in episodes)
@@ -129,6 +130,9 @@ def add_episodes(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-
     e.add_argument("--out", required=True, help="episodes file to write, FILE.json")
     e.add_argument("--split", default=None, help="split name (default: from the file name)")
     e.add_argument("--scene-name", default=None, help="scene name (default: the scan id)")
+    e.add_argument(
+        "--force", action="store_true", help="replace an existing episodes file (default: refuse)"
+    )
     e.set_defaults(func=cmd_episodes_import)
 
 

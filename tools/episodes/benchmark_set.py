@@ -11,20 +11,32 @@ import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 from clipnav.sim.apartment import ApartmentConfig, generate_apartment
 from clipnav.sim.errors import ClipNavError, ConfigError
 from clipnav.sim.output import build_beside, check_new, check_writable, os_error, replace_dir
 from clipnav.sim.scene import SceneMeta
-from clipnav.sim.schema import expect_object, read_json
+from clipnav.sim.schema import (
+    Name,
+    Strict,
+    check_version,
+    expect_object,
+    items_named,
+    problem,
+    read_json,
+    shown,
+    validate,
+)
 from clipnav.tools.episodes.apartment import EpisodeGenConfig
 from clipnav.tools.episodes.episode import Episode, save_episodes
 from clipnav.tools.episodes.scene import EpisodeReport, generate_episodes
 from clipnav.tools.episodes.scene import make_episodes as make_scene_episodes
+from pydantic import Field
 from tqdm import tqdm
 
 BENCHMARK_FORMAT = "clipnav-benchmark"
+BENCHMARK_VERSION = 1
 SPLIT_OF_STYLE = {"A": "seen", "B": "unseen"}
 EPISODES_DIR = "episodes"
 """Where `benchmark-build --scenes` writes each scene's episodes, inside the benchmark."""
@@ -32,6 +44,29 @@ EPISODES_DIR = "episodes"
 
 class BenchmarkError(ClipNavError):
     """A benchmark directory is missing or malformed."""
+
+
+class BenchmarkEntryModel(Strict):
+    """One scene of ``benchmark.json``: its directory (relative to the benchmark, or
+    absolute), and, as `benchmark-build` writes them, its seed and style, or its scene name
+    and episodes file (relative to the benchmark; default ``DIR/episodes.json``)."""
+
+    dir: Name
+    split: Name | None = None
+    seed: Annotated[int, Field(ge=0)] | None = None
+    style: Literal["A", "B"] | None = None
+    scene: Name | None = None
+    episodes: Name | None = None
+
+
+class BenchmarkModel(Strict):
+    """``benchmark.json``."""
+
+    format: Literal["clipnav-benchmark"]
+    version: int = 1
+    episodes_per_scene: Annotated[int, Field(ge=1)] | None = None
+    episode_seed: int | None = None
+    scenes: list[BenchmarkEntryModel]
 
 
 @dataclass(frozen=True)
@@ -201,35 +236,62 @@ def _write_manifest(path: Path, manifest: dict[str, Any]) -> None:
         raise os_error(path, exc) from None
 
 
-def benchmark_scenes(path: Path) -> list[BenchmarkScene]:
-    """Scene directories of a benchmark and their episodes files (``path`` is its
-    directory or benchmark.json)."""
+def benchmark_entries(path: Path) -> list[tuple[Path, BenchmarkEntryModel]]:
+    """Each scene directory of a benchmark with its checked entry (``path`` is the
+    benchmark's directory or its benchmark.json)."""
     path = Path(path)
     manifest = path / "benchmark.json" if path.is_dir() else path
     if not manifest.is_file():
         raise BenchmarkError(
             f"no benchmark.json at {path}; build one with `clipnav benchmark-build --out DIR`"
         )
-    data = read_json(manifest, BenchmarkError, "benchmark.json")
-    expect_object(data, manifest, BenchmarkError, "clipnav benchmark")
+    model = check_benchmark_json(read_json(manifest, BenchmarkError, "benchmark.json"), manifest)
+    return [(manifest.parent / e.dir, e) for e in model.scenes]
+
+
+def benchmark_scenes(path: Path) -> list[BenchmarkScene]:
+    """Scene directories of a benchmark and their episodes files (``path`` is its
+    directory or benchmark.json)."""
+    path = Path(path)
+    root = path if path.is_dir() else path.parent
+    return [
+        BenchmarkScene(d, root / e.episodes if e.episodes else d / "episodes.json")
+        for d, e in benchmark_entries(path)
+    ]
+
+
+def check_benchmark_json(data: Any, source: Path) -> BenchmarkModel:
+    """``data`` (the parsed ``benchmark.json`` ``source``) checked whole: its schema, at
+    least one scene, each directory, scene name and episodes file named once."""
+    expect_object(data, source, BenchmarkError, "clipnav benchmark")
     if data.get("format") != BENCHMARK_FORMAT:
-        raise BenchmarkError(f"{manifest} is not a clipnav benchmark (format {BENCHMARK_FORMAT!r})")
-    entries = data.get("scenes")
-    if not isinstance(entries, list) or not all(
-        isinstance(e, dict) and isinstance(e.get("dir"), str) for e in entries
-    ):
-        raise BenchmarkError(f"{manifest}: field scenes must be a list of {{'dir': ...}} entries")
-    if not entries:
-        raise BenchmarkError(f"{manifest} lists no scenes: nothing to run")
-    root = manifest.parent
-    out = []
-    for e in entries:
-        d = root / e["dir"]
-        episodes = (
-            root / e["episodes"] if isinstance(e.get("episodes"), str) else d / "episodes.json"
+        raise BenchmarkError(
+            f"{source} is not a clipnav benchmark (format {shown(data.get('format'))}, "
+            f"expected {BENCHMARK_FORMAT!r})"
         )
-        out.append(BenchmarkScene(d, episodes))
-    return out
+    check_version(data, BENCHMARK_VERSION, source=source, error=BenchmarkError)
+    item_of = items_named("scenes", "scene", data, id_field="dir")
+    model = validate(BenchmarkModel, data, source=source, error=BenchmarkError, item_of=item_of)
+    if not model.scenes:
+        raise BenchmarkError(f"{source} lists no scenes: nothing to run")
+    for field in ("dir", "scene", "episodes"):
+        seen: dict[str, int] = {}
+        for i, e in enumerate(model.scenes):
+            value = getattr(e, field)
+            if value is None:
+                continue
+            if value in seen:
+                where = f"scene {e.dir!r} (scenes[{i}])"
+                raise BenchmarkError(
+                    problem(
+                        str(source),
+                        where,
+                        field,
+                        f"{value!r} is named twice (scenes[{seen[value]}] too)",
+                    )
+                )
+            seen[value] = i
+    return model
 
 
 def load_benchmark(path: Path) -> list[Path]:

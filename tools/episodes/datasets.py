@@ -35,15 +35,20 @@ import numpy as np
 from clipnav.sim.geometry import Pose2D, polyline_length, wrap_angle
 from clipnav.sim.importer.house import House, HouseError, object_id, room_id
 from clipnav.sim.importer.house_parser import load_house
+from clipnav.sim.output import check_new, os_error
+from clipnav.tools.episodes.dataset_schema import (
+    REVERIE_RADIUS,
+    DatasetError,
+    R2REpisodeModel,
+    ReveriePathModel,
+    check_connectivity,
+    check_r2rce,
+    check_reverie,
+)
 from clipnav.tools.episodes.episode import Episode, EpisodeError, Goal, save_episodes
 
-REVERIE_RADIUS = 3.0
-"""Metres: REVERIE success (the target is visible within 3 m)."""
 SPLITS = ("val_train_seen", "val_seen", "val_unseen", "train", "test")
-
-
-class DatasetError(EpisodeError):
-    """A dataset file is missing, malformed, or does not hold the requested scan."""
+__all__ = ["REVERIE_RADIUS", "DatasetError", "import_episodes", "load_connectivity"]
 
 
 @dataclass(frozen=True)
@@ -108,24 +113,12 @@ def load_connectivity(path: Path, scan: str) -> dict[str, Viewpoint]:
     path = Path(path)
     if path.is_dir():
         path = path / f"{scan}_connectivity.json"
-    data = read_json(path)
-    if not isinstance(data, list):
-        raise DatasetError(f"{path}: a connectivity file is a list of viewpoints")
-    out = {}
-    for i, entry in enumerate(data):
-        try:
-            pose = [float(v) for v in entry["pose"]]
-            if len(pose) != 16:
-                raise ValueError(f"pose has {len(pose)} values, expected 16")
-            out[str(entry["image_id"])] = Viewpoint(
-                id=str(entry["image_id"]),
-                position=(pose[3], pose[7], pose[11]),
-                height=float(entry["height"]),
-                included=bool(entry.get("included", True)),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise DatasetError(f"{path}: viewpoint {i} is missing or has a bad {exc}") from exc
-    return out
+    return {
+        vp.image_id: Viewpoint(
+            vp.image_id, (vp.pose[3], vp.pose[7], vp.pose[11]), vp.height, vp.included
+        )
+        for vp in check_connectivity(read_json(path), path).root
+    }
 
 
 def _split_of(path: Path, split: str | None) -> str:
@@ -143,19 +136,13 @@ def _unknown_scan(scan: str, present: set[str], path: Path) -> DatasetError:
     )
 
 
-def _field(entry: dict[str, Any], key: str, where: str) -> Any:
-    if not isinstance(entry, dict) or key not in entry:
-        raise DatasetError(f"{where} has no field {key!r}")
-    return entry[key]
-
-
-def _reverie_items(data: Any, scan: str, source: Path) -> list[dict[str, Any]]:
-    """The paths of ``scan`` in a REVERIE list; an unknown scan lists the ones present."""
-    if not isinstance(data, list):
-        raise DatasetError(f"{source}: a REVERIE file is a list of paths")
-    items = [e for e in data if isinstance(e, dict) and e.get("scan") == scan]
+def _reverie_items(data: Any, scan: str, source: Path) -> list[tuple[int, ReveriePathModel]]:
+    """The paths of ``scan`` (with their index) in a REVERIE list, checked whole; an
+    unknown scan lists the ones present."""
+    paths = check_reverie(data, source).root
+    items = [(i, p) for i, p in enumerate(paths) if p.scan == scan]
     if not items:
-        raise _unknown_scan(scan, {str(e.get("scan")) for e in data if isinstance(e, dict)}, source)
+        raise _unknown_scan(scan, {p.scan for p in paths}, source)
     return items
 
 
@@ -171,46 +158,38 @@ def reverie_episodes(
 ) -> list[Episode]:
     """Episodes of ``scan`` from a REVERIE list (module docstring)."""
     episodes = []
-    for item in _reverie_items(data, scan, source):
-        where = f"{source}: path {item.get('id', item.get('path_id', '?'))!r}"
-        path = [str(v) for v in _field(item, "path", where)]
-        unknown = [v for v in path if v not in viewpoints]
-        if unknown or not path:
+    for i, item in _reverie_items(data, scan, source):
+        base = item.id or f"{item.path_id}_{item.objId}"
+        where = f"{source}: path {base!r} ([{i}])"
+        unknown = [v for v in item.path if v not in viewpoints]
+        if unknown:
             raise DatasetError(
-                f"{where}: viewpoints {unknown or path} are not in the connectivity graph "
+                f"{where}: field path: viewpoints {unknown} are not in the connectivity graph "
                 f"of {scan} ({len(viewpoints)} viewpoints)"
             )
-        start_vp, goal_vp = viewpoints[path[0]], viewpoints[path[-1]]
-        floor = start_vp.floor_z
-        ref = tuple((viewpoints[v].position[0], viewpoints[v].position[1]) for v in path)
-        try:
-            yaw = heading_to_yaw(float(_field(item, "heading", where)))
-            length = float(item.get("distance", polyline_length(np.asarray(ref))))
-        except (TypeError, ValueError) as exc:
-            raise DatasetError(f"{where}: bad heading or distance: {exc}") from exc
-        start = Pose2D(ref[0][0], ref[0][1], yaw)
-        goal = _reverie_goal(item, house, goal_vp, floor, where)
-        instructions = _field(item, "instructions", where)
-        if not isinstance(instructions, list) or not instructions:
-            raise DatasetError(f"{where}: 'instructions' must be a non-empty list")
-        base = str(item.get("id", f"{item.get('path_id')}_{item.get('objId')}"))
-        for k, text in enumerate(instructions):
+        start_vp, goal_vp = viewpoints[item.path[0]], viewpoints[item.path[-1]]
+        ref = tuple((viewpoints[v].position[0], viewpoints[v].position[1]) for v in item.path)
+        length = polyline_length(np.asarray(ref)) if item.distance is None else item.distance
+        start = Pose2D(ref[0][0], ref[0][1], heading_to_yaw(item.heading))
+        goal = _reverie_goal(item, house, goal_vp, start_vp.floor_z, where)
+        for k, text in enumerate(item.instructions):
             episodes.append(
-                Episode(
+                _episode(
+                    where,
                     id=f"{base}_{k}",
                     scene=scene or scan,
                     split=split,
-                    instruction=str(text).strip(),
+                    instruction=text.strip(),
                     start=start,
                     goal=goal,
                     reference_path=ref,
                     shortest_path_length=length,
                     extra=(
                         ("dataset", "reverie"),
-                        ("heading", str(item["heading"])),
+                        ("heading", str(item.heading)),
                         ("instruction_index", str(k)),
-                        ("objId", str(item.get("objId"))),
-                        ("path_id", str(item.get("path_id"))),
+                        ("objId", str(item.objId)),
+                        ("path_id", str(item.path_id)),
                         ("scan", scan),
                     ),
                 )
@@ -218,8 +197,19 @@ def reverie_episodes(
     return episodes
 
 
+def _episode(where: str, **fields: Any) -> Episode:
+    """``Episode(**fields)``; a DatasetError naming ``where`` (the file and the item) when
+    the dataset's values make no valid episode (an id that cannot name a file...)."""
+    try:
+        return Episode(**fields)
+    except DatasetError:
+        raise
+    except EpisodeError as exc:
+        raise DatasetError(f"{where}: {exc}") from None
+
+
 def _reverie_goal(
-    item: dict[str, Any], house: House | None, goal_vp: Viewpoint, floor: float, where: str
+    item: ReveriePathModel, house: House | None, goal_vp: Viewpoint, floor: float, where: str
 ) -> Goal:
     point = (goal_vp.position[0], goal_vp.position[1])
     fallback = Goal(
@@ -234,10 +224,12 @@ def _reverie_goal(
     )
     if house is None:
         return fallback
+    if item.objId is None:
+        raise DatasetError(f"{where}: field objId: is required with --house but missing")
     try:
-        obj = house.object(int(_field(item, "objId", where)))
-    except (HouseError, TypeError, ValueError) as exc:
-        raise DatasetError(f"{where}: objId {item.get('objId')!r}: {exc}") from exc
+        obj = house.object(item.objId)
+    except HouseError as exc:
+        raise DatasetError(f"{where}: objId {item.objId!r}: {exc}") from None
     if house.is_structural(obj):
         warnings.warn(
             f"{where}: target objId {obj.index} is a {house.category_name(obj)} (structure, not "
@@ -273,35 +265,23 @@ def r2rce_episodes(
     source: Path = Path("R2R_VLNCE.json.gz"),
 ) -> list[Episode]:
     """Episodes of ``scan`` from an R2R-CE ``{"episodes": [...]}`` file (module docstring)."""
-    items = _field(data, "episodes", str(source))
-    if not isinstance(items, list):
-        raise DatasetError(f"{source}: 'episodes' must be a list")
-    present = {_scan_of(str(e.get("scene_id", "?"))) for e in items if isinstance(e, dict)}
-    mine = [e for e in items if isinstance(e, dict) and _scan_of(str(e.get("scene_id"))) == scan]
+    items = check_r2rce(data, source).episodes
+    mine = [e for e in items if _scan_of(e.scene_id) == scan]
     if not mine:
-        raise _unknown_scan(scan, present, source)
-    return [_r2rce_episode(item, scan, house, split, scene or scan, source) for item in mine]
+        raise _unknown_scan(scan, {_scan_of(e.scene_id) for e in items}, source)
+    where = f"{source}: episode"
+    return [_r2rce_episode(e, scan, house, split, scene or scan, where) for e in mine]
 
 
 def _r2rce_episode(
-    item: dict[str, Any], scan: str, house: House | None, split: str, scene: str, source: Path
+    item: R2REpisodeModel, scan: str, house: House | None, split: str, scene: str, where: str
 ) -> Episode:
-    """One R2R-CE episode of ``scan`` (DatasetError names it when malformed)."""
-    where = f"{source}: episode {item.get('episode_id', '?')!r}"
-    try:
-        start_h = [float(v) for v in _field(item, "start_position", where)]
-        sx, sy, floor = habitat_to_scene(start_h)
-        yaw = habitat_rotation_to_yaw(_field(item, "start_rotation", where))
-        goals = _field(item, "goals", where)
-        gx, gy, gz = habitat_to_scene([float(v) for v in _field(goals[0], "position", where)])
-        radius = float(goals[0].get("radius", REVERIE_RADIUS))
-        ref = tuple(habitat_to_scene(p)[:2] for p in item.get("reference_path") or [start_h])
-        text = str(_field(_field(item, "instruction", where), "instruction_text", where))
-        length = float(
-            (item.get("info") or {}).get("geodesic_distance", polyline_length(np.asarray(ref)))
-        )
-    except (TypeError, ValueError, IndexError) as exc:
-        raise DatasetError(f"{where} is malformed: {exc}") from exc
+    """One R2R-CE episode of ``scan`` (already checked by its schema)."""
+    sx, sy, floor = habitat_to_scene(item.start_position)
+    gx, gy, gz = habitat_to_scene(item.goals[0].position)
+    ref = tuple(habitat_to_scene(p)[:2] for p in item.reference_path or [item.start_position])
+    geodesic = item.info.geodesic_distance if item.info is not None else None
+    length = polyline_length(np.asarray(ref)) if geodesic is None else geodesic
     goal = Goal(
         object_id=None,
         category=None,
@@ -309,22 +289,23 @@ def _r2rce_episode(
         position=(gx, gy, round(gz - floor, 4)),
         size=(0.0, 0.0, 0.0),
         yaw=0.0,
-        radius=radius,
+        radius=item.goals[0].radius,
         point=(gx, gy),
     )
-    return Episode(
-        id=str(item.get("episode_id")),
+    return _episode(
+        f"{where} {item.episode_id!r}",
+        id=str(item.episode_id),
         scene=scene,
         split=split,
-        instruction=text.strip(),
-        start=Pose2D(sx, sy, yaw),
+        instruction=item.instruction.instruction_text.strip(),
+        start=Pose2D(sx, sy, habitat_rotation_to_yaw(item.start_rotation)),
         goal=goal,
         reference_path=ref,
         shortest_path_length=length,
         extra=(
             ("dataset", "r2r-ce"),
             ("scan", scan),
-            ("trajectory_id", str(item.get("trajectory_id"))),
+            ("trajectory_id", str(item.trajectory_id)),
         ),
     )
 
@@ -351,15 +332,21 @@ def import_episodes(
     house: Path | None = None,
     split: str | None = None,
     scene: str | None = None,
+    force: bool = False,
 ) -> list[Episode]:
     """Convert one dataset file (exactly one of ``reverie`` / ``r2rce``) and write ``out``.
 
     ``connectivity`` (file or folder) is needed for REVERIE; ``house`` gives REVERIE its
     target objects and R2R-CE goals their room. ``scene`` names the scene in the episodes
-    (default: the scan id). The file is written whole or not at all.
+    (default: the scan id). An existing ``out`` is replaced only with ``force``, and then
+    whole; every input is read and checked before the file is written, whole or not at all.
     """
     if reverie is not None and r2rce is not None:
         raise DatasetError("give one dataset file: a REVERIE file or an R2R-CE file, not both")
+    out = Path(out)
+    if out.is_dir():
+        raise DatasetError(f"--out {out} is a directory; give the episodes file, FILE.json")
+    check_new(out, force=force)
     parsed = load_house(house) if house is not None else None
     if reverie is not None:
         if connectivity is None:
@@ -389,9 +376,21 @@ def import_episodes(
         )
     else:
         raise DatasetError("give a dataset file: a REVERIE file or an R2R-CE file")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    save_episodes(tmp, scene or scan, episodes)
-    tmp.replace(out)
+    _write(out, scene or scan, episodes)
     return episodes
+
+
+def _write(out: Path, scene: str, episodes: list[Episode]) -> None:
+    """``out`` written whole (beside it, then renamed); folders made for it are removed
+    again when the write fails."""
+    made = [p for p in out.parents if not p.exists()]
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise os_error(out.parent, exc) from None
+    try:
+        save_episodes(out, scene, episodes)
+    except BaseException:
+        for p in made:  # deepest first
+            p.rmdir()
+        raise

@@ -17,7 +17,6 @@ rendered again.
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import re
@@ -146,14 +145,19 @@ def scene_sources(
 
 
 def benchmark_sources(benchmark: Path) -> list[SceneSource]:
-    """The benchmark's scenes with splits "seen" / "unseen" (evaluation only; read-only)."""
-    path = Path(benchmark) / "benchmark.json"
-    if not path.is_file():
-        raise DataError(
-            f"no benchmark.json in {benchmark}; build one with `clipnav benchmark-build`"
-        )
-    entries = json.loads(path.read_text())["scenes"]
-    return [SceneSource(Path(benchmark) / e["dir"], e["split"], read_only=True) for e in entries]
+    """The benchmark's scenes with splits "seen" / "unseen" (evaluation only; read-only),
+    read through the schema of ``benchmark.json``."""
+    from clipnav.tools.episodes.benchmark_set import benchmark_entries
+
+    sources = []
+    for i, (directory, entry) in enumerate(benchmark_entries(Path(benchmark))):
+        if entry.split is None:
+            raise DataError(
+                f"{Path(benchmark) / 'benchmark.json'}: scene {entry.dir!r} (scenes[{i}]): "
+                "field split is required for grounding data (seen or unseen), but missing"
+            )
+        sources.append(SceneSource(directory, entry.split, read_only=True))
+    return sources
 
 
 def _downscale(rgb: np.ndarray, size: int) -> np.ndarray:

@@ -20,14 +20,28 @@ import zipfile
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from pathlib import Path, PurePosixPath
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
+from clipnav.sim.schema import (
+    Name,
+    Strict,
+    StrictOpen,
+    Unit,
+    check_version,
+    expect_object,
+    items_named,
+    problem,
+    read_json,
+    shown,
+    validate,
+)
 from clipnav.tools.grounding.captions import content_of
 from clipnav.tools.grounding.config import DEFAULT_APARTMENTS
 from clipnav.tools.grounding.labels import Thing, ViewRecord
+from pydantic import AfterValidator, Field
 
 DATA_FORMAT = "clipnav-grounding-data"
 DATA_VERSION = 1
@@ -36,6 +50,60 @@ MANIFEST = "manifest.json"
 
 class DataError(ClipNavError):
     """A grounding data directory or shard is missing, corrupt or inconsistent."""
+
+
+Count = Annotated[int, Field(ge=0)]
+
+
+def _inside(path: str) -> str:
+    """A shard path relative to the data directory that stays inside it (``shards/x.npz``)."""
+    p = PurePosixPath(path)
+    if p.is_absolute() or ".." in p.parts or p.suffix != ".npz":
+        raise ValueError(f"must be a .npz path inside the data directory, got {path!r}")
+    return path
+
+
+class ThingModel(Strict):
+    kind: Literal["room", "object"]
+    name: Name
+    colors: list[str] = []
+    room: Name | None = None
+
+
+class SceneEntryModel(Strict):
+    name: Name
+    split: Name
+    shard: Annotated[str, AfterValidator(_inside)]
+    views: Count
+    style: str
+    things: dict[str, ThingModel]
+
+
+class DataConfigModel(StrictOpen):
+    """The :class:`~tools.grounding.config.DataConfig` the data was made with: its
+    fields typed when present (others are kept: they are compared, not used)."""
+
+    views_per_scene: Annotated[int, Field(ge=4)] | None = None
+    size: Annotated[int, Field(ge=16)] | None = None
+    render_size: Annotated[int, Field(ge=16)] | None = None
+    seed: int | None = None
+    episode_share: Unit | None = None
+    door_share: Unit | None = None
+    appearance: Literal["mixed", "random", "style"] | None = None
+    variants: bool | None = None
+    val_scenes: Count | None = None
+
+
+class ManifestModel(Strict):
+    """``manifest.json``."""
+
+    format: Literal["clipnav-grounding-data"]
+    version: int = 1
+    size: Annotated[int, Field(ge=16)]
+    config: DataConfigModel
+    views: Count
+    scenes: list[SceneEntryModel]
+    counts: dict[str, Count]
 
 
 @dataclass(frozen=True)
@@ -169,19 +237,67 @@ def write_manifest(
 
 
 def read_manifest(directory: Path) -> dict[str, Any]:
+    """The parsed ``manifest.json`` of a data directory, checked (:func:`check_manifest`)."""
     path = Path(directory) / MANIFEST
     if not path.is_file():
         raise DataError(
             f"{directory} holds no grounding data (no {MANIFEST}); make it with "
             f"`clipnav grounding-data --apartments {DEFAULT_APARTMENTS} --out DIR`"
         )
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise DataError(f"{path} is not valid JSON: {exc}") from None
-    if data.get("format") != DATA_FORMAT:
-        raise DataError(f"{path} is not clipnav grounding data (format {DATA_FORMAT!r})")
+    data = read_json(path, DataError, MANIFEST)
+    check_manifest(data, path)
     return dict(data)
+
+
+def check_manifest(data: Any, source: Path) -> ManifestModel:
+    """``data`` (the parsed manifest ``source``) checked whole: its schema, scene names and
+    shards named once, the views adding up, each object's room a room of its scene."""
+    expect_object(data, source, DataError, "clipnav grounding data manifest")
+    if data.get("format") != DATA_FORMAT:
+        raise DataError(
+            f"{source} is not clipnav grounding data (format {shown(data.get('format'))}, "
+            f"expected {DATA_FORMAT!r})"
+        )
+    check_version(data, DATA_VERSION, source=source, error=DataError)
+    item_of = items_named("scenes", "scene", data, id_field="name")
+    model = validate(ManifestModel, data, source=source, error=DataError, item_of=item_of)
+    seen: dict[tuple[str, str], int] = {}
+    for i, e in enumerate(model.scenes):
+        where = f"scene {e.name!r} (scenes[{i}])"
+        for field, value in (("name", e.name), ("shard", e.shard)):
+            if (field, value) in seen:
+                first = seen[(field, value)]
+                raise DataError(
+                    problem(
+                        str(source), where, field, f"{value!r} is named twice (scenes[{first}] too)"
+                    )
+                )
+            seen[(field, value)] = i
+        for key, thing in e.things.items():
+            room = e.things.get(thing.room) if thing.room is not None else None
+            if thing.room is not None and (room is None or room.kind != "room"):
+                raise DataError(
+                    problem(
+                        str(source),
+                        where,
+                        f"things.{key}.room",
+                        f"names no room of the scene, got {thing.room!r}",
+                    )
+                )
+    total = sum(e.views for e in model.scenes)
+    if model.views != total:
+        raise DataError(
+            problem(
+                str(source), "", "views", f"is {model.views}, but its scenes hold {total} views"
+            )
+        )
+    if model.config.size is not None and model.config.size != model.size:
+        raise DataError(
+            problem(
+                str(source), "", "size", f"is {model.size}, but config.size is {model.config.size}"
+            )
+        )
+    return model
 
 
 @dataclass
