@@ -55,8 +55,18 @@ Pose16 = Annotated[list[Finite], Field(min_length=16, max_length=16)]
 """Row-major 4x4 camera-to-world matrix, metres."""
 Quaternion = Annotated[list[Finite], Field(min_length=4, max_length=4), AfterValidator(_rotation)]
 """(x, y, z, w), not zero."""
-EpisodeNumber = Annotated[int, Field(ge=0)] | Name
-"""An R2R-CE episode or trajectory id: an int in the public files, or a string."""
+
+
+def _number_or_name(value: Any) -> Any:
+    ok_int = type(value) is int and value >= 0
+    if not (ok_int or (isinstance(value, str) and value.strip())):
+        raise ValueError("must be an int >= 0 or a non-empty string")
+    return value
+
+
+IdValue = Annotated[Any, AfterValidator(_number_or_name)]
+"""An id that the public files write as an int (R2R-CE ``episode_id``, REVERIE
+``path_id``), or a string; never a float or a boolean."""
 
 
 class ViewpointModel(StrictOpen):
@@ -78,7 +88,7 @@ class ReveriePathModel(StrictOpen):
     heading: Finite
     instructions: Annotated[list[Text], Field(min_length=1)]
     id: Name | None = None
-    path_id: Annotated[int, Field(ge=0)] | Name | None = None
+    path_id: IdValue | None = None
     objId: Annotated[int, Field(ge=0)] | None = None  # noqa: N815 (REVERIE's key)
     distance: NonNegative | None = None
 
@@ -101,8 +111,8 @@ class R2RInfoModel(StrictOpen):
 
 
 class R2REpisodeModel(StrictOpen):
-    episode_id: EpisodeNumber
-    trajectory_id: EpisodeNumber | None = None
+    episode_id: IdValue
+    trajectory_id: IdValue | None = None
     scene_id: Name
     start_position: Point3
     start_rotation: Quaternion
@@ -165,25 +175,24 @@ def check_r2rce(data: Any, source: Path) -> R2RModel:
     expect_object(data, source, DatasetError, "R2R-CE file")
     item_of = items_named("episodes", "episode", data, id_field="episode_id")
     model = validate(R2RModel, data, source=source, error=DatasetError, item_of=item_of)
-    ids = [str(e.episode_id) for e in model.episodes]
+    ids = [e.episode_id for e in model.episodes]
     _unique(ids, source, "episode", lambda i: f"episodes[{i}]", "episode_id")
     return model
 
 
-def _unique(
-    ids: Sequence[str | None], source: Path, kind: str, where: Any, field: str = "id"
-) -> None:
+def _unique(ids: Sequence[Any], source: Path, kind: str, where: Any, field: str = "id") -> None:
+    """DatasetError at the first id (compared as text; None skipped) named twice."""
     seen: dict[str, int] = {}
     for i, ident in enumerate(ids):
         if ident is None:
             continue
-        if ident in seen:
+        if str(ident) in seen:
             raise DatasetError(
                 problem(
                     str(source),
                     f"{kind} {ident!r} ({where(i)})",
                     field,
-                    f"is named twice ({where(seen[ident])} too)",
+                    f"is named twice ({where(seen[str(ident)])} too)",
                 )
             )
-        seen[ident] = i
+        seen[str(ident)] = i
