@@ -5,6 +5,7 @@ checked before the first byte is written."""
 
 from __future__ import annotations
 
+import errno
 import json
 import shutil
 from collections.abc import Callable
@@ -15,6 +16,7 @@ from clipnav.tools.cli.main import main
 from clipnav.tools.episodes.benchmark_set import benchmark_scenes
 from clipnav.tools.episodes.episode import load_episodes
 
+from tests import scan_fixtures as fx
 from tests.integrity import RANDOM, assert_refused, build_house, checksums, copy_house, edit_json
 from tests.scan_fixtures import write_room_obj
 
@@ -71,7 +73,41 @@ def benchmark_inside_a_scene(d: Path, tmp: Path) -> tuple[list[str], list[str]]:
     return args, [f"--out {d / 'bench'} is inside the scene {d}"]
 
 
+def dataset_import(tmp: Path, out: Path, *extra: str) -> list[str]:
+    """`episodes import` of the scan fixtures' R2R-CE file into ``out``."""
+    r2rce = tmp / "val_seen.json"
+    r2rce.write_text(json.dumps(fx.r2rce_data()))
+    return [
+        "episodes",
+        "import",
+        "--scan",
+        fx.SCAN,
+        "--r2rce",
+        str(r2rce),
+        "--out",
+        str(out),
+        *extra,
+    ]
+
+
+def import_over_episodes(d: Path, tmp: Path) -> tuple[list[str], list[str]]:
+    out = d / "episodes.json"
+    return dataset_import(tmp, out), [f"--out {out} exists (a file); pass --force"]
+
+
+def import_over_a_directory(d: Path, tmp: Path) -> tuple[list[str], list[str]]:
+    return dataset_import(tmp, d, "--force"), [f"--out {d} is a directory; give the episodes file"]
+
+
+def import_over_its_dataset(d: Path, tmp: Path) -> tuple[list[str], list[str]]:
+    args = dataset_import(tmp, tmp / "val_seen.json", "--force")
+    return args, [f"--out {tmp / 'val_seen.json'} is the input {tmp / 'val_seen.json'}"]
+
+
 REFUSED: dict[str, Case] = {
+    "episodes import --force over its dataset file": import_over_its_dataset,
+    "episodes import over an episodes file": import_over_episodes,
+    "episodes import --force over a directory": import_over_a_directory,
     "benchmark-build with a broken third scene": broken_third_scene,
     "benchmark-build into a scene": benchmark_inside_a_scene,
     "episodes make over an episodes file": existing_episodes,
@@ -146,3 +182,30 @@ def test_import_with_force_replaces_the_directory(
     (out / "old.txt").write_text("old")
     assert main(["import", str(obj), "--out", str(out), "--force", "--no-progress"]) == 0
     assert not (out / "old.txt").exists() and (out / "scene.json").is_file()
+
+
+def test_episodes_import_with_force_replaces_the_file_whole(
+    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    d = copy_house(house, tmp_path / "in")
+    out = d / "episodes.json"
+    old = {e.id for e in load_episodes(out)}
+    assert main(dataset_import(tmp_path, out, "--force")) == 0
+    new = load_episodes(out)
+    assert [e.id for e in new] == ["1", "2"] and not old & {e.id for e in new}
+    assert {e.scene for e in new} == {fx.SCAN}
+    assert sorted(p.name for p in d.iterdir() if p.name.startswith(".")) == []  # no temp
+
+
+def test_episodes_import_makes_no_folder_when_it_fails(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def full(self: Path, *args: object, **kwargs: object) -> int:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    out = tmp_path / "new" / "deeper" / "episodes.json"
+    args = dataset_import(tmp_path, out)
+    monkeypatch.setattr(Path, "write_text", full)  # the dataset is written: now the disk is full
+    line = assert_refused(capsys, args, [f"cannot write {out}: No space left"], [tmp_path])
+    assert line.startswith("clipnav episodes: error: ")
+    assert not (tmp_path / "new").exists()

@@ -15,6 +15,8 @@ and the field.
 
 from __future__ import annotations
 
+import gzip
+import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -126,6 +128,20 @@ class R2RModel(StrictOpen):
     """An R2R-CE ``<split>.json(.gz)``: ``{"episodes": [...], ...}``."""
 
     episodes: list[R2REpisodeModel]
+
+
+def read_json(path: Path) -> Any:
+    """JSON from ``path`` (gzip when it ends in ``.gz``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError(f"no file at {path}")
+    try:
+        if path.suffix == ".gz":
+            with gzip.open(path, "rt", encoding="utf-8") as fh:
+                return json.load(fh)
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, EOFError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DatasetError(f"{path} is not valid JSON: {exc}") from exc
 
 
 def check_connectivity(data: Any, source: Path) -> ConnectivityModel:

@@ -21,8 +21,6 @@ R2R headings rounded to 30 degrees.
 
 from __future__ import annotations
 
-import gzip
-import json
 import math
 import re
 import warnings
@@ -44,11 +42,12 @@ from clipnav.tools.episodes.dataset_schema import (
     check_connectivity,
     check_r2rce,
     check_reverie,
+    read_json,
 )
 from clipnav.tools.episodes.episode import Episode, EpisodeError, Goal, save_episodes
 
 SPLITS = ("val_train_seen", "val_seen", "val_unseen", "train", "test")
-__all__ = ["REVERIE_RADIUS", "DatasetError", "import_episodes", "load_connectivity"]
+__all__ = ["REVERIE_RADIUS", "DatasetError", "import_episodes", "load_connectivity", "read_json"]
 
 
 @dataclass(frozen=True)
@@ -92,20 +91,6 @@ def habitat_rotation_to_yaw(q: Sequence[float]) -> float:
     t = np.cross(u, v)
     f = v + 2.0 * (w / norm) * t + 2.0 * np.cross(u, t)
     return wrap_angle(math.atan2(-float(f[2]), float(f[0])))
-
-
-def read_json(path: Path) -> Any:
-    """JSON from ``path`` (gzip when it ends in ``.gz``)."""
-    path = Path(path)
-    if not path.is_file():
-        raise DatasetError(f"no file at {path}")
-    try:
-        if path.suffix == ".gz":
-            with gzip.open(path, "rt", encoding="utf-8") as fh:
-                return json.load(fh)
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, EOFError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise DatasetError(f"{path} is not valid JSON: {exc}") from exc
 
 
 def load_connectivity(path: Path, scan: str) -> dict[str, Viewpoint]:
@@ -346,6 +331,7 @@ def import_episodes(
     out = Path(out)
     if out.is_dir():
         raise DatasetError(f"--out {out} is a directory; give the episodes file, FILE.json")
+    _check_not_an_input(out, [reverie, r2rce, house, connectivity])
     check_new(out, force=force)
     parsed = load_house(house) if house is not None else None
     if reverie is not None:
@@ -378,6 +364,18 @@ def import_episodes(
         raise DatasetError("give a dataset file: a REVERIE file or an R2R-CE file")
     _write(out, scene or scan, episodes)
     return episodes
+
+
+def _check_not_an_input(out: Path, inputs: list[Path | None]) -> None:
+    """DatasetError when ``out`` is one of the input files or inside an input folder."""
+    target = out.resolve()
+    for given in inputs:
+        if given is not None and (
+            target == Path(given).resolve() or Path(given).resolve() in target.parents
+        ):
+            raise DatasetError(
+                f"--out {out} is the input {given}; inputs are only read, so write elsewhere"
+            )
 
 
 def _write(out: Path, scene: str, episodes: list[Episode]) -> None:
