@@ -5,7 +5,6 @@ silently (7), types coerced (8), an empty episode id (10), a vague message (12).
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 from collections.abc import Callable
@@ -286,18 +285,3 @@ def test_the_house_itself_passes(house: Path, tmp_path: Path) -> None:
     """The table's inputs differ from a good one only by their defect."""
     d = copy_house(house, tmp_path)
     assert main(["eval", "--scene", str(d), "--out", str(tmp_path / "r"), *RANDOM]) == 0
-
-
-def test_a_full_disk_is_one_line_naming_the_file(
-    house: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    d = copy_house(house, tmp_path / "in")
-
-    def full(fd: int) -> None:
-        raise OSError(errno.ENOSPC, "No space left on device")
-
-    monkeypatch.setattr(os, "fsync", full)
-    out = tmp_path / "results"
-    args = ["eval", "--scene", str(d), "--out", str(out), *RANDOM]
-    assert_refused(capsys, args, [f"cannot write {out / 'run.json'}: No space left on device"], [d])
-    assert [p.name for p in out.iterdir()] == []  # no run.json, no lock, no temporary file

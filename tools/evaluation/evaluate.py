@@ -15,6 +15,8 @@ does (in the order episodes finish rather than the order they were listed).
 
 from __future__ import annotations
 
+import os
+import shutil
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -23,7 +25,7 @@ from typing import Any
 from clipnav.navigator.scorers import capability
 from clipnav.navigator.scorers.capability import PrecisionChoice, ThreadChoice
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
-from clipnav.sim.errors import ConfigError
+from clipnav.sim.errors import ClipNavError, ConfigError
 from clipnav.sim.scene import load_meta, scene_fingerprint
 from clipnav.tools.episodes.benchmark_set import benchmark_scenes
 from clipnav.tools.episodes.episode import (
@@ -42,7 +44,12 @@ from clipnav.tools.evaluation.worker import EpisodeWorker
 from clipnav.tools.results.lock import RunLock
 from clipnav.tools.results.metrics import METRIC_CONVENTIONS
 from clipnav.tools.results.resume import changed_keys, check_unchanged
-from clipnav.tools.results.store import ResultsStore, check_same_config, read_records
+from clipnav.tools.results.store import (
+    EPISODES_FILE,
+    ResultsStore,
+    check_same_config,
+    read_records,
+)
 from tqdm import tqdm
 
 
@@ -210,13 +217,29 @@ def evaluate(
     jobs = [j if j.scene_fingerprint else replace(j, scene_fingerprint=scene_fingerprint(
         j.scene_dir)) for j in jobs]  # fmt: skip
     config = run_config(spec, seed, jobs, parallel, precision)
-    with RunLock(Path(out)):
-        rerun = _changed(Path(out), config, jobs, rerun_changed, retry_failed)
-        store = ResultsStore(Path(out), config, retry_failed=retry_failed, rerun=rerun)
-        _run(store, jobs, spec, seed, offmap, progress, observer_for, factory, parallel, log)
-        if after is not None:
-            after(store)
+    out = Path(out)
+    created = not os.path.lexists(out)
+    with RunLock(out):
+        try:
+            rerun = _changed(out, config, jobs, rerun_changed, retry_failed)
+            store = ResultsStore(out, config, retry_failed=retry_failed, rerun=rerun)
+            _run(store, jobs, spec, seed, offmap, progress, observer_for, factory, parallel, log)
+            if after is not None:
+                after(store)
+        except (ClipNavError, OSError):
+            if created:
+                _discard_unused(out)
+            raise
     return store
+
+
+def _discard_unused(out: Path) -> None:
+    """Remove the results directory this run made when it holds no record (a write that
+    failed before the first episode was recorded: nothing in it to resume). The caller
+    holds its lock, so every file in it is this run's."""
+    records = out / EPISODES_FILE
+    if not (records.is_file() and records.stat().st_size > 0):
+        shutil.rmtree(out, ignore_errors=True)
 
 
 def _changed(

@@ -9,14 +9,19 @@ run that let go and removed it in between is not mistaken for a free lock).
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
+import time
 from pathlib import Path
 from types import TracebackType
 
+from clipnav.tools.results.durable import write_error
 from clipnav.tools.results.records import ResultsError
 
 LOCK_FILE = ".lock"
+PID_WAIT = 1.0
+"""Seconds a second run waits for the holder's pid to appear in the lock file."""
 
 
 class RunLock:
@@ -29,19 +34,28 @@ class RunLock:
         self._fd: int | None = None
 
     def acquire(self) -> None:
+        created = not os.path.lexists(self.directory)
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise ResultsError(f"cannot make {self.directory}: {exc.strerror or exc}") from None
+        try:
+            self._take()
+        except ResultsError:
+            if created:  # made here, and left empty: another holder has its lock file in it
+                _rmdir_if_empty(self.directory)
+            raise
+
+    def _take(self) -> None:
         while self._fd is None:
             try:
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             except OSError as exc:
-                raise ResultsError(f"cannot write {self.path}: {exc.strerror or exc}") from None
+                raise write_error(self.path, exc) from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
-                holder = _read_pid(fd)
+                holder = _holder_pid(fd)
                 os.close(fd)
                 raise ResultsError(
                     f"{self.directory} is being written by another clipnav run (pid {holder}); "
@@ -51,8 +65,12 @@ class RunLock:
                 self._fd = fd
             else:  # the holder let go and removed the file after we opened it: retry
                 os.close(fd)
-        os.ftruncate(self._fd, 0)
-        os.write(self._fd, f"{os.getpid()}\n".encode())
+        try:
+            os.ftruncate(self._fd, 0)
+            os.write(self._fd, f"{os.getpid()}\n".encode())
+        except OSError as exc:
+            self.release()
+            raise write_error(self.path, exc) from None
 
     def release(self) -> None:
         if self._fd is None:
@@ -76,12 +94,23 @@ class RunLock:
         self.release()
 
 
-def _read_pid(fd: int) -> str:
-    try:
-        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
-    except OSError:
-        text = ""
-    return text if text.isdigit() else "unknown"
+def _holder_pid(fd: int) -> str:
+    """The pid the holder wrote; a holder that has the lock but has not written its pid yet
+    is waited for (at most :data:`PID_WAIT` seconds), so the message can name it."""
+    deadline = time.monotonic() + PID_WAIT
+    while True:
+        try:
+            text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+        except OSError:
+            text = ""
+        if text.isdigit() or time.monotonic() > deadline:
+            return text if text.isdigit() else "unknown"
+        time.sleep(0.01)
+
+
+def _rmdir_if_empty(directory: Path) -> None:
+    with contextlib.suppress(OSError):  # not empty (another run's files), or gone: leave it
+        directory.rmdir()
 
 
 def _same_file(fd: int, path: Path) -> bool:

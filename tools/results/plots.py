@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
+from clipnav.tools.results.durable import write_atomic, write_error
 from clipnav.tools.results.floor_map import (
     FAILED_STOP_STYLE,
     GOAL_STYLE,
@@ -45,8 +46,12 @@ class PlotError(ClipNavError, ValueError):
 
 def _save(fig: Figure, path: Path) -> Path:
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, format="png")  # no bbox_inches="tight": the pixel size stays fixed
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise write_error(out.parent, exc) from None
+    # no bbox_inches="tight": the pixel size stays fixed
+    write_atomic(out, lambda f: fig.savefig(f, format="png"))
     return out
 
 

@@ -34,6 +34,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from clipnav.sim.schema import Strict, check_version, expect_object, read_json, validate
+from clipnav.tools.results.durable import append_line, write_json_atomic
 from clipnav.tools.results.records import (
     STATUSES,
     EpisodeKey,
@@ -235,19 +236,6 @@ def read_episode_records(directory: Path) -> list[EpisodeRecord]:
     return [EpisodeRecord.from_json(r) for r in read_records(directory)]
 
 
-def _write_json_atomic(path: Path, value: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(json.dumps(value, indent=2, sort_keys=True, default=_to_json_value) + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from None
-
-
 class ResultsStore:
     """Append-only, resumable record of one evaluation run in ``directory``.
 
@@ -298,7 +286,7 @@ class ResultsStore:
                     f"{self.episodes_path} exists but {self.run_path} does not, so it is "
                     "unknown which run produced it; pick another --out directory"
                 )
-            _write_json_atomic(
+            write_json_atomic(
                 self.run_path,
                 {
                     "format": RUN_FORMAT,
@@ -308,6 +296,7 @@ class ResultsStore:
                     "ignored_keys": list(self.ignored_keys),
                     "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                 },
+                _to_json_value,
             )
             return
         check_same_config(self.directory, self.config, self.ignored_keys)
@@ -346,15 +335,7 @@ class ResultsStore:
                     f"episode {key} already has an ok record in {self.episodes_path}; "
                     "the runner should skip done_ids()"
                 )
-            try:
-                with open(self.episodes_path, "a", encoding="utf-8") as f:
-                    f.write(line)
-                    f.flush()
-                    os.fsync(f.fileno())
-            except OSError as exc:
-                raise ResultsError(
-                    f"cannot write {self.episodes_path}: {exc.strerror or exc}"
-                ) from None
+            append_line(self.episodes_path, line)
             self.rerun.discard(key)
             self._latest.pop(key, None)
             self._latest[key] = json.loads(line)

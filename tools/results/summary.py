@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from clipnav.sim.errors import ClipNavError
+from clipnav.tools.results.durable import write_text_atomic
 from clipnav.tools.results.metrics import aggregate, rcs
 from clipnav.tools.results.records import EpisodeRecord, as_record
 from clipnav.tools.results.run_info import RunInfo
@@ -266,6 +267,6 @@ def write_summary(results_dir: Path, summary: Summary) -> tuple[Path, Path]:
     """Write ``summary.json`` and ``summary.md`` into ``results_dir``; returns both paths."""
     directory = Path(results_dir)
     json_path, md_path = directory / SUMMARY_JSON, directory / SUMMARY_MD
-    json_path.write_text(summary.to_json(), encoding="utf-8")
-    md_path.write_text(summary.to_markdown(), encoding="utf-8")
+    write_text_atomic(json_path, summary.to_json())
+    write_text_atomic(md_path, summary.to_markdown())
     return json_path, md_path
