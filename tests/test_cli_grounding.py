@@ -69,12 +69,12 @@ def test_the_defaults_are_the_recipe_and_minutes_replace_its_steps():
     base = ["grounding-train", "--data", "d", "--out", "r"]
     config = train_config(parser.parse_args(base))
     assert (config.steps, config.minutes, config.batch) == (3118, None, 128)
-    assert (config.pose_groups, config.exclude_true) == (0.5, True)
+    assert (config.pose_groups, config.exclude_true) == (0.0, False)
     timed = train_config(parser.parse_args([*base, "--minutes", "2"]))
     assert (timed.steps, timed.minutes) == (None, 2.0)
-    flags = ["--steps", "10", "--pose-groups", "0", "--no-exclude-true"]
+    flags = ["--steps", "10", "--pose-groups", "0.5", "--exclude-true"]
     plain = train_config(parser.parse_args([*base, *flags]))
-    assert (plain.steps, plain.pose_groups, plain.exclude_true) == (10, 0.0, False)
+    assert (plain.steps, plain.pose_groups, plain.exclude_true) == (10, 0.5, True)
 
 
 def test_both_budgets_are_refused(tmp_path, capsys):
@@ -186,3 +186,13 @@ def test_grounding_train_precision_flag_and_help():
         from clipnav.tools.grounding.config import TrainConfig
 
         TrainConfig(precision="int8")  # type: ignore[arg-type]
+
+
+def test_steps_help_names_the_recipe_default():
+    from clipnav.tools.grounding.config import RECIPE_STEPS
+
+    parser = build_parser()
+    text = parser._subparsers._group_actions[0].choices["grounding-train"].format_help()
+    flat = " ".join(text.split())
+    assert f"(default: the recipe's {RECIPE_STEPS}, unless --minutes is given)" in flat
+    assert "(default: none)" not in flat.split("--steps STEPS", 2)[-1].split("--batch")[0]

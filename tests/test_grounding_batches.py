@@ -50,7 +50,7 @@ def test_a_caption_true_of_another_view_is_excluded_there(tmp_path):
 
 def test_a_step_s_batch_is_the_same_in_a_background_process(tmp_path):
     batcher, tokenizer = _batcher(tmp_path)
-    config = TrainConfig(batch=8, threads=None)
+    config = TrainConfig(batch=8, threads=None, pose_groups=0.5, exclude_true=True)
     here = list(batch_stream(batcher, config, tokenizer, 2, 5, workers=0))
     there = list(batch_stream(batcher, config, tokenizer, 2, 5, workers=2))
     assert [b.step for b in here] == [b.step for b in there] == [2, 3, 4]
@@ -71,3 +71,9 @@ def test_the_cached_tokenizer_gives_the_tokenizer_s_tokens(tmp_path):
     texts = ["the sofa", "a bed", "the sofa"]
     assert torch.equal(cached(texts), tokenizer(texts))
     assert torch.equal(cached(["a bed"]), tokenizer(["a bed"])) and len(cached.cache) == 2
+
+
+def test_the_default_batch_is_plain_cliploss(tmp_path):
+    batcher, tokenizer = _batcher(tmp_path)
+    (batch,) = batch_stream(batcher, TrainConfig(batch=8, threads=None), tokenizer, 0, 1, workers=0)
+    assert batch.exclude is None  # every other caption is a negative

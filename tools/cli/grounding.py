@@ -35,7 +35,7 @@ TRAIN = Options(
         "repaint",
         "through_doors",
     ),
-    flags={"through_doors": "--no-through-doors", "exclude_true": "--no-exclude-true"},
+    flags={"through_doors": "--no-through-doors", "exclude_true": "--exclude-true"},
 )
 TRAIN_STEPS = TrainConfig().steps
 DATA_WORKERS = min(2, os.cpu_count() or 1)

@@ -89,17 +89,19 @@ class TrainConfig:
     """train for this many minutes instead of --steps (the LR schedule follows the
     elapsed time, so the result depends on the machine's speed that day)"""
     steps: int | None = RECIPE_STEPS
-    """training steps (the LR schedule follows the step)"""
+    """training steps (the LR schedule follows the step) (default: the recipe's 3118,
+    unless --minutes is given)"""
     batch: int = 128
     """image-caption pairs per step"""
-    pose_groups: float = 0.5
+    pose_groups: float = 0.0
     """share of each batch drawn as all the views of whole poses: the other cameras of a
     pose (same room, light and colours; at a door, the next room) are a view's hardest
-    negatives"""
-    exclude_true: bool = True
+    negatives (measured at 0.5: lower validation AUC, docs/GROUNDER.md; off)"""
+    exclude_true: bool = False
     """a caption that is true, or may be true, of another view of the batch (that view
-    shows its room or object, or a little of it) is no negative for that view;
-    --no-exclude-true: every other caption is (open_clip.ClipLoss)"""
+    shows its room or object, or a little of it) is no negative for that view; by default
+    every other caption is, as open_clip.ClipLoss has it (measured: lower validation AUC
+    with it, docs/GROUNDER.md)"""
     precision: Literal["auto", "bf16", "fp32"] = "auto"
     """auto: bf16 where this CPU runs it natively (AMX-BF16 / AVX512-BF16), else fp32
     (emulated bf16 is slower than fp32); bf16: CPU autocast; fp32. The run card records
