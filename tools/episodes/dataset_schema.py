@@ -1,6 +1,6 @@
 """The schemas of the public files `clipnav episodes import` reads, checked strictly
 (:mod:`sim.schema`): a REVERIE file, a Matterport connectivity graph and an R2R-CE
-(VLN-CE) file, as docs/FORMATS.md describes them.
+(VLN-CE) file, as their public releases lay them out (tools/episodes/datasets.py).
 
 These files are others' and carry keys clipnav does not use (``instructions_l``,
 ``instruction_tokens``, ``instruction_vocab``...): unknown keys are kept, not refused.
