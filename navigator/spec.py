@@ -24,6 +24,7 @@ from clipnav.navigator.policies.value_map_config import VALUE_MAP_AC_THRESHOLD, 
 from clipnav.navigator.scorers import SCORERS, ScorerName
 from clipnav.navigator.scorers.base import GroundingScorer
 from clipnav.navigator.scorers.capability import PrecisionChoice
+from clipnav.navigator.scorers.clip_weights import DEFAULT_MODEL, DEFAULT_PRETRAINED
 from clipnav.navigator.scorers.precision import Precision, precision_choice
 from clipnav.sim.errors import ConfigError
 from clipnav.sim.scene import Scene
@@ -49,9 +50,9 @@ class NavigatorSpec:
     over frontiers"""
     scorer: ScorerName = "clip"
     """clip: open_clip model; semantic: segmentation oracle (upper bound, not CLIP)"""
-    clip_model: str = "ViT-B-32"
+    clip_model: str = DEFAULT_MODEL
     """open_clip model name"""
-    clip_pretrained: str | None = "laion2b_s34b_b79k"
+    clip_pretrained: str | None = DEFAULT_PRETRAINED
     """open_clip pretrained tag, a local checkpoint file, or a grounder run directory
     (`clipnav grounding-train`: its model, weights and calibrated thresholds)"""
     clip_threads: int | None = None

@@ -15,6 +15,7 @@ from pathlib import Path
 import open_clip
 import torch
 from clipnav.navigator.scorers.base import ScorerError
+from clipnav.navigator.scorers.clip_weights import DEFAULT_MODEL, DEFAULT_PRETRAINED
 from clipnav.navigator.scorers.clip_weights import ClipWeightsError as ClipWeightsError
 from clipnav.navigator.scorers.precision import PRECISIONS, Precision
 from clipnav.navigator.scorers.run_dir import check_model_config
@@ -61,8 +62,8 @@ class ClipConfig:
     and the scorer's ``precision`` says what runs).
     """
 
-    model_name: str = "ViT-B-32"
-    pretrained: str | None = "laion2b_s34b_b79k"
+    model_name: str = DEFAULT_MODEL
+    pretrained: str | None = DEFAULT_PRETRAINED
     device: str = "cpu"
     threads: int | None = None
     image_cache_size: int = 256

@@ -13,6 +13,10 @@ to):
   open_clip downloads them as it always does;
 - otherwise :class:`ClipWeightsError` at once, in one line: what was looked for, in which
   folders, and the three ways on (:data:`WAYS_ON`).
+
+None of this imports torch or open_clip for an ``hf-hub:`` name or a tag of
+:data:`HUB_TAGS` (:func:`quick_lookup`), so the command line can decide before either
+loads (:mod:`tools.cli.weights_gate`); other tags ask open_clip's table.
 """
 
 from __future__ import annotations
@@ -30,6 +34,21 @@ from pathlib import Path
 from clipnav.navigator.scorers.base import ScorerError
 from clipnav.navigator.scorers.weights import weights_kind
 
+DEFAULT_MODEL = "ViT-B-32"
+"""The CLIP architecture the navigators load by default."""
+DEFAULT_PRETRAINED = "laion2b_s34b_b79k"
+"""Its default pretrained tag (LAION-2B, open_clip's best ViT-B-32)."""
+HUB_TAGS: dict[tuple[str, str], str] = {
+    ("ViT-B-32", "laion2b_s34b_b79k"): "laion/CLIP-ViT-B-32-laion2B-s34B-b79K/",
+    ("ViT-B-32", "openai"): "timm/vit_base_patch32_clip_224.openai/",
+    ("ViT-B-32", "datacomp_xl_s13b_b90k"): "laion/CLIP-ViT-B-32-DataComp.XL-s13B-b90K/",
+    ("ViT-B-16", "openai"): "timm/vit_base_patch16_clip_224.openai/",
+    ("ViT-B-16", "laion2b_s34b_b88k"): "laion/CLIP-ViT-B-16-laion2B-s34B-b88K/",
+    ("ViT-L-14", "openai"): "timm/vit_large_patch14_clip_224.openai/",
+}
+"""(architecture, tag) -> the ``hf_hub`` of open_clip's pretrained config (copied from
+``open_clip.get_pretrained_cfg``; a test checks they agree): the lookups that need no
+open_clip, hence no torch."""
 CONNECT_TIMEOUT_S = 2.0
 """The one connection attempt that decides whether the hub is reachable, seconds."""
 HUB_WEIGHTS = ("open_clip_model.safetensors", "open_clip_pytorch_model.bin")
@@ -95,17 +114,40 @@ def _hub_files(spec: str) -> tuple[str, tuple[str, ...]]:
     return repo, ((stem + ".safetensors", filename) if ext in (".bin", ".pth") else (filename,))
 
 
-def lookup(model_name: str, pretrained: str | None, cache_dir: str | None) -> WeightsLookup | None:
-    """What open_clip fetches for ``model_name`` with ``pretrained`` (a tag); None when it
-    fetches nothing (random weights, a local file, a ``local-dir:`` model, an unknown tag)."""
-    import open_clip
+def _clean_tag(tag: str) -> str:
+    """A tag as open_clip's table spells it (``open_clip.pretrained._clean_tag``)."""
+    return tag.lower().replace("-", "_")
 
+
+def quick_lookup(
+    model_name: str, pretrained: str | None, cache_dir: str | None
+) -> WeightsLookup | None:
+    """:func:`lookup` for what needs no open_clip: an ``hf-hub:`` name, or a tag of
+    :data:`HUB_TAGS`; None for anything else (nothing to fetch, or open_clip must say)."""
     if model_name.startswith("hf-hub:"):
         repo = model_name.removeprefix("hf-hub:")
         needed = ((HUB_CONFIG,), HUB_WEIGHTS)
         return WeightsLookup(model_name, (_hub_cache(cache_dir),), repo, needed)
+    if pretrained is None or weights_kind(pretrained) != "tag":
+        return None
+    hub = HUB_TAGS.get((model_name.replace("/", "-"), _clean_tag(pretrained)))
+    if hub is None:
+        return None
+    repo, names = _hub_files(hub)
+    return WeightsLookup(f"{model_name}/{pretrained}", (_hub_cache(cache_dir),), repo, (names,))
+
+
+def lookup(model_name: str, pretrained: str | None, cache_dir: str | None) -> WeightsLookup | None:
+    """What open_clip fetches for ``model_name`` with ``pretrained`` (a tag); None when it
+    fetches nothing (random weights, a local file, a ``local-dir:`` model, an unknown tag).
+    Imports open_clip only for a tag :func:`quick_lookup` does not know."""
+    quick = quick_lookup(model_name, pretrained, cache_dir)
+    if quick is not None or model_name.startswith("hf-hub:"):
+        return quick
     if weights_kind(pretrained) != "tag" or model_name.startswith("local-dir:"):
         return None  # random weights, a checkpoint file or a run directory
+    import open_clip
+
     cfg = open_clip.get_pretrained_cfg(model_name.replace("/", "-"), pretrained)
     if not cfg or "file" in cfg:
         return None
@@ -212,11 +254,17 @@ def weights_access(
     look = lookup(model_name, pretrained, cache_dir)
     if look is None:
         return contextlib.nullcontext()
+    return hub_offline() if check_access(look) else contextlib.nullcontext()
+
+
+def check_access(look: WeightsLookup) -> bool:
+    """True when ``look``'s files are cached, False when they are not but the hub (or URL)
+    answers; :class:`ClipWeightsError` (one line) otherwise. Within :data:`CONNECT_TIMEOUT_S`."""
     if find_cached(look) is not None:
-        return hub_offline()
+        return True
     import huggingface_hub.constants
 
     why = unreachable(look.url or huggingface_hub.constants.ENDPOINT)
     if why is not None:
         raise ClipWeightsError(not_found_message(look, why))
-    return contextlib.nullcontext()
+    return False

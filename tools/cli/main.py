@@ -1,7 +1,10 @@
 """The `clipnav` command: choose the GL backend once, then parse and dispatch.
 
 MuJoCo reads ``MUJOCO_GL`` when it is first imported, so :func:`main` configures GL
-before it imports :mod:`tools.cli.commands` (which imports the simulator).
+before it imports :mod:`tools.cli.commands` (which imports the simulator, torch and
+open_clip). Before that import too, :func:`~tools.cli.weights_gate.gate` checks that
+the CLIP weights a command needs are cached or downloadable, so that a first run without
+network fails in about a second, in one line.
 """
 
 from __future__ import annotations
@@ -11,20 +14,26 @@ import sys
 from clipnav.sim import gl
 from clipnav.sim.errors import ClipNavError, RenderError
 from clipnav.sim.gl import GLSettingError
+from clipnav.tools.cli.weights_gate import command_of, gate
 
 
 def main(argv: list[str] | None = None) -> int:
     # Before anything imports mujoco; a failure is reported, with the Debian packages to
     # install, when a renderer is first made (or in a command's preflight).
+    args = sys.argv[1:] if argv is None else argv
+    command = next((f" {x}" for x in args if not x.startswith("-")), "")
     try:
         gl.configure()
     except GLSettingError as exc:  # mujoco cannot even be imported with this setting
-        args = sys.argv[1:] if argv is None else argv
-        command = next((f" {x}" for x in args if not x.startswith("-")), "")
         print(f"clipnav{command}: error: {exc}", file=sys.stderr)
         return 2
     except RenderError:
         pass  # no backend: reported in a command's preflight or at the first renderer
+    try:
+        gate(args)  # CLIP weights neither cached nor downloadable: fail before torch loads
+    except ClipNavError as exc:
+        print(f"clipnav {command_of(args)}: error: {one_line(str(exc))}", file=sys.stderr)
+        return 2
     from clipnav.tools.cli.commands import build_parser  # imports mujoco: after gl.configure()
 
     parser = build_parser()
