@@ -17,11 +17,15 @@ import torch
 from clipnav.navigator.scorers import clip_weights
 from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
 from clipnav.navigator.scorers.clip_weights import (
+    DEFAULT_MODEL,
+    DEFAULT_PRETRAINED,
     GROUNDER_RECIPE,
+    HUB_TAGS,
     ClipWeightsError,
     WeightsLookup,
     find_cached,
     lookup,
+    quick_lookup,
     unreachable,
     weights_access,
 )
@@ -187,3 +191,24 @@ def test_the_attempt_goes_through_the_https_proxy(monkeypatch: pytest.MonkeyPatc
     assert clip_weights._target("https://huggingface.co") == ("proxy.example", 3128)
     monkeypatch.setenv("NO_PROXY", "huggingface.co")
     assert clip_weights._target("https://huggingface.co") == ("huggingface.co", 443)
+
+
+@pytest.mark.parametrize(("model", "tag"), sorted(HUB_TAGS))
+def test_the_table_of_hub_tags_is_open_clips(model: str, tag: str, tmp_path: Path) -> None:
+    """The tags looked up without open_clip give what open_clip's own table gives."""
+    assert HUB_TAGS[model, tag] == open_clip.get_pretrained_cfg(model, tag)["hf_hub"]
+    assert quick_lookup(model, tag, str(tmp_path)) == lookup(model, tag, str(tmp_path))
+    spelled = tag.upper().replace("_", "-")  # open_clip cleans a tag: lower case, "_"
+    assert quick_lookup(model, spelled, None) is not None
+
+
+def test_the_default_weights_are_in_the_table() -> None:
+    assert (DEFAULT_MODEL, DEFAULT_PRETRAINED) in HUB_TAGS
+    assert (ClipConfig().model_name, ClipConfig().pretrained) == (DEFAULT_MODEL, DEFAULT_PRETRAINED)
+
+
+def test_quick_lookup_leaves_other_tags_to_open_clip(tmp_path: Path) -> None:
+    assert quick_lookup("ViT-B-32", "laion400m_e32", None) is None  # open_clip knows it
+    assert lookup("ViT-B-32", "laion400m_e32", None) is not None
+    assert quick_lookup("ViT-B-32", None, None) is None
+    assert quick_lookup("ViT-B-32", str(tmp_path / "w.pt"), None) is None
