@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +23,7 @@ from clipnav.sim.control import ControlConfig, DriveResult, RobotHandles, drive_
 from clipnav.sim.errors import ConfigError, ControlError, NavMapCacheError, NavMapError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
+from clipnav.sim.output import cache_root
 from clipnav.sim.render import CameraRig, RenderConfig
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, load_scene
@@ -233,13 +233,9 @@ def navmap_cache_path(directory: Path) -> Path:
     no current ``navmap.npz`` of its own: ``$CLIPNAV_CACHE/navmaps/NAME-HASH.npz``
     (``$CLIPNAV_CACHE`` defaults to ``$XDG_CACHE_HOME/clipnav``, else ``~/.cache/clipnav``;
     HASH: of the directory's absolute path). A scene directory is never written into."""
-    root = os.environ.get("CLIPNAV_CACHE")
-    if not root:
-        base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-        root = str(Path(base) / "clipnav")
     resolved = Path(directory).resolve()
     digest = hashlib.sha256(str(resolved).encode()).hexdigest()[:16]
-    return Path(root) / "navmaps" / f"{resolved.name}-{digest}.npz"
+    return cache_root() / "navmaps" / f"{resolved.name}-{digest}.npz"
 
 
 def stored_navmap(directory: Path) -> NavMap:

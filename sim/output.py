@@ -22,6 +22,16 @@ from clipnav.sim.errors import ClipNavError
 DEFAULT_NAME_MAX = 255
 
 
+def cache_root() -> Path:
+    """clipnav's cache folder: ``$CLIPNAV_CACHE``, else ``$XDG_CACHE_HOME/clipnav``, else
+    ``~/.cache/clipnav`` (navmaps of scene directories it does not write into)."""
+    root = os.environ.get("CLIPNAV_CACHE")
+    if root:
+        return Path(root)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "clipnav"
+
+
 class OutputError(ClipNavError):
     """An output path cannot be written, or would replace something without --force."""
 

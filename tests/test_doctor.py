@@ -14,7 +14,7 @@ from clipnav.sim import gl
 from clipnav.tools.cli.main import main
 from clipnav.tools.perf.doctor import doctor_report, format_doctor
 
-from tests.offline import no_network
+from tests.offline import no_network, run_guarded
 
 LINES = (
     "versions",
@@ -124,3 +124,22 @@ def test_cuda_devices_are_listed_with_their_precision(
         "cuda: cuda:0 NVIDIA H100 (79.2 GiB, bf16 yes); auto precision on cuda:0: bf16 "
         "(auto: cuda:0 supports bf16 (autocast))"
     )
+
+
+@pytest.mark.parametrize("hub_offline", [True, False])
+def test_the_doctor_command_imports_no_simulator_nor_open_clip(
+    tmp_path: Path, hub_offline: bool
+) -> None:
+    """The real command, an empty home, no network: exit 0, every line; its process
+    imports torch (the precision decision asks it) but neither mujoco (the GL backends
+    render in probes of their own), open_clip nor the rest of the command modules, and
+    connects only to ask the hub (not with HF_HUB_OFFLINE set). Its speed: docs/SPEED.md."""
+    rc, output, seen = run_guarded(["doctor"], tmp_path, hub_offline)
+    assert rc == 0, output
+    fields = dict(line.split(": ", 1) for line in output.splitlines())
+    assert tuple(fields) == LINES
+    assert fields["caches"].startswith(f"hf_home {tmp_path / 'home' / 'hf'} (absent)")
+    assert seen["heavy"] == ["torch"]
+    assert seen["tried"] == ([] if hub_offline else [["huggingface.co", 443]])
+    why = "HF_HUB_OFFLINE is set" if hub_offline else "no connection to huggingface.co:443"
+    assert fields["hub https://huggingface.co"].startswith(f"not reachable ({why}")

@@ -12,6 +12,7 @@ from clipnav.sim.env import EnvConfig, NavEnv, navmap_cache_path
 from clipnav.sim.errors import ConfigError, ControlError
 from clipnav.sim.geometry import Pose2D
 from clipnav.sim.navmap import NAVMAP_FILE, NavMap, NavMapConfig
+from clipnav.sim.output import cache_root
 from clipnav.sim.robot import RobotConfig
 from clipnav.sim.scene import Scene, SceneMeta, load_scene, write_scene_dir
 from clipnav.sim.types import STOP, Observation, Stop, Waypoint
@@ -140,6 +141,19 @@ def test_teleport_renders_without_counting(env: NavEnv) -> None:
     obs = env.teleport(Pose2D(1.0, 2.0, 0.5))
     assert obs.pose == Pose2D(1.0, 2.0, 0.5) == env.pose
     np.testing.assert_array_equal(env.trajectory, [[0.0, 0.0]])
+
+
+def test_the_navmap_cache_folder_follows_the_environment(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("CLIPNAV_CACHE", str(tmp_path / "cn"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert navmap_cache_path(tmp_path / "s").parent == tmp_path / "cn" / "navmaps"
+    monkeypatch.delenv("CLIPNAV_CACHE")
+    assert navmap_cache_path(tmp_path / "s").parent == tmp_path / "xdg" / "clipnav" / "navmaps"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert cache_root() == tmp_path / "home" / ".cache" / "clipnav"
 
 
 def test_navmap_cache_is_written_and_reused(

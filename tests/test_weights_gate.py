@@ -2,21 +2,17 @@
 
 from __future__ import annotations
 
-import json
-import os
-import shutil
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import pytest
-from clipnav.navigator.spec import NavigatorSpec
+from clipnav.navigator.spec import NAVIGATORS, NavigatorSpec
 from clipnav.tools.cli.bench import BENCH
 from clipnav.tools.cli.commands import build_parser
 from clipnav.tools.cli.grounding import train_config
+from clipnav.tools.cli.help import subcommands
 from clipnav.tools.cli.navigator_args import navigator_spec
 from clipnav.tools.cli.weights_gate import (
+    CLIP_NAVIGATORS,
     GATED,
     NAVIGATOR_DEFAULT,
     SCORER_DEFAULT,
@@ -25,6 +21,8 @@ from clipnav.tools.cli.weights_gate import (
 )
 from clipnav.tools.grounding.config import TrainConfig
 from clipnav.tools.perf.floors import BenchConfig
+
+from tests.offline import run_guarded
 
 TAG = "laion2b_s34b_b79k"
 REPO = "laion/CLIP-ViT-B-32-laion2B-s34B-b79K"
@@ -37,7 +35,7 @@ def test_the_defaults_are_those_of_the_configs() -> None:
         spec.clip_model,
         spec.clip_pretrained,
     )
-    assert GATED["eval"] == GATED["run"]
+    assert set(CLIP_NAVIGATORS) == set(NAVIGATORS) - {"random"}
     assert (GATED["bench"].model_default, GATED["bench"].weights_default) == (
         bench.clip_model,
         bench.clip_pretrained,
@@ -46,6 +44,32 @@ def test_the_defaults_are_those_of_the_configs() -> None:
         train.model,
         train.init,
     )
+
+
+def test_the_required_options_are_those_of_the_parsers() -> None:
+    parsers = dict(subcommands(build_parser()))
+    for command, gated in GATED.items():
+        actions = parsers[command]._actions
+        groups = [
+            tuple(x.option_strings[-1] for x in g._group_actions)
+            for g in parsers[command]._mutually_exclusive_groups
+            if g.required
+        ]
+        alone = [(x.option_strings[-1],) for x in actions if x.required and x.option_strings]
+        assert sorted(gated.required) == sorted(groups + alone), command
+
+
+def test_no_other_option_of_a_gated_command_makes_the_gate_unsure() -> None:
+    """Each option the gate does not read, added to a command line, leaves its answer."""
+    parsers = dict(subcommands(build_parser()))
+    lines = {"run": RUN, "eval": EVAL, "bench": ["bench"], "grounding-train": TRAIN}
+    for command, argv in lines.items():
+        expected = weights_of(argv)
+        assert expected is not None
+        for action in parsers[command]._actions:
+            for option in action.option_strings:
+                if option.startswith("--") and option not in (*GATED[command].flags, "--help"):
+                    assert weights_of([*argv, option]) == expected, option
 
 
 def full_parser_weights(argv: list[str]) -> tuple[str, str | None] | None:
@@ -63,6 +87,7 @@ def full_parser_weights(argv: list[str]) -> tuple[str, str | None] | None:
 
 RUN = ["run", "--scene", "S", "--episode", "e0"]
 EVAL = ["eval", "--scene", "S", "--out", "R"]
+TRAIN = ["grounding-train", "--data", "D", "--out", "O"]
 
 
 @pytest.mark.parametrize(
@@ -97,6 +122,11 @@ def test_the_gate_reads_the_command_line_as_its_parser(argv: list[str]) -> None:
         [*RUN, "--help"],
         [*RUN, "--", "x"],
         [*RUN, "--clip-pretrained"],  # no value: the full parser says so
+        [*RUN, "--navigatr", "random"],  # misspelt: the full parser suggests --navigator
+        [*RUN, "--navigator", "clipnav"],  # not a navigator: the full parser says so
+        ["run", "--scene", "S"],  # --episode missing
+        ["eval", "--out", "R"],  # neither --scene nor --benchmark
+        ["grounding-train", "--out", "O", "--model", "ViT-B-32", "--init", TAG],
         ["--version", "run"],
         ["demo"],  # falls back to a grounder or the oracle: not gated
         ["apartment", "--seed", "0", "--out", "A"],
@@ -114,71 +144,6 @@ def test_command_of() -> None:
 
 
 # -- the real command, in a process of its own, on a machine without network -----------------
-GUARD = """
-import atexit, json, os, socket, sys
-
-_tried = []
-
-def _refuse(*args, **kwargs):
-    _tried.append(list(args[1] if isinstance(args[0], socket.socket) else args[0]))
-    raise OSError(101, "network unreachable (test guard)")
-
-def _lookup(host, port, *args, **kwargs):
-    _tried.append([host, port])
-    raise socket.gaierror(-2, "Name or service not known (test guard)")
-
-socket.create_connection = _refuse
-socket.socket.connect = _refuse
-socket.socket.connect_ex = _refuse
-socket.getaddrinfo = _lookup
-
-@atexit.register
-def _report():
-    heavy = sorted(m for m in ("torch", "open_clip", "mujoco", "scipy") if m in sys.modules)
-    with open(os.environ["CLIPNAV_GUARD_LOG"], "w") as f:
-        json.dump({"tried": _tried, "heavy": heavy}, f)
-"""
-
-
-def clipnav_command() -> list[str]:
-    """The installed `clipnav` script beside this Python, else ``python -m``."""
-    script = Path(sys.executable).parent / "clipnav"
-    if script.is_file():
-        return [str(script)]
-    return [sys.executable, "-m", "clipnav.tools.cli.main"]
-
-
-def run_offline(args: list[str], tmp: Path, hub_offline: bool) -> tuple[int, str, dict]:
-    """Run `clipnav ARGS` with an empty home and caches, every socket refused: (exit
-    status, stderr, what the guard saw: connections tried and heavy modules loaded)."""
-    guard = tmp / "guard"
-    guard.mkdir(exist_ok=True)
-    (guard / "sitecustomize.py").write_text(textwrap.dedent(GUARD))
-    home = tmp / "home"
-    shutil.rmtree(home, ignore_errors=True)
-    home.mkdir()
-    env = {
-        k: v
-        for k, v in os.environ.items()
-        if not k.startswith(("HF_", "HUGGINGFACE_", "CLIPNAV_"))
-        and k.lower() not in ("http_proxy", "https_proxy", "all_proxy", "no_proxy")
-    }
-    env.update(
-        HOME=str(home),
-        HF_HOME=str(home / "hf"),
-        XDG_CACHE_HOME=str(home / "cache"),
-        PYTHONPATH=os.pathsep.join(filter(None, [str(guard), env.get("PYTHONPATH")])),
-        CLIPNAV_GUARD_LOG=str(tmp / "guard.json"),
-    )
-    if hub_offline:
-        env["HF_HUB_OFFLINE"] = "1"
-    done = subprocess.run(
-        clipnav_command() + args, env=env, capture_output=True, text=True, timeout=120
-    )
-    seen = json.loads((tmp / "guard.json").read_text())
-    return done.returncode, done.stderr + done.stdout, seen
-
-
 @pytest.mark.parametrize(
     ("command", "hub_offline"),
     [
@@ -200,7 +165,7 @@ def test_a_first_run_without_network_fails_in_one_line_before_torch_loads(
     scene, out = tmp_path / "scene", tmp_path / "results"
     scene.mkdir()
     args = [a.format(scene=scene, out=out) for a in command]
-    rc, output, seen = run_offline(args, tmp_path, hub_offline)
+    rc, output, seen = run_guarded(args, tmp_path, hub_offline)
     assert rc == 2, output
     [line] = output.splitlines()
     why = (

@@ -56,15 +56,17 @@ HUB_WEIGHTS = ("open_clip_model.safetensors", "open_clip_pytorch_model.bin")
 HUB_CONFIG = "open_clip_config.json"
 URL_CACHE = Path("~/.cache/clip")
 """Where open_clip downloads URL weights without a cache_dir."""
+GROUNDER_RUN = Path("out/grounder")
+"""Where the README's commands put the grounder they train (`clipnav demo` looks there)."""
 GROUNDER_RECIPE = (
     "clipnav grounding-data --apartments A:1000-1055 --out out/grounding-data && "
-    "clipnav grounding-train --data out/grounding-data --out out/grounder"
+    f"clipnav grounding-train --data out/grounding-data --out {GROUNDER_RUN}"
 )
-"""The README's commands that train a grounder here (into ``out/grounder``)."""
+"""The README's commands that train a grounder here (into :data:`GROUNDER_RUN`)."""
 WAYS_ON = (
     "Ways on: --scorer semantic (the segmentation oracle: an upper bound, not CLIP); "
     "--clip-pretrained PATH (an open_clip checkpoint file, or a grounder run directory); "
-    f"or train a grounder here, `{GROUNDER_RECIPE}`, and pass --clip-pretrained out/grounder. "
+    f"or train a grounder here, `{GROUNDER_RECIPE}`, and pass --clip-pretrained {GROUNDER_RUN}. "
     "With network the weights download into that cache once (HF_HOME moves it)"
 )
 

@@ -13,7 +13,8 @@ from __future__ import annotations
 import argparse
 from importlib.metadata import PackageNotFoundError, version
 
-from clipnav.tools.cli.bench import add_bench, add_doctor
+from clipnav.tools.cli.bench import add_bench
+from clipnav.tools.cli.doctor import add_doctor
 from clipnav.tools.cli.episodes import add_breakdown, add_breakdown_report, add_episodes
 from clipnav.tools.cli.grounding import add_grounding_commands
 from clipnav.tools.cli.help import Parser, document

@@ -16,7 +16,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from clipnav.navigator.instructions.breakdown import Breakdown
-from clipnav.navigator.scorers.clip_weights import GROUNDER_RECIPE
+from clipnav.navigator.scorers.clip_weights import GROUNDER_RECIPE, GROUNDER_RUN
 from clipnav.navigator.scorers.learned import CHECKPOINT, is_run_dir, load_run
 from clipnav.navigator.spec import NavigatorFactory, NavigatorSpec
 from clipnav.sim.env import NavEnv
@@ -30,7 +30,7 @@ from clipnav.tools.viz.figures import compose, topdown_map, views_strip
 from clipnav.tools.viz.recording import RerunObserver
 
 DEFAULT_SCENE = Path("scenes/apartment_A_0000")
-DEFAULT_GROUNDER = Path("out/grounder")
+DEFAULT_GROUNDER = GROUNDER_RUN
 """Where `clipnav demo` looks for a trained grounder (the README's training commands)."""
 TRAIN_HINT = f"Train a grounder with `{GROUNDER_RECIPE}`."
 

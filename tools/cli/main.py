@@ -34,8 +34,10 @@ def main(argv: list[str] | None = None) -> int:
     except ClipNavError as exc:
         print(f"clipnav {command_of(args)}: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
-    from clipnav.tools.cli.commands import build_parser  # imports mujoco: after gl.configure()
-
+    if command_of(args) == "doctor":  # its modules import no simulator, torch or open_clip
+        from clipnav.tools.cli.doctor import doctor_parser as build_parser
+    else:
+        from clipnav.tools.cli.commands import build_parser  # mujoco: after gl.configure()
     parser = build_parser()
     a = parser.parse_args(argv)
     try:

@@ -7,17 +7,21 @@ the one-line error of a first run without network. :func:`gate` makes the same c
 the command line alone, before :func:`tools.cli.main.main` imports the commands, and
 imports neither torch nor open_clip nor mujoco.
 
-It decides only what it reads as the full parser will; anything else (help, an
-abbreviated option, a value it cannot parse, a tag that only open_clip's table knows) is
-left to the command's own check. Gated commands: `run` and `eval` (unless ``--navigator
-random`` or ``--scorer semantic``), `bench --clip-pretrained TAG` and `grounding-train
---init TAG`. `demo` is not: it runs a grounder or the semantic oracle when CLIP's weights
-are missing, saying so.
+It decides only what it reads as the full parser will, and only when the command's
+required options are there: anything else (help, an abbreviated or misspelt option, an
+unknown navigator, a missing value, a tag that only open_clip's table knows) is left to
+the command, whose parser reports it. Other mistakes on the same command line (a bad value
+of another option) are reported after the weights are there.
+
+Gated commands: `run` and `eval` (unless ``--navigator random`` or ``--scorer
+semantic``), `bench --clip-pretrained TAG` and `grounding-train --init TAG`. `demo` is
+not: it runs a grounder or the semantic oracle when CLIP's weights are missing, saying so.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NoReturn
@@ -32,8 +36,11 @@ from clipnav.tools.grounding.config import TrainConfig
 
 NAVIGATOR_DEFAULT = "seq-clip-nav"
 SCORER_DEFAULT = "clip"
-"""``NavigatorSpec``'s defaults (a test checks they agree): the spec's module imports the
-policies, too heavy for this check."""
+CLIP_NAVIGATORS = ("clip-nav", "seq-clip-nav", "value-map")
+"""``NavigatorSpec``'s defaults and its navigators that score with CLIP (a test checks
+they agree): the spec's module imports the policies, too heavy for this check."""
+MISSPELT = 0.8
+"""difflib ratio from which an unknown option may be a misspelling of a gated one."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +53,8 @@ class Gated:
     weights_flag: str
     weights_default: str | None
     navigated: bool = False
+    required: tuple[tuple[str, ...], ...] = ()
+    """the command's required options: one of each group"""
 
     @property
     def flags(self) -> tuple[str, ...]:
@@ -53,12 +62,14 @@ class Gated:
         return (self.model_flag, self.weights_flag, *nav)
 
 
-RUNS = Gated("--clip-model", DEFAULT_MODEL, "--clip-pretrained", DEFAULT_PRETRAINED, True)
+RUNS = ("--clip-model", DEFAULT_MODEL, "--clip-pretrained", DEFAULT_PRETRAINED, True)
 GATED: dict[str, Gated] = {
-    "run": RUNS,
-    "eval": RUNS,
+    "run": Gated(*RUNS, required=(("--scene",), ("--episode",))),
+    "eval": Gated(*RUNS, required=(("--scene", "--benchmark"), ("--out",))),
     "bench": Gated("--clip-model", DEFAULT_MODEL, "--clip-pretrained", None),
-    "grounding-train": Gated("--model", TrainConfig.model, "--init", TrainConfig.init),
+    "grounding-train": Gated(
+        "--model", TrainConfig.model, "--init", TrainConfig.init, required=(("--data",), ("--out",))
+    ),
 }
 """The commands checked, as their parsers define them (a test compares them)."""
 
@@ -80,15 +91,24 @@ def command_of(argv: Sequence[str]) -> str | None:
 
 
 def _unsure(extras: Sequence[str], flags: Sequence[str]) -> bool:
-    """Whether an argument left unread may mean one of ``flags`` to the full parser (an
-    abbreviation, help, ``--``), or be read otherwise than here."""
+    """Whether an argument left unread may mean one of ``flags`` (or help) to the full
+    parser: an abbreviation, a misspelling (:data:`MISSPELT`), ``-h``, ``--``."""
+    known = (*flags, "--help")
     for x in extras:
         if x == "--" or (x.startswith("-") and not x.startswith("--") and "h" in x):
             return True
         name = x.split("=", 1)[0]
-        if x.startswith("--") and any(f.startswith(name) for f in (*flags, "--help")):
+        if x.startswith("--") and (
+            any(f.startswith(name) for f in known)
+            or difflib.get_close_matches(name, known, n=1, cutoff=MISSPELT)
+        ):
             return True
     return False
+
+
+def _given(extras: Sequence[str]) -> set[str]:
+    """The option names among ``extras`` (``--name`` and ``--name=value``)."""
+    return {x.split("=", 1)[0] for x in extras if x.startswith("--")}
 
 
 def weights_of(argv: Sequence[str]) -> tuple[str, str | None] | None:
@@ -108,11 +128,14 @@ def weights_of(argv: Sequence[str]) -> tuple[str, str | None] | None:
         a, extras = p.parse_known_args(list(argv[1:]))
     except _Unsure:
         return None
-    if _unsure(extras, gated.flags):
+    given = _given(extras)
+    if _unsure(extras, gated.flags) or not all(given & set(g) for g in gated.required):
         return None
     values = vars(a)
-    if gated.navigated and (values["navigator"] == "random" or values["scorer"] != "clip"):
-        return None
+    if gated.navigated and (
+        values["navigator"] not in CLIP_NAVIGATORS or values["scorer"] != "clip"
+    ):
+        return None  # the random walk, the semantic oracle, or an error of the parser
     model = values[gated.model_flag.removeprefix("--").replace("-", "_")]
     weights = values[gated.weights_flag.removeprefix("--").replace("-", "_")]
     return str(model), None if weights is None else str(weights)

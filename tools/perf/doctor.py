@@ -18,8 +18,16 @@ from pathlib import Path
 from typing import Any
 
 from clipnav.navigator.scorers import capability
-from clipnav.navigator.scorers.clip_weights import URL_CACHE, find_cached, lookup, unreachable
+from clipnav.navigator.scorers.clip_weights import (
+    DEFAULT_MODEL,
+    DEFAULT_PRETRAINED,
+    URL_CACHE,
+    find_cached,
+    lookup,
+    unreachable,
+)
 from clipnav.sim import gl
+from clipnav.sim.output import cache_root
 
 PACKAGES: tuple[tuple[str, str], ...] = (
     ("clipnav", "clipnav"),
@@ -128,14 +136,13 @@ def cache_section(grounder: Path) -> dict[str, Any]:
     """The cache folders clipnav reads, each with whether it exists."""
     import huggingface_hub.constants
     import torch
-    from clipnav.sim.env import navmap_cache_path
 
     folders = {
         "hf_home": huggingface_hub.constants.HF_HOME,
         "hf_hub_cache": huggingface_hub.constants.HF_HUB_CACHE,
         "open_clip_url_cache": str(URL_CACHE.expanduser()),
         "torch_hub": torch.hub.get_dir(),
-        "clipnav_navmaps": str(navmap_cache_path(Path("scene")).parent),
+        "clipnav_navmaps": str(cache_root() / "navmaps"),
     }
     out: dict[str, Any] = {k: {"path": v, "exists": Path(v).is_dir()} for k, v in folders.items()}
     run = Path(grounder)
@@ -144,7 +151,7 @@ def cache_section(grounder: Path) -> dict[str, Any]:
 
 
 def doctor_report(
-    model: str = "ViT-B-32", pretrained: str | None = "laion2b_s34b_b79k", grounder: Path = Path()
+    model: str = DEFAULT_MODEL, pretrained: str | None = DEFAULT_PRETRAINED, grounder: Path = Path()
 ) -> dict[str, Any]:
     """Every section (see the module docstring); ``model`` / ``pretrained``: the CLIP
     looked for (the default scorer's), ``grounder``: the run `clipnav demo` falls back to."""
