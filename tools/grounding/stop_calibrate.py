@@ -2,14 +2,15 @@
 for a grounder on calibration scenes, from one navigation run that verified every
 candidate target and never stopped at one; never on the benchmark.
 
-The run: ``clipnav eval --benchmark CALIB --navigator value-map --never-stop ...`` on the
-calibration scenes (style A seeds 1100-1105, whose layouts no grounder trains on). Each
-arrival at a candidate is a decision with ``evidence`` and ``rejected_target``. A run with
-threshold ``t`` drives the never-stop run's trajectory up to its first arrival with
-``evidence >= t`` and stops there (until then it rejected every candidate, as the
-never-stop run did), so every threshold's successes are counted from the one run: an
-episode succeeds at ``t`` when its first arrival with evidence >= ``t`` meets the success
-condition (:class:`~tools.evaluation.success.SuccessChecker` at the arrival's pose).
+The run: ``clipnav eval --benchmark CALIB --navigator value-map --never-stop --scorer clip
+--clip-pretrained RUN ...`` on the calibration scenes (style A seeds 1100-1105, whose
+layouts no grounder trains on). Each arrival at a candidate is a decision with
+``evidence`` and ``rejected_target``. A run with threshold ``t`` drives the never-stop
+run's trajectory up to its first arrival with ``evidence >= t`` and stops there (until
+then it rejected every candidate, as the never-stop run did), so every threshold's
+successes are counted from the one run: an episode succeeds at ``t`` when its first
+arrival with evidence >= ``t`` meets the success condition
+(:class:`~tools.evaluation.success.SuccessChecker` at the arrival's pose).
 
 The threshold with the most successes wins, at the middle of its interval between the
 evidence values seen (among ties the highest interval: fewer stops at wrong targets).
@@ -73,7 +74,8 @@ def choose_threshold(episodes: Sequence[Sequence[Arrival]]) -> dict[str, Any]:
     if not values or not any(a.success for arrivals in episodes for a in arrivals):
         raise StopCalibrationError(
             "no arrival at a candidate met the success condition; run more calibration "
-            "episodes (clipnav eval --navigator value-map --never-stop ...)"
+            "episodes (clipnav eval --navigator value-map --never-stop --scorer clip "
+            "--clip-pretrained RUN ...)"
         )
     table = [(v, successes(episodes, v)) for v in values]
     best = max(n for _, n in table)
@@ -94,7 +96,8 @@ def _check_run(results: Path) -> None:
     if nav.get("navigator") != "value-map" or not nav.get("valuemap", {}).get("never_stop"):
         raise StopCalibrationError(
             f"{results} is not a value-map run with --never-stop; make one with `clipnav eval "
-            "--benchmark CALIB --navigator value-map --never-stop --out DIR ...`"
+            "--benchmark CALIB --navigator value-map --never-stop --scorer clip --clip-pretrained "
+            "RUN --out DIR ...`"
         )
 
 
