@@ -53,7 +53,7 @@ ENV_VARS: tuple[str, ...] = (
     "CUDA_VISIBLE_DEVICES",
 )
 """Environment variables that change what clipnav does."""
-GL_TIMEOUT_S = 8.0
+GL_TIMEOUT_S = 6.0
 """How long the GL probes may take, all together."""
 
 
