@@ -68,7 +68,9 @@ def test_no_other_option_of_a_gated_command_makes_the_gate_unsure() -> None:
         assert expected is not None
         for action in parsers[command]._actions:
             for option in action.option_strings:
-                if option.startswith("--") and option not in (*GATED[command].flags, "--help"):
+                gated = GATED[command]
+                read = (*gated.flags, *gated.folders, *gated.files, "--help")
+                if option.startswith("--") and option not in read:
                     assert weights_of([*argv, option]) == expected, option
 
 
@@ -85,9 +87,11 @@ def full_parser_weights(argv: list[str]) -> tuple[str, str | None] | None:
     return train.model, train.init
 
 
-RUN = ["run", "--scene", "S", "--episode", "e0"]
-EVAL = ["eval", "--scene", "S", "--out", "R"]
-TRAIN = ["grounding-train", "--data", "D", "--out", "O"]
+HERE = str(Path(__file__).resolve().parent)
+"""A folder that exists, standing for a scene directory and grounding data."""
+RUN = ["run", "--scene", HERE, "--episode", "e0"]
+EVAL = ["eval", "--scene", HERE, "--out", "R"]
+TRAIN = ["grounding-train", "--data", HERE, "--out", "O"]
 
 
 @pytest.mark.parametrize(
@@ -102,11 +106,13 @@ TRAIN = ["grounding-train", "--data", "D", "--out", "O"]
         [*RUN, "--clip-pretrained=model.pt", "--seed", "3"],
         EVAL,
         [*EVAL, "--workers", "2", "--navigator", "value-map", "--episodes", "1"],
-        [*EVAL, "--scene", "T", "--scorer", "clip", "--clip-model", "hf-hub:org/repo"],
+        [*EVAL, "--scene", HERE, "--scorer", "clip", "--clip-model", "hf-hub:org/repo"],
+        [*EVAL, "--episodes-file", __file__],
+        ["eval", "--benchmark", HERE, "--out", "R"],
         ["bench"],
         ["bench", "--clip-pretrained", TAG, "--out", "b.json"],
-        ["grounding-train", "--data", "D", "--out", "O"],
-        ["grounding-train", "--data", "D", "--out", "O", "--model", "ViT-B-32", "--init", TAG],
+        TRAIN,
+        [*TRAIN, "--model", "ViT-B-32", "--init", TAG],
     ],
 )
 def test_the_gate_reads_the_command_line_as_its_parser(argv: list[str]) -> None:
@@ -124,9 +130,15 @@ def test_the_gate_reads_the_command_line_as_its_parser(argv: list[str]) -> None:
         [*RUN, "--clip-pretrained"],  # no value: the full parser says so
         [*RUN, "--navigatr", "random"],  # misspelt: the full parser suggests --navigator
         [*RUN, "--navigator", "clipnav"],  # not a navigator: the full parser says so
-        ["run", "--scene", "S"],  # --episode missing
+        ["run", "--scene", HERE],  # --episode missing
+        ["run", "--scene", "nowhere", "--episode", "e0"],  # the command says it is missing
+        ["run", "--scene", __file__, "--episode", "e0"],  # a file: the command says so
+        [*RUN, "--episodes-file", HERE],  # a folder: the command says so
+        [*EVAL, "--scene", "nowhere"],
+        ["eval", "--benchmark", "nowhere", "--out", "R"],
+        ["grounding-train", "--data", "nowhere", "--out", "O", "--init", TAG],
         ["eval", "--out", "R"],  # neither --scene nor --benchmark
-        ["grounding-train", "--out", "O", "--model", "ViT-B-32", "--init", TAG],
+        ["grounding-train", "--out", "O", "--model", "ViT-B-32", "--init", TAG],  # no --data
         ["--version", "run"],
         ["demo"],  # falls back to a grounder or the oracle: not gated
         ["apartment", "--seed", "0", "--out", "A"],

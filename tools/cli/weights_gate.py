@@ -8,10 +8,12 @@ the command line alone, before :func:`tools.cli.main.main` imports the commands,
 imports neither torch nor open_clip nor mujoco.
 
 It decides only what it reads as the full parser will, and only when the command's
-required options are there: anything else (help, an abbreviated or misspelt option, an
-unknown navigator, a missing value, a tag that only open_clip's table knows) is left to
-the command, whose parser reports it. Other mistakes on the same command line (a bad value
-of another option) are reported after the weights are there.
+required options are there and the scene, benchmark, data folders and episodes file it
+names exist as what they must be (the commands check those before the weights): anything
+else (help, an abbreviated or misspelt option, an unknown navigator, a missing value, a
+missing scene, a tag that only open_clip's table knows) is left to the command, which
+reports it. Other mistakes on the same command line (a bad value of another option, an
+unknown episode id) are reported after the weights are there.
 
 Gated commands: `run` and `eval` (unless ``--navigator random`` or ``--scorer
 semantic``), `bench --clip-pretrained TAG` and `grounding-train --init TAG`. `demo` is
@@ -22,9 +24,10 @@ from __future__ import annotations
 
 import argparse
 import difflib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NoReturn
+from pathlib import Path
+from typing import Any, NoReturn
 
 from clipnav.navigator.scorers.clip_weights import (
     DEFAULT_MODEL,
@@ -55,20 +58,41 @@ class Gated:
     navigated: bool = False
     required: tuple[tuple[str, ...], ...] = ()
     """the command's required options: one of each group"""
+    folders: tuple[str, ...] = ()
+    """options that name existing folders (scenes, a benchmark, data)"""
+    files: tuple[str, ...] = ()
+    """options that name existing files (an episodes file)"""
 
     @property
     def flags(self) -> tuple[str, ...]:
+        """The options that decide which weights load (an abbreviation of one, or a
+        misspelling, leaves the decision to the command)."""
         nav = ("--navigator", "--scorer") if self.navigated else ()
         return (self.model_flag, self.weights_flag, *nav)
 
 
 RUNS = ("--clip-model", DEFAULT_MODEL, "--clip-pretrained", DEFAULT_PRETRAINED, True)
 GATED: dict[str, Gated] = {
-    "run": Gated(*RUNS, required=(("--scene",), ("--episode",))),
-    "eval": Gated(*RUNS, required=(("--scene", "--benchmark"), ("--out",))),
+    "run": Gated(
+        *RUNS,
+        required=(("--scene",), ("--episode",)),
+        folders=("--scene",),
+        files=("--episodes-file",),
+    ),
+    "eval": Gated(
+        *RUNS,
+        required=(("--scene", "--benchmark"), ("--out",)),
+        folders=("--scene", "--benchmark"),
+        files=("--episodes-file",),
+    ),
     "bench": Gated("--clip-model", DEFAULT_MODEL, "--clip-pretrained", None),
     "grounding-train": Gated(
-        "--model", TrainConfig.model, "--init", TrainConfig.init, required=(("--data",), ("--out",))
+        "--model",
+        TrainConfig.model,
+        "--init",
+        TrainConfig.init,
+        required=(("--data",), ("--out",)),
+        folders=("--data",),
     ),
 }
 """The commands checked, as their parsers define them (a test compares them)."""
@@ -111,6 +135,15 @@ def _given(extras: Sequence[str]) -> set[str]:
     return {x.split("=", 1)[0] for x in extras if x.startswith("--")}
 
 
+def _dest(flag: str) -> str:
+    return flag.removeprefix("--").replace("-", "_")
+
+
+def _exist(values: dict[str, Any], flags: Sequence[str], test: Callable[[Path], bool]) -> bool:
+    """Whether every path given with ``flags`` passes ``test`` (is a folder, a file)."""
+    return all(test(Path(v)) for flag in flags for v in values[_dest(flag)])
+
+
 def weights_of(argv: Sequence[str]) -> tuple[str, str | None] | None:
     """(model, weights) the command of ``argv`` loads CLIP with; None when it loads none,
     is not gated, or the command line is not read here as its parser reads it."""
@@ -124,20 +157,25 @@ def weights_of(argv: Sequence[str]) -> tuple[str, str | None] | None:
     if gated.navigated:
         p.add_argument("--navigator", default=NAVIGATOR_DEFAULT)
         p.add_argument("--scorer", default=SCORER_DEFAULT)
+    for flag in (*gated.folders, *gated.files):
+        p.add_argument(flag, action="append", default=[])
     try:
         a, extras = p.parse_known_args(list(argv[1:]))
     except _Unsure:
         return None
-    given = _given(extras)
+    given = _given(argv[1:])
     if _unsure(extras, gated.flags) or not all(given & set(g) for g in gated.required):
         return None
     values = vars(a)
+    if not _exist(values, gated.folders, Path.is_dir) or not _exist(
+        values, gated.files, Path.is_file
+    ):
+        return None  # the command says what the path is
     if gated.navigated and (
         values["navigator"] not in CLIP_NAVIGATORS or values["scorer"] != "clip"
     ):
         return None  # the random walk, the semantic oracle, or an error of the parser
-    model = values[gated.model_flag.removeprefix("--").replace("-", "_")]
-    weights = values[gated.weights_flag.removeprefix("--").replace("-", "_")]
+    model, weights = values[_dest(gated.model_flag)], values[_dest(gated.weights_flag)]
     return str(model), None if weights is None else str(weights)
 
 
