@@ -249,10 +249,11 @@ def thread_count(requested: int | None) -> ThreadChoice:
 def int8_is_auto(cpu: CpuCapabilities) -> bool:
     """Whether CLIP inference at ``auto`` runs int8 on ``cpu`` (one without native bf16).
 
-    The place to flip it: int8 is faster than fp32 on such CPUs, but ``auto`` may pick it
-    only once int8 is measured against fp32 on a trained grounder there (chosen-view
-    agreement >= 99 % and navigation SR within the run-to-run interval). Until that
-    measurement says so, this returns False and ``auto`` stays fp32.
+    The place to flip it: ``auto`` may pick int8 only where, on a trained grounder, it
+    agrees with fp32 on >= 99 % of chosen views and navigation SR holds within the
+    run-to-run interval. Measured on an AVX2-only AMD EPYC with the recipe's model
+    (docs/MACHINES.md, ``benchmarks/bench_int8_grounder.py``): 98.3-98.4 % agreement and
+    no faster than fp32, so this returns False and ``auto`` stays fp32.
     """
     return False
 
