@@ -150,3 +150,25 @@ def test_an_imported_scan_with_house_semantics_gives_labelled_views(tmp_path):
     kinds = {data.things(i)[t].kind for i, r in enumerate(data.records) for t in r.shares}
     assert kinds == {"room", "object"}  # .house regions and objects reached the labels
     assert any(content_of(r, data.things(i)).objects for i, r in enumerate(data.records))
+
+
+def test_a_worker_that_dies_loses_no_scene(tmp_path, capsys):
+    from clipnav.tools.grounding.data import _rendered_by_pool
+
+    from tests.pool_helpers import die_once
+
+    jobs = [(str(tmp_path), k, 2) for k in range(6)]
+    assert list(_rendered_by_pool(jobs, 2, die_once)) == [0, 10, 20, 30, 40, 50]
+    assert (tmp_path / "died_2").exists()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("grounding data: a render worker process died")
+
+
+def test_workers_that_keep_dying_stop_with_one_line(tmp_path):
+    from clipnav.tools.grounding.data import MAX_WORKER_DEATHS, _rendered_by_pool
+
+    from tests.pool_helpers import always_die
+
+    deaths = MAX_WORKER_DEATHS + 1
+    with pytest.raises(DataError, match=f"died {deaths} times.*run the command again"):
+        list(_rendered_by_pool([(str(tmp_path), 0, 0)], 1, always_die))

@@ -20,8 +20,11 @@ from __future__ import annotations
 import multiprocessing
 import os
 import re
+import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -280,9 +283,56 @@ def _rendered(
         finally:
             torch.set_num_threads(before)
         return
+    yield from _rendered_by_pool(jobs, min(workers, len(jobs)))
+
+
+MAX_WORKER_DEATHS = 3
+"""Render worker processes that may die (a crash in native code, the OOM killer) in one
+``build_data`` before it gives up; each death restarts the pool on the scenes not yet
+done."""
+
+
+def _rendered_by_pool(
+    jobs: list[Any], workers: int, render: Callable[[Any], Any] = _render_into
+) -> Iterator[Any]:
+    """``render(job)`` of each of ``jobs`` in order, from a pool of ``workers`` spawned
+    processes (``render`` must be importable by them). A worker that dies takes no scene
+    with it: the pool is started again on the scenes not yet done, at most
+    :data:`MAX_WORKER_DEATHS` times, each said in one line on stderr
+    (``multiprocessing.Pool`` would wait forever for the dead worker's scene)."""
     ctx = multiprocessing.get_context("spawn")  # a fresh GL context per worker
-    with ctx.Pool(min(workers, len(jobs)), initializer=_start_worker) as pool:
-        yield from pool.imap(_render_into, jobs)
+    done: dict[int, Any] = {}
+    next_k, deaths = 0, 0
+    while next_k < len(jobs):
+        todo = [k for k in range(next_k, len(jobs)) if k not in done]
+        pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker)
+        futures: dict[Future[Any], int] = {}
+        try:
+            futures = {pool.submit(render, jobs[k]): k for k in todo}
+            for future in as_completed(futures):
+                done[futures[future]] = future.result()
+                while next_k in done:
+                    yield done.pop(next_k)
+                    next_k += 1
+        except BrokenProcessPool:
+            for future, k in futures.items():  # scenes finished before the death are kept
+                finished = future.done() and not future.cancelled()
+                if k >= next_k and finished and future.exception() is None:
+                    done[k] = future.result()
+            deaths += 1
+            if deaths > MAX_WORKER_DEATHS:
+                raise DataError(
+                    f"render worker processes died {deaths} times; the scenes written are "
+                    "kept: run the command again to resume"
+                ) from None
+            left = len(jobs) - next_k - len(done)
+            print(
+                f"grounding data: a render worker process died; restarting the pool on "
+                f"the {left} scenes not yet done",
+                file=sys.stderr,
+            )
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def build_data(
