@@ -202,3 +202,24 @@ def test_auto_threads_is_the_smaller_of_physical_and_usable(
     assert auto_threads().threads == 16
     assert thread_count(3) == ThreadChoice(3, "asked for")
     assert thread_count(None) == auto_threads()
+
+
+def test_other_cpu_use_sees_a_busy_process():
+    import subprocess
+    import sys
+    import time
+
+    spin = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.3)
+        assert capability.other_cpu_use(1.0) >= 0.6  # the spinning child: about one CPU
+    finally:
+        spin.kill()
+        spin.wait()
+
+
+def test_busy_warning_speaks_from_half_a_cpu():
+    assert capability.busy_warning(0.4, 2) is None
+    line = capability.busy_warning(1.0, 2)
+    assert line is not None and "\n" not in line
+    assert line.startswith("other processes keep 1.0 of the ") and "fewer --threads" in line

@@ -28,6 +28,7 @@ import functools
 import math
 import os
 import platform
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -219,6 +220,47 @@ def usable_cpus() -> tuple[int, str]:
     if limit is not None and math.ceil(limit) < affinity:
         return max(1, math.ceil(limit)), f"cgroup quota {limit:g} CPUs of {affinity}"
     return affinity, f"{affinity} in the affinity mask"
+
+
+def other_cpu_use(window: float = 0.3) -> float:
+    """CPUs' worth of work that other processes did over the next ``window`` seconds
+    (the machine's busy time less this process's): how busy the cores are before a long
+    run starts."""
+    import psutil
+
+    me = psutil.Process()
+
+    def busy() -> float:
+        t = psutil.cpu_times()
+        return float(sum(t) - t.idle - getattr(t, "iowait", 0.0))
+
+    def mine() -> float:
+        t = me.cpu_times()
+        return float(t.user + t.system)
+
+    b0, m0, t0 = busy(), mine(), time.monotonic()
+    time.sleep(window)
+    b1, m1, t1 = busy(), mine(), time.monotonic()
+    return max(0.0, ((b1 - b0) - (m1 - m0)) / max(t1 - t0, 1e-6))
+
+
+BUSY_CPUS = 0.5
+"""Other processes' CPU use (CPUs) from which :func:`busy_warning` speaks."""
+
+
+def busy_warning(others: float, threads: int) -> str | None:
+    """One line when other processes keep ``others`` CPUs busy (>= :data:`BUSY_CPUS`)
+    beside a run of ``threads`` torch threads, else None: torch's threads wait on each
+    other, and one that shares its core with another process stalls every step."""
+    if others < BUSY_CPUS:
+        return None
+    usable, _ = usable_cpus()
+    return (
+        f"other processes keep {others:.1f} of the {usable} usable CPUs busy; with {threads} "
+        "torch threads each step may be many times slower (4.8 s against 0.5 s a training "
+        "step, measured on a 2-core AMD EPYC with one evaluation beside it): run it on idle "
+        "cores or give fewer --threads"
+    )
 
 
 def physical_cores() -> int | None:

@@ -31,6 +31,7 @@ import contextlib
 import json
 import math
 import os
+import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -231,6 +232,9 @@ def train(
     wall0 = time.perf_counter()
     threads = capability.thread_count(config.threads)
     torch.set_num_threads(threads.threads)
+    busy = capability.busy_warning(capability.other_cpu_use(), threads.threads)
+    if busy is not None:
+        print(f"grounding-train: {busy}", file=sys.stderr)
     precision = training_precision(config.precision)  # recorded in the card, with why
     torch.manual_seed(config.seed)
     out = Path(out)
