@@ -79,3 +79,46 @@ def test_a_run_that_stops_or_a_benchmark_scene_is_refused(tmp_path: Path) -> Non
     )
     with pytest.raises(StopCalibrationError, match="apartment_B_0104 is a benchmark scene"):
         label_arrivals(res, tmp_path / "bench")
+
+
+def test_arrivals_are_judged_against_the_episodes_the_benchmark_names(tmp_path: Path) -> None:
+    """A benchmark of existing scenes keeps its episodes in its own directory; an
+    episode there may share its id with one in the scene's episodes.json and go elsewhere.
+    The arrival is judged against the benchmark's, and a record of another episode is
+    refused."""
+    from dataclasses import replace
+
+    from clipnav.tools.episodes.episode import load_episodes, save_episodes
+
+    from tests.integrity import build_house
+
+    house = build_house(tmp_path)
+    own = {e.id: e for e in load_episodes(house / "episodes.json")}
+    to_bed, to_sink = own["house_000"], own["house_001"]
+    swapped = replace(to_bed, goal=to_sink.goal)  # house_000, but to the sink
+    bench = tmp_path / "bench"
+    (bench / "episodes").mkdir(parents=True)
+    save_episodes(bench / "episodes" / "house.json", "house", [swapped])
+    entry = {"dir": "../house", "scene": "house", "split": "calibration"}
+    manifest = {"format": "clipnav-benchmark", "version": 1, "scenes": [entry]}
+    (bench / "benchmark.json").write_text(
+        json.dumps({**manifest, "scenes": [{**entry, "episodes": "episodes/house.json"}]})
+    )
+    res = tmp_path / "res"
+    res.mkdir()
+    nav = {"navigator": "value-map", "valuemap": {"never_stop": True}}
+    (res / "run.json").write_text(json.dumps({"config": {"navigator": nav}}))
+    near_sink = {"step": 3, "pose": [1.2, 3.0, 1.57], "rejected_target": True, "evidence": 0.9}
+    record = {
+        "scene": "house",
+        "episode_id": "house_000",
+        "episode_fingerprint": swapped.fingerprint,
+        "decisions": [near_sink],
+    }
+    (res / "episodes.jsonl").write_text(json.dumps(record) + "\n")
+    assert label_arrivals(res, bench) == [[Arrival(3, 0.9, True)]]  # the sink, not the bed
+    (res / "episodes.jsonl").write_text(
+        json.dumps({**record, "episode_fingerprint": to_bed.fingerprint}) + "\n"
+    )
+    with pytest.raises(StopCalibrationError, match="house_000 of house is another episode"):
+        label_arrivals(res, bench)

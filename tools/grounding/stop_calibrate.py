@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 from clipnav.sim.errors import ClipNavError
-from clipnav.tools.episodes.benchmark_set import BenchmarkConfig, load_benchmark
+from clipnav.tools.episodes.benchmark_set import BenchmarkConfig, benchmark_scenes
 
 BENCHMARK_SCENES = frozenset(
     [f"apartment_A_{s:04d}" for s in BenchmarkConfig().seen_seeds]
@@ -111,7 +111,7 @@ def label_arrivals(results: Path, benchmark: Path) -> list[list[Arrival]]:
     from clipnav.tools.evaluation.success import SuccessChecker
 
     _check_run(results)
-    scenes = {d.name: d for d in load_benchmark(benchmark)}
+    scenes = {s.directory.name: s for s in benchmark_scenes(benchmark)}
     records = [
         json.loads(line)
         for line in (results / "episodes.jsonl").read_text().splitlines()
@@ -128,14 +128,22 @@ def label_arrivals(results: Path, benchmark: Path) -> list[list[Arrival]]:
             )
         if name not in scenes:
             raise StopCalibrationError(f"scene {name} is not in {benchmark}: {sorted(scenes)}")
-        if name not in checkers:
-            scene = load_scene(scenes[name], RobotConfig())
+        if name not in checkers:  # the benchmark's episodes file, which the run ran
+            scene = load_scene(scenes[name].directory, RobotConfig())
             data = mujoco.MjData(scene.model)
             mujoco.mj_forward(scene.model, data)
-            goals = {e.id: e.goal for e in load_episodes(scenes[name] / "episodes.json")}
-            checkers[name] = (SuccessChecker(scene, data), goals)
-        checker, goals = checkers[name]
-        goal = goals[r["episode_id"]]
+            episodes = {e.id: e for e in load_episodes(scenes[name].episodes)}
+            checkers[name] = (SuccessChecker(scene, data), episodes)
+        checker, episodes = checkers[name]
+        episode = episodes.get(r["episode_id"])
+        ran = r.get("episode_fingerprint")
+        if episode is None or (ran is not None and ran != episode.fingerprint):
+            how = "is not in" if episode is None else "is another episode than the one in"
+            raise StopCalibrationError(
+                f"{results}: episode {r['episode_id']} of {name} {how} "
+                f"{scenes[name].episodes}; calibrate with the benchmark the run ran"
+            )
+        goal = episode.goal
         out.append(
             [
                 Arrival(step, ev, bool(checker.at(np.asarray(xy), goal)))

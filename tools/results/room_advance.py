@@ -165,16 +165,17 @@ def room_advance(
 
 
 def main(argv: list[str] | None = None) -> int:
-    from clipnav.tools.episodes.benchmark_set import load_benchmark
+    from clipnav.tools.episodes.benchmark_set import benchmark_scenes
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("results", nargs="+", help="results directories (episodes.jsonl)")
     p.add_argument("--benchmark", required=True, help="the benchmark they ran")
     a = p.parse_args(argv)
     scenes, goals = {}, {}
-    for d in load_benchmark(Path(a.benchmark)):
+    for s in benchmark_scenes(Path(a.benchmark)):  # each scene's episodes as the benchmark names
+        d = s.directory
         scenes[d.name] = json.loads((d / "scene.json").read_text())
-        for e in json.loads((d / "episodes.json").read_text())["episodes"]:
+        for e in json.loads(s.episodes.read_text())["episodes"]:
             goals[(d.name, e["id"])] = e["goal"]["room_id"]
     for res in a.results:
         lines = (Path(res) / "episodes.jsonl").read_text().splitlines()
