@@ -97,6 +97,8 @@ def configure() -> str:
     check_setting()
     chosen = os.environ.get("MUJOCO_GL")
     if chosen:
+        if chosen.strip().lower() == "osmesa":  # mujoco's import will load Mesa's LLVM
+            load_llvm_users_first()
         return chosen
     if "mujoco" in sys.modules:
         raise RenderError(
@@ -111,6 +113,8 @@ def configure() -> str:
         raise RenderError(INSTALL_HINT)
     os.environ["MUJOCO_GL"] = chosen
     os.environ.setdefault("PYOPENGL_PLATFORM", chosen)
+    if chosen == "osmesa":
+        load_llvm_users_first()
     return chosen
 
 
@@ -120,6 +124,28 @@ FIX_HINT = (
 )
 
 
+LLVM_FIRST: tuple[str, ...] = ("triton",)
+"""Modules that carry their own LLVM and must load before Mesa's: triton (installed with
+CUDA builds of torch; ``torch._dynamo`` imports it, and torchvision and open_clip import
+that) crashes the process (SIGSEGV, or a corrupted heap) when its extension loads after
+Mesa's software renderer (llvmpipe) has loaded ``libLLVM``; in the other order both work."""
+
+
+def load_llvm_users_first() -> None:
+    """Import each of :data:`LLVM_FIRST` that is installed and not imported yet, before
+    the first GL context (a failing import is left for whoever needs the module)."""
+    import importlib.util
+
+    for name in LLVM_FIRST:
+        if name in sys.modules:
+            continue
+        try:
+            if importlib.util.find_spec(name) is not None:
+                importlib.import_module(name)
+        except Exception:  # not clipnav's module: its own import reports it
+            continue
+
+
 def ensure_offscreen() -> str:
     """Make sure MuJoCo renders offscreen; return the backend name.
 
@@ -127,8 +153,10 @@ def ensure_offscreen() -> str:
     Otherwise (imported with ``MUJOCO_GL`` unset, so with GLFW): replace the context class
     of MuJoCo's renderer by ``mujoco.egl`` 's (else ``mujoco.osmesa`` 's) and set
     ``MUJOCO_GL`` for child processes. Raises :class:`RenderError` saying what to set when
-    that cannot work (PyOpenGL already loaded for another platform, no backend).
+    that cannot work (PyOpenGL already loaded for another platform, no backend). First
+    :func:`load_llvm_users_first`.
     """
+    load_llvm_users_first()
     chosen = os.environ.get("MUJOCO_GL")
     if chosen:
         return chosen

@@ -72,3 +72,29 @@ def test_backend_is_chosen_after_mujoco_was_imported(platform: str, expect: str)
     assert run.returncode == 0, run.stderr[-2000:]
     out = run.stdout.strip()
     assert out.startswith(expect) and (platform != "osmesa" or out == "osmesa osmesa")
+
+
+@pytest.mark.parametrize("backend", ["egl", "osmesa"])
+def test_torchvision_imports_after_the_cameras_rendered(tmp_path: Path, backend: str) -> None:
+    """Mesa's llvmpipe loads libLLVM; triton (with CUDA builds of torch, imported through
+    torchvision's ``torch._dynamo``) crashed the process when its extension loaded after
+    that. The camera rig loads it first."""
+    import importlib.util
+
+    if importlib.util.find_spec("triton") is None:
+        pytest.skip("triton is not installed (a CPU build of torch): nothing to load first")
+    scene = write_house(tmp_path / "house")
+    script = (
+        "from clipnav import EnvConfig, NavEnv, load_scene\n"
+        f"env = NavEnv(load_scene({str(scene)!r}), EnvConfig())\n"
+        "obs, _ = env.reset(seed=0)\n"
+        "import torchvision.ops\n"
+        "print('imported after', obs.views.rgb.shape)\n"
+        "env.close()\n"
+    )
+    env = {**_bare_env(), "MUJOCO_GL": backend, "PYOPENGL_PLATFORM": backend}
+    run = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert run.returncode == 0, (run.returncode, run.stderr[-2000:])
+    assert run.stdout.strip() == "imported after (4, 224, 224, 3)"

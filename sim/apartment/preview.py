@@ -96,6 +96,7 @@ def render_views(scene_dir: Path, out_dir: Path, wide: bool = True) -> dict[str,
     right) and optionally ``<room>_wide.png`` (640x480, decoration shown) for every room.
     Returns the median milliseconds of a fast four-camera render per room."""
     import mujoco
+    from clipnav.sim.gl import ensure_offscreen
     from clipnav.sim.render import CameraRig, RenderConfig
     from clipnav.sim.scene import load_scene
     from PIL import Image
@@ -106,6 +107,7 @@ def render_views(scene_dir: Path, out_dir: Path, wide: bool = True) -> dict[str,
     out_dir.mkdir(parents=True, exist_ok=True)
     adr = [model.joint(f"robot/{j}").qposadr[0] for j in ("x", "y", "yaw")]
     timings: dict[str, float] = {}
+    ensure_offscreen()  # before the first renderer
     wide_r = mujoco.Renderer(model, 480, 640) if wide else None
     option = mujoco.MjvOption()
     option.geomgroup[3] = 1
