@@ -153,16 +153,19 @@ def test_holding_the_same_target_keeps_its_evidence_and_rejection_is_remembered(
         Verifier().observe(observation(), np.zeros(4), "x", CropScorer(), CAM)
 
 
-def test_localize_takes_the_best_scoring_crop_across_the_view() -> None:
+def test_localize_takes_the_middle_of_the_best_scoring_crop_without_what_stands_near() -> None:
     obs = observation(depth=2.0)
     obs.views.rgb[0, :, 180:, 0] = 255  # something red at the right edge of the front view
+    obs.views.depth[0, :, 112:128] = 0.6  # something near, at the left of the crop's middle
     pts = localize(obs, 0, "water the plant", CropScorer(), CAM, stride=4)
-    # the right crop, columns 56-224 of three 168 px crops at 0, 28, 56: 2 m ahead, from
-    # 2 * (112 - 56.5) / 112 = 0.99 m left of the axis to 1.99 m right (y = -1.99)
+    # the right crop, columns 56-224 of three 168 px crops at 0, 28, 56; its middle third,
+    # columns 112-168, every 4th: at 2 m, 2 * (111.5 - c) / 112 m left of the axis; the
+    # points 0.6 m ahead (columns 112-124) lie 1.4 m from the median (2 m ahead): dropped
     assert len(pts) and np.allclose(pts[:, 0], 2.0)
-    assert pts[:, 1].max() == pytest.approx(0.991, abs=1e-3)
-    assert pts[:, 1].min() < -1.9
+    assert pts[:, 1].max() == pytest.approx(2 * (111.5 - 128) / 112)
+    assert pts[:, 1].min() == pytest.approx(2 * (111.5 - 164) / 112)
     assert (pts[:, 2] > CAM.obstacle_height).all()
+    assert np.linalg.norm(pts[:, :2] - np.median(pts[:, :2], axis=0), axis=1).max() <= 0.75
 
 
 def test_config_errors_name_the_value() -> None:

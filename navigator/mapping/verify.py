@@ -30,8 +30,11 @@ every arrival's evidence, and the threshold with the most simulated successes wi
 
 For a scorer that cannot say which pixels ground a phrase, :func:`localize` picks, of
 ``LOCALIZE_CROPS`` overlapping square crops across the grounding view, the one that scores
-the activity highest, and the candidate's points are the depth points in it: the robot
-approaches what the grounder saw, not the middle of the view.
+the activity highest; the candidate's points are the depth points above the floor in the
+middle third of that crop's columns, within ``LOCALIZE_RADIUS`` of their median: the robot
+approaches what the grounder saw, not the nearest thing at the crop's edge (with every
+point of the crop, 92 of 128 arrivals on the calibration scenes came at the decision that
+found the candidate, beside whatever stood nearest).
 """
 
 from __future__ import annotations
@@ -50,6 +53,8 @@ from clipnav.sim.types import Observation, Views
 
 LOCALIZE_CROPS = 3
 """Square crops across a view that :func:`localize` compares (overlapping by half)."""
+LOCALIZE_RADIUS = 0.75
+"""Metres: the candidate's points lie within this of their median (x, y)."""
 
 
 @dataclass(frozen=True)
@@ -167,9 +172,10 @@ def localize(
     stride: int,
 ) -> np.ndarray:
     """(N, 3) world points (metres) of what grounds ``phrase`` in ``view``: a pixel
-    grounder's pixels (:func:`~navigator.mapping.approach.grounded_points_3d`); for other scorers
-    the depth points above the floor in the best-scoring of ``LOCALIZE_CROPS`` square
-    crops across the view (the whole crop where none stands above the floor)."""
+    grounder's pixels (:func:`~navigator.mapping.approach.grounded_points_3d`); for other
+    scorers the depth points above the floor in the middle third of the columns of the
+    best-scoring of ``LOCALIZE_CROPS`` square crops across the view (all of that band where
+    none stands above the floor), those within ``LOCALIZE_RADIUS`` of their median."""
     if isinstance(scorer, PixelGrounder):
         return grounded_points_3d(obs, view, phrase, scorer, camera, stride)
     depth = obs.views.depth
@@ -182,12 +188,19 @@ def localize(
     boxes = [(view, (top, h, int(c), int(c) + side)) for c in lefts]
     scores = scorer.score(crop_views(obs.views, boxes), [phrase])[:, 0]
     _, (t, b, left, right) = boxes[int(np.argmax(scores))]
+    third = (right - left) // 3
+    left, right = left + third, right - third  # the crop's middle third of columns
     pts = back_project(depth[view], obs.pose, view, camera, stride)  # (H', W', 3)
     rr = np.arange(0, h, stride)
     cc = np.arange(0, w, stride)
     box = ((rr >= t) & (rr < b))[:, None] & ((cc >= left) & (cc < right))[None, :]
     keep = box & (pts[..., 2] > camera.obstacle_height)
-    return pts[keep if keep.any() else box]
+    points = pts[keep if keep.any() else box]
+    if not len(points):
+        return points
+    near = np.linalg.norm(points[:, :2] - np.median(points[:, :2], axis=0), axis=1)
+    close = near <= LOCALIZE_RADIUS
+    return points[close] if close.any() else points
 
 
 def candidate_points(
