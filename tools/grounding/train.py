@@ -232,9 +232,6 @@ def train(
     wall0 = time.perf_counter()
     threads = capability.thread_count(config.threads)
     torch.set_num_threads(threads.threads)
-    busy = capability.busy_warning(capability.other_cpu_use(), threads.threads)
-    if busy is not None:
-        print(f"grounding-train: {busy}", file=sys.stderr)
     precision = training_precision(config.precision)  # recorded in the card, with why
     torch.manual_seed(config.seed)
     out = Path(out)
@@ -253,6 +250,7 @@ def train(
         _atomic_save({"settings": settings, **saved}, run.state)
 
     tokenizer = tokenizer_for(run.model_config, name, config.init)
+    _say_if_busy(threads.threads)  # every input checked: now the cores matter
     train_steps(
         model,
         optimizer,
@@ -274,6 +272,13 @@ def train(
     card |= _run_facts(previous, time.perf_counter() - wall0, precision, threads)
     run.write_card(card)
     return card
+
+
+def _say_if_busy(threads: int) -> None:
+    """One line on stderr when other processes keep the cores busy as training starts."""
+    busy = capability.busy_warning(capability.other_cpu_use(), threads)
+    if busy is not None:
+        print(f"grounding-train: {busy}", file=sys.stderr)
 
 
 def training_data(data_dir: Path, config: TrainConfig) -> tuple[GroundingData, Any, Any]:
