@@ -172,3 +172,37 @@ def test_workers_that_keep_dying_stop_with_one_line(tmp_path):
     deaths = MAX_WORKER_DEATHS + 1
     with pytest.raises(DataError, match=f"died {deaths} times.*run the command again"):
         list(_rendered_by_pool([(str(tmp_path), 0, 0)], 1, always_die))
+
+
+def test_a_benchmark_of_existing_scenes_gives_its_own_episodes_to_the_poses(tmp_path):
+    import json
+    from dataclasses import replace
+
+    from clipnav.sim.geometry import Pose2D
+    from clipnav.tools.episodes.episode import load_episodes, save_episodes
+    from clipnav.tools.grounding.data import benchmark_sources
+    from clipnav.tools.grounding.poses import episode_points
+
+    from tests.integrity import build_house
+
+    house = build_house(tmp_path)
+    moved = [
+        replace(e, start=Pose2D(6.5, 3.0, 0.0)) for e in load_episodes(house / "episodes.json")
+    ]
+    bench = tmp_path / "bench"
+    (bench / "episodes").mkdir(parents=True)
+    save_episodes(bench / "episodes" / "house.json", "house", moved)
+    entry = {
+        "dir": "../house",
+        "scene": "house",
+        "split": "seen",
+        "episodes": "episodes/house.json",
+    }
+    (bench / "benchmark.json").write_text(
+        json.dumps({"format": "clipnav-benchmark", "version": 1, "scenes": [entry]})
+    )
+    (source,) = benchmark_sources(bench)
+    assert source.episodes == bench / "episodes" / "house.json"
+    starts = episode_points(source.directory, source.episodes)[::2]  # start, goal per episode
+    assert starts.tolist() == [[6.5, 3.0], [6.5, 3.0]]  # the benchmark's, not the scene's 1.5, 1.0
+    assert episode_points(source.directory)[::2].tolist() == [[1.5, 1.0], [1.5, 1.0]]

@@ -101,6 +101,8 @@ class SceneSource:
     seed: int | None = None
     read_only: bool = False
     appearance: str = "style"
+    episodes: Path | None = None
+    """The scene's episodes file when not its episodes.json (a benchmark's own)."""
 
 
 def apartment_sources(spec: str, out: Path, config: DataConfig) -> list[SceneSource]:
@@ -153,13 +155,15 @@ def benchmark_sources(benchmark: Path) -> list[SceneSource]:
     from clipnav.tools.episodes.benchmark_set import benchmark_entries
 
     sources = []
+    root = Path(benchmark) if Path(benchmark).is_dir() else Path(benchmark).parent
     for i, (directory, entry) in enumerate(benchmark_entries(Path(benchmark))):
         if entry.split is None:
             raise DataError(
                 f"{Path(benchmark) / 'benchmark.json'}: scene {entry.dir!r} (scenes[{i}]): "
                 "field split is required for grounding data (seen or unseen), but missing"
             )
-        sources.append(SceneSource(directory, entry.split, read_only=True))
+        episodes = root / entry.episodes if entry.episodes else None
+        sources.append(SceneSource(directory, entry.split, read_only=True, episodes=episodes))
     return sources
 
 
@@ -222,7 +226,7 @@ def render_scene(
         )
         doors = config.door_share if source.split in TRAIN_SPLITS else 0.0
         free = env.navmap.free_points()
-        poses = scene_poses(source.directory, meta, free, config, index, doors)
+        poses = scene_poses(source.directory, meta, free, config, index, doors, source.episodes)
         env.reset(seed=config.seed)
         images, records, surfaces = [], [], []
         for x, y, yaw in poses:

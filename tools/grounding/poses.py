@@ -13,9 +13,10 @@ from clipnav.sim.scene import SceneMeta
 from clipnav.tools.grounding.config import DataConfig
 
 
-def episode_points(directory: Path) -> np.ndarray:
-    """(K, 2) episode start and goal points of a scene directory, metres (empty if none)."""
-    path = directory / "episodes.json"
+def episode_points(directory: Path, episodes: Path | None = None) -> np.ndarray:
+    """(K, 2) episode start and goal points of a scene directory, metres (empty if none):
+    from ``episodes`` (a benchmark's file for the scene) or the scene's episodes.json."""
+    path = episodes if episodes is not None else directory / "episodes.json"
     if not path.is_file():
         return np.zeros((0, 2))
     from clipnav.tools.episodes.episode import load_episodes
@@ -103,13 +104,15 @@ def scene_poses(
     config: DataConfig,
     index: int,
     door_share: float,
+    episodes: Path | None = None,
 ) -> np.ndarray:
     """(poses_per_scene, 3) poses of the ``index``-th scene of a data run (directory: its
-    scene directory, for episodes; free: (K, 2) navigable cells, metres)."""
+    scene directory, for episodes, or ``episodes`` the file to read them from; free: (K, 2)
+    navigable cells, metres)."""
     rng = np.random.Generator(np.random.PCG64([config.seed, index]))
     return sample_poses(
         free,
-        episode_points(directory),
+        episode_points(directory, episodes),
         config.poses_per_scene,
         config.episode_share,
         rng,
