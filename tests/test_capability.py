@@ -222,4 +222,4 @@ def test_busy_warning_speaks_from_half_a_cpu():
     assert capability.busy_warning(0.4, 2) is None
     line = capability.busy_warning(1.0, 2)
     assert line is not None and "\n" not in line
-    assert line.startswith("other processes keep 1.0 of the ") and "fewer --threads" in line
+    assert line.startswith("other processes keep 1.0 of the ") and line.endswith("idle cores")

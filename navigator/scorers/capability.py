@@ -259,7 +259,7 @@ def busy_warning(others: float, threads: int) -> str | None:
         f"other processes keep {others:.1f} of the {usable} usable CPUs busy; with {threads} "
         "torch threads each step may be many times slower (4.8 s against 0.5 s a training "
         "step, measured on a 2-core AMD EPYC with one evaluation beside it): run it on idle "
-        "cores or give fewer --threads"
+        "cores"
     )
 
 
