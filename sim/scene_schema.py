@@ -21,8 +21,7 @@ from clipnav.sim.schema import (
     Positive,
     Size3,
     Strict,
-    check_version,
-    expect_object,
+    check_header,
     problem,
     shown,
     validate,
@@ -146,13 +145,8 @@ def _refs(model: SceneModel, source: str) -> None:
 
 def check_scene_json(data: Any, source: str) -> SceneModel:
     """``data`` (the parsed scene.json of ``source``) checked whole; SceneError if not."""
-    expect_object(data, source, SceneError, "clipnav scene.json")
-    if data.get("format") != SCENE_FORMAT:
-        raise SceneError(
-            f"{source} is not a clipnav scene.json (format {shown(data.get('format'))}, "
-            f"expected {SCENE_FORMAT!r})"
-        )
-    check_version(data, SCENE_VERSION, source=source, error=SceneError)
+    what = "clipnav scene.json"
+    check_header(data, SCENE_FORMAT, SCENE_VERSION, source=source, error=SceneError, what=what)
     model = validate(SceneModel, data, source=source, error=SceneError, item_of=_item_of(data))
     _refs(model, source)
     return model

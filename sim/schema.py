@@ -163,6 +163,29 @@ def expect_object(data: Any, source: str | Path, error: type[ClipNavError], what
         raise error(f"{source} is not a {what}: it holds a JSON {_json_type(data)}, not an object")
 
 
+def check_header(
+    data: Any,
+    fmt: str,
+    supported: int,
+    *,
+    source: str | Path,
+    error: type[ClipNavError],
+    what: str,
+    called: str | None = None,
+) -> int:
+    """The opening checks of every clipnav JSON file; returns its version. ``data`` is a
+    JSON object (else "SOURCE is not a WHAT: it holds ..."), its ``format`` is ``fmt`` (else
+    "SOURCE is not CALLED (format ..., expected ...)", CALLED "a WHAT" unless given) and its
+    version one this clipnav reads (:func:`check_version`)."""
+    expect_object(data, source, error, what)
+    if data.get("format") != fmt:
+        raise error(
+            f"{source} is not {called or 'a ' + what} (format {shown(data.get('format'))}, "
+            f"expected {fmt!r})"
+        )
+    return check_version(data, supported, source=source, error=error)
+
+
 def _json_type(value: Any) -> str:
     names = {list: "list", str: "string", bool: "boolean", int: "number", float: "number"}
     return "null" if value is None else names.get(type(value), type(value).__name__)

@@ -31,7 +31,7 @@ from clipnav.sim.schema import (
     Name,
     StrictOpen,
     Unit,
-    check_version,
+    check_header,
     expect_object,
     read_json,
     validate,
@@ -216,13 +216,15 @@ class RunDir:
 
 
 def _check_card(data: Any, source: Path) -> dict[str, Any]:
-    expect_object(data, source, RunDirError, "grounder run card")
-    if data.get("format") != RUN_FORMAT:
-        raise RunDirError(
-            f"{source} is not a clipnav grounder card (format {data.get('format')!r}, "
-            f"expected {RUN_FORMAT!r})"
-        )
-    check_version(data, RUN_VERSION, source=source, error=RunDirError)
+    check_header(
+        data,
+        RUN_FORMAT,
+        RUN_VERSION,
+        source=source,
+        error=RunDirError,
+        what="grounder run card",
+        called="a clipnav grounder card",
+    )
     validate(CardModel, data, source=source, error=RunDirError)
     return dict(data)
 

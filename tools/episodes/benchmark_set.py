@@ -20,12 +20,10 @@ from clipnav.sim.scene import SceneMeta
 from clipnav.sim.schema import (
     Name,
     Strict,
-    check_version,
-    expect_object,
+    check_header,
     items_named,
     problem,
     read_json,
-    shown,
     validate,
 )
 from clipnav.tools.episodes.apartment import EpisodeGenConfig
@@ -263,13 +261,14 @@ def benchmark_scenes(path: Path) -> list[BenchmarkScene]:
 def check_benchmark_json(data: Any, source: Path) -> BenchmarkModel:
     """``data`` (the parsed ``benchmark.json`` ``source``) checked whole: its schema, at
     least one scene, each directory, scene name and episodes file named once."""
-    expect_object(data, source, BenchmarkError, "clipnav benchmark")
-    if data.get("format") != BENCHMARK_FORMAT:
-        raise BenchmarkError(
-            f"{source} is not a clipnav benchmark (format {shown(data.get('format'))}, "
-            f"expected {BENCHMARK_FORMAT!r})"
-        )
-    check_version(data, BENCHMARK_VERSION, source=source, error=BenchmarkError)
+    check_header(
+        data,
+        BENCHMARK_FORMAT,
+        BENCHMARK_VERSION,
+        source=source,
+        error=BenchmarkError,
+        what="clipnav benchmark",
+    )
     item_of = items_named("scenes", "scene", data, id_field="dir")
     model = validate(BenchmarkModel, data, source=source, error=BenchmarkError, item_of=item_of)
     if not model.scenes:

@@ -20,10 +20,8 @@ from clipnav.sim.schema import (
     Positive,
     Size3,
     Strict,
-    check_version,
-    expect_object,
+    check_header,
     items_named,
-    shown,
     validate,
 )
 from pydantic import AfterValidator, Field
@@ -108,13 +106,14 @@ class EpisodesFileModel(Strict):
 def check_episodes_json(data: Any, source: str) -> EpisodesFileModel:
     """``data`` (the parsed episodes file ``source``) checked whole; ``EpisodeError``
     names the file, the episode and the field."""
-    expect_object(data, source, EpisodeError, "clipnav episodes file")
-    if data.get("format") != EPISODES_FORMAT:
-        raise EpisodeError(
-            f"{source} is not a clipnav episodes file (format {shown(data.get('format'))}, "
-            f"expected {EPISODES_FORMAT!r})"
-        )
-    check_version(data, EPISODES_VERSION, source=source, error=EpisodeError)
+    check_header(
+        data,
+        EPISODES_FORMAT,
+        EPISODES_VERSION,
+        source=source,
+        error=EpisodeError,
+        what="clipnav episodes file",
+    )
     item_of = items_named("episodes", "episode", data)
     return validate(EpisodesFileModel, data, source=source, error=EpisodeError, item_of=item_of)
 

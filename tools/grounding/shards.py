@@ -30,12 +30,10 @@ from clipnav.sim.schema import (
     Strict,
     StrictOpen,
     Unit,
-    check_version,
-    expect_object,
+    check_header,
     items_named,
     problem,
     read_json,
-    shown,
     validate,
 )
 from clipnav.tools.grounding.captions import content_of
@@ -252,13 +250,15 @@ def read_manifest(directory: Path) -> dict[str, Any]:
 def check_manifest(data: Any, source: Path) -> ManifestModel:
     """``data`` (the parsed manifest ``source``) checked whole: its schema, scene names and
     shards named once, the views adding up, each object's room a room of its scene."""
-    expect_object(data, source, DataError, "clipnav grounding data manifest")
-    if data.get("format") != DATA_FORMAT:
-        raise DataError(
-            f"{source} is not clipnav grounding data (format {shown(data.get('format'))}, "
-            f"expected {DATA_FORMAT!r})"
-        )
-    check_version(data, DATA_VERSION, source=source, error=DataError)
+    check_header(
+        data,
+        DATA_FORMAT,
+        DATA_VERSION,
+        source=source,
+        error=DataError,
+        what="clipnav grounding data manifest",
+        called="clipnav grounding data",
+    )
     item_of = items_named("scenes", "scene", data, id_field="name")
     model = validate(ManifestModel, data, source=source, error=DataError, item_of=item_of)
     seen: dict[tuple[str, str], int] = {}

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from clipnav.sim.schema import Strict, check_version, expect_object, read_json, validate
+from clipnav.sim.schema import Strict, check_header, read_json, validate
 from clipnav.tools.results.durable import append_line, write_json_atomic
 from clipnav.tools.results.records import (
     STATUSES,
@@ -213,10 +213,8 @@ def read_run(directory: Path) -> dict[str, Any]:
     if not path.exists():
         raise ResultsError(f"{path} does not exist; is {directory} a clipnav results directory?")
     run = read_json(path, ResultsError, "run.json")
-    expect_object(run, path, ResultsError, f"{RUN_FORMAT!r} file")
-    if run.get("format") != RUN_FORMAT:
-        raise ResultsError(f"{path} is not a {RUN_FORMAT!r} file")
-    check_version(run, RUN_VERSION, source=path, error=ResultsError)
+    what = f"{RUN_FORMAT!r} file"
+    check_header(run, RUN_FORMAT, RUN_VERSION, source=path, error=ResultsError, what=what)
     validate(RunModel, run, source=path, error=ResultsError)
     return dict(run)
 
