@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import importlib
 import os
 import sys
@@ -131,9 +132,11 @@ that) crashes the process (SIGSEGV, or a corrupted heap) when its extension load
 Mesa's software renderer (llvmpipe) has loaded ``libLLVM``; in the other order both work."""
 
 
+@functools.cache
 def load_llvm_users_first() -> None:
     """Import each of :data:`LLVM_FIRST` that is installed and not imported yet, before
-    the first GL context (a failing import is left for whoever needs the module)."""
+    the first GL context (a failing import is left for whoever needs the module). Once
+    per process: every camera rig calls it."""
     import importlib.util
 
     for name in LLVM_FIRST:
