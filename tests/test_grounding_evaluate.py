@@ -86,11 +86,14 @@ def test_evaluate_run_writes_rows_for_learned_untrained_and_oracle(tmp_path):
         threads=None,
     )
     train(d, tmp_path / "run", cfg, progress=False)
-    result = evaluate_run(tmp_path / "run", [d], tmp_path / "eval")
+    result = evaluate_run(tmp_path / "run", [d], tmp_path / "eval", precision="fp32")
+    assert (result["precision"], result["precision_reason"]) == ("fp32", "asked for")
     assert [r["scorer"] for r in result["rows"]] == [
         "learned:run",
         "untrained",
         "semantic-oracle",
     ] * 2
     assert json.loads((tmp_path / "eval" / "grounding.json").read_text()) == result
-    assert "| learned:run | train |" in (tmp_path / "eval" / "grounding.md").read_text()
+    md = (tmp_path / "eval" / "grounding.md").read_text()
+    assert "| learned:run | train |" in md
+    assert md.startswith("Inference precision fp32 (asked for).\n")

@@ -276,3 +276,48 @@ def test_layout_name_drops_the_appearance_suffix():
     assert layout_name("apartment_A_1001_var") == "apartment_A_1001"
     assert layout_name("apartment_A_1000") == "apartment_A_1000"
     assert layout_name("17DRP5sb8fy") == "17DRP5sb8fy"
+
+
+def _write_calibration_data(directory, n=16):
+    from dataclasses import replace
+
+    from clipnav.tools.grounding.shards import SceneEntry, label_counts, write_manifest, write_shard
+
+    from tests.grounding_fixtures import THINGS, tiny_views
+
+    images, records = tiny_views("c", n, 5)
+    # the first half of the poses stand in the bedroom: room cases of both kinds
+    records = [replace(r, camera_room="room_1") if i < n // 2 else r for i, r in enumerate(records)]
+    write_shard(directory / "shards/c.npz", images, records)
+    entry = SceneEntry("c", "calibration", "shards/c.npz", n, "A", THINGS)
+    write_manifest(directory, 32, {"tiny": True}, [entry], label_counts([(entry, records)]))
+    return directory
+
+
+def test_calibration_records_the_inference_precision_it_scored_at(tmp_path):
+    from clipnav.navigator.scorers.learned import load_run
+    from clipnav.tools.grounding.calibrate import calibrate_run
+
+    data = write_tiny_data(tmp_path / "data")
+    calib = _write_calibration_data(tmp_path / "calib")
+    train(data, tmp_path / "run", _config(tmp_path, steps=1), progress=False)
+    result = calibrate_run(tmp_path / "run", calib, precision="fp32")
+    stored = json.loads((tmp_path / "run" / "thresholds.json").read_text())
+    assert (stored["precision"], stored["precision_reason"]) == ("fp32", "asked for")
+    assert result["precision"] == "fp32"
+    # the record is no threshold: the run still loads, with the thresholds only
+    assert "precision" not in load_run(tmp_path / "run").thresholds
+
+
+def test_eval_and_calibrate_take_an_inference_precision_flag():
+    from clipnav.tools.cli.commands import build_parser
+
+    p = build_parser()
+    a = p.parse_args(["grounding-calibrate", "--model", "r", "--data", "d"])
+    assert a.precision == "auto"
+    a = p.parse_args(
+        ["grounding-eval", "--model", "r", "--data", "d", "--out", "o", "--precision", "fp32"]
+    )
+    assert a.precision == "fp32"
+    with pytest.raises(SystemExit):
+        p.parse_args(["grounding-calibrate", "--model", "r", "--data", "d", "--precision", "fp16"])

@@ -90,7 +90,7 @@ def cmd_grounding_train(a: argparse.Namespace) -> int:
 def cmd_grounding_eval(a: argparse.Namespace) -> int:
     from clipnav.tools.grounding.evaluate import evaluate_run, format_table
 
-    result = evaluate_run(Path(a.model), [Path(d) for d in a.data], Path(a.out))
+    result = evaluate_run(Path(a.model), [Path(d) for d in a.data], Path(a.out), a.precision)
     print(format_table(result))
     print(f"wrote {Path(a.out) / 'grounding.json'} and grounding.md")
     return 0
@@ -99,9 +99,10 @@ def cmd_grounding_eval(a: argparse.Namespace) -> int:
 def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
     from clipnav.tools.grounding.calibrate import calibrate_run
 
-    result = calibrate_run(Path(a.model), Path(a.data))
+    result = calibrate_run(Path(a.model), Path(a.data), a.precision)
     print(
-        f"wrote {Path(a.model) / 'thresholds.json'}: kgs_threshold {result['kgs_threshold']} "
+        f"wrote {Path(a.model) / 'thresholds.json'} (scored at {result['precision']}): "
+        f"kgs_threshold {result['kgs_threshold']} "
         f"(F1 {result['kgs_f1']}), ac_threshold {result['ac_threshold']} "
         f"(F0.5 {result['ac_f05']}), candidate_threshold {result['candidate_threshold']} "
         f"(F2 {result['candidate_f2']}), sgs_threshold {result['sgs_threshold']}; "
@@ -125,6 +126,18 @@ def cmd_stop_calibrate(a: argparse.Namespace) -> int:
         f"{result['episodes']} episodes succeed; {result['arrivals']} arrivals)"
     )
     return 0
+
+
+def _add_precision(s: argparse.ArgumentParser) -> None:
+    from clipnav.navigator.scorers.precision import PRECISIONS
+
+    s.add_argument(
+        "--precision",
+        choices=PRECISIONS,
+        default="auto",
+        help="inference precision the grounder scores at (default auto: what clipnav eval "
+        "picks on this machine; the output records the one that ran)",
+    )
 
 
 def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -160,6 +173,7 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     s.add_argument("--model", required=True, help="run directory from grounding-train")
     s.add_argument("--data", required=True, action="append", help="data directory (repeatable)")
     s.add_argument("--out", required=True, help="writes grounding.json and grounding.md")
+    _add_precision(s)
     s.set_defaults(func=cmd_grounding_eval)
 
     s = sub.add_parser(
@@ -168,6 +182,7 @@ def add_grounding_commands(sub: argparse._SubParsersAction) -> None:  # type: ig
     )
     s.add_argument("--model", required=True, help="run directory (thresholds.json goes there)")
     s.add_argument("--data", required=True, help="seen-style data outside the training data")
+    _add_precision(s)
     s.set_defaults(func=cmd_grounding_calibrate)
 
     s = sub.add_parser(

@@ -165,10 +165,15 @@ def _trained_layouts(run: Path) -> set[str]:
     return {layout_name(s) for s in RunDir(Path(run)).read_card().get("data_scenes", [])}
 
 
-def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
-    """Calibrate a run directory's grounder on ``data_dir`` and write RUN/thresholds.json."""
+def calibrate_run(run: Path, data_dir: Path, precision: str = "auto") -> dict[str, Any]:
+    """Calibrate a run directory's grounder on ``data_dir`` and write RUN/thresholds.json.
+
+    The grounder scores at inference ``precision`` (``auto``: what ``clipnav eval`` runs
+    on this machine, so that the thresholds fit the scores navigation will see); the
+    thresholds record the one that ran (``precision``) and why."""
     from clipnav.navigator.scorers.clip import ClipConfig
     from clipnav.navigator.scorers.learned import load_run_scorer
+    from clipnav.navigator.scorers.precision import precision_choice
 
     RunDir(Path(run)).check()  # its files, before the data is read
     data = load_data(Path(data_dir))
@@ -187,8 +192,13 @@ def calibrate_run(run: Path, data_dir: Path) -> dict[str, Any]:
     bench = [e.name for e in data.scenes.values() if e.split in ("seen", "unseen")]
     if bench:
         raise DataError(f"calibration data holds benchmark scenes {bench}; use training seeds")
-    scorer = load_run_scorer(ClipConfig(pretrained=str(run), image_cache_size=0))
+    choice = precision_choice(precision)
+    scorer = load_run_scorer(
+        ClipConfig(pretrained=str(run), image_cache_size=0, precision=choice.precision)
+    )
     result = calibrate(clip_score_fn(scorer, data), data)
+    result["precision"] = choice.precision
+    result["precision_reason"] = choice.reason
     result["data"] = str(Path(data_dir).resolve())
     result["scenes"] = sorted(data.scenes)
     RunDir(Path(run)).write_thresholds(result)

@@ -182,17 +182,30 @@ def validate(
     return result
 
 
-def evaluate_run(run: Path, data_dirs: Sequence[Path], out: Path) -> dict[str, Any]:
+def evaluate_run(
+    run: Path, data_dirs: Sequence[Path], out: Path, precision: str = "auto"
+) -> dict[str, Any]:
     """Learned, untrained and oracle metrics on every split of every data directory;
-    writes ``out/grounding.json`` and ``out/grounding.md``."""
+    writes ``out/grounding.json`` and ``out/grounding.md``. The learned and untrained
+    models score at inference ``precision`` (``auto``: what ``clipnav eval`` runs on this
+    machine); the result records the one that ran, and why."""
     from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
     from clipnav.navigator.scorers.learned import load_run, load_run_scorer
+    from clipnav.navigator.scorers.precision import precision_choice
 
+    choice = precision_choice(precision)
     learned_run = load_run(run)
-    learned = load_run_scorer(ClipConfig(pretrained=str(run), image_cache_size=0))
+    learned = load_run_scorer(
+        ClipConfig(pretrained=str(run), image_cache_size=0, precision=choice.precision)
+    )
     torch.manual_seed(0)
     untrained = ClipScorer.load(
-        ClipConfig(model_name=str(learned_run.model_config), pretrained=None, image_cache_size=0)
+        ClipConfig(
+            model_name=str(learned_run.model_config),
+            pretrained=None,
+            image_cache_size=0,
+            precision=choice.precision,
+        )
     )
     rows = []
     for d in data_dirs:
@@ -216,7 +229,13 @@ def evaluate_run(run: Path, data_dirs: Sequence[Path], out: Path) -> dict[str, A
                         "metrics": grounding_metrics(fn, data, idx, phrases),
                     }
                 )
-    result = {"run": str(run), "card": learned_run.card.get("data"), "rows": rows}
+    result = {
+        "run": str(run),
+        "card": learned_run.card.get("data"),
+        "precision": choice.precision,
+        "precision_reason": choice.reason,
+        "rows": rows,
+    }
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "grounding.json").write_text(json.dumps(result, indent=1) + "\n")
@@ -228,7 +247,10 @@ def format_table(result: dict[str, Any]) -> str:
     """Markdown: one row per scorer and split, AUC and top-1 per phrase type; then the
     learned grounder's room AUC per room type and split."""
     head = "| scorer | split | views | " + " | ".join(f"{k} AUC | {k} top-1" for k in PHRASE_TYPES)
-    lines = [head + " |", "|---|---|---:|" + "---:|" * (2 * len(PHRASE_TYPES))]
+    lines = []
+    if "precision" in result:
+        lines += [f"Inference precision {result['precision']} ({result['precision_reason']}).", ""]
+    lines += [head + " |", "|---|---|---:|" + "---:|" * (2 * len(PHRASE_TYPES))]
     for r in result["rows"]:
         m = r["metrics"]
         cells = " | ".join(f"{_fmt(m[k]['auc'])} | {_fmt(m[k]['top1'])}" for k in PHRASE_TYPES)
