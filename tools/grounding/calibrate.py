@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
+from clipnav.navigator.scorers.precision import Precision
 from clipnav.navigator.scorers.run_dir import RunDir
 from clipnav.sim.apartment.generate import SUFFIXES
 from clipnav.tools.episodes.apartment import ACTIVITIES, NAV_VERBS
@@ -165,7 +166,7 @@ def _trained_layouts(run: Path) -> set[str]:
     return {layout_name(s) for s in RunDir(Path(run)).read_card().get("data_scenes", [])}
 
 
-def calibrate_run(run: Path, data_dir: Path, precision: str = "auto") -> dict[str, Any]:
+def calibrate_run(run: Path, data_dir: Path, precision: Precision = "auto") -> dict[str, Any]:
     """Calibrate a run directory's grounder on ``data_dir`` and write RUN/thresholds.json.
 
     The grounder scores at inference ``precision`` (``auto``: what ``clipnav eval`` runs
@@ -194,7 +195,7 @@ def calibrate_run(run: Path, data_dir: Path, precision: str = "auto") -> dict[st
         raise DataError(f"calibration data holds benchmark scenes {bench}; use training seeds")
     choice = precision_choice(precision)
     scorer = load_run_scorer(
-        ClipConfig(pretrained=str(run), image_cache_size=0, precision=choice.precision)
+        ClipConfig(pretrained=str(run), image_cache_size=0, precision=precision)
     )
     result = calibrate(clip_score_fn(scorer, data), data)
     result["precision"] = choice.precision

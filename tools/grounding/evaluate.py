@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from clipnav.navigator.scorers.precision import Precision
 from clipnav.navigator.scorers.semantic import GeomLabel, SemanticScorer
 from clipnav.tools.episodes.apartment import ACTIVITIES
 from clipnav.tools.grounding.labels import Query, shows
@@ -183,7 +184,7 @@ def validate(
 
 
 def evaluate_run(
-    run: Path, data_dirs: Sequence[Path], out: Path, precision: str = "auto"
+    run: Path, data_dirs: Sequence[Path], out: Path, precision: Precision = "auto"
 ) -> dict[str, Any]:
     """Learned, untrained and oracle metrics on every split of every data directory;
     writes ``out/grounding.json`` and ``out/grounding.md``. The learned and untrained
@@ -196,7 +197,7 @@ def evaluate_run(
     choice = precision_choice(precision)
     learned_run = load_run(run)
     learned = load_run_scorer(
-        ClipConfig(pretrained=str(run), image_cache_size=0, precision=choice.precision)
+        ClipConfig(pretrained=str(run), image_cache_size=0, precision=precision)
     )
     torch.manual_seed(0)
     untrained = ClipScorer.load(
@@ -204,7 +205,7 @@ def evaluate_run(
             model_name=str(learned_run.model_config),
             pretrained=None,
             image_cache_size=0,
-            precision=choice.precision,
+            precision=precision,
         )
     )
     rows = []
