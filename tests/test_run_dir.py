@@ -71,6 +71,15 @@ def test_thresholds_out_of_range_are_refused_on_write_and_on_read(tmp_path: Path
         r.read_thresholds()
 
 
+def test_the_calibration_precision_is_a_resolved_one(tmp_path: Path) -> None:
+    r = run(tmp_path)
+    r.write_thresholds({"kgs_threshold": 0.3, "precision": "bf16"})
+    assert r.read_thresholds()["precision"] == "bf16"
+    r.thresholds.write_text(json.dumps({"kgs_threshold": 0.3, "precision": "auto"}))
+    with pytest.raises(RunDirError, match=r"thresholds.json: field precision: Input should be"):
+        r.read_thresholds()
+
+
 def test_a_run_without_its_model_says_how_to_make_one(tmp_path: Path) -> None:
     with pytest.raises(RunDirError, match=r"lacks model.json, model.pt. Train one with"):
         RunDir(tmp_path).check()

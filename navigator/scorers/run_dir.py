@@ -11,7 +11,8 @@ their schemas, in one place for training, calibration and the learned scorer.
                          optional: {"kgs_threshold", "ac_threshold", "sgs_threshold",
                          "candidate_threshold", "stop_threshold" (``stop-calibrate``):
                          numbers in [0, 1],
-                         "ac_thresholds": {object: number in [0, 1]}, ...}
+                         "ac_thresholds": {object: number in [0, 1]},
+                         "precision": the inference precision calibration scored at, ...}
     RUN/loss.png         the loss curve
 
 A card without ``version`` is version 1; a card of another format, or a version from the
@@ -101,6 +102,7 @@ class ThresholdsModel(StrictOpen):
     candidate_threshold: Unit | None = None
     stop_threshold: Unit | None = None
     ac_thresholds: dict[Name, Unit] = {}
+    precision: Literal["fp32", "bf16", "int8"] | None = None  # what calibration scored at
 
 
 def check_model_config(data: Any, source: str | Path) -> dict[str, Any]:
