@@ -134,7 +134,8 @@ class NavigatorSpec:
         config and checkpoint, and the thresholds stored with it (``RUN/thresholds.json``)
         for every ClipNavConfig field not in ``explicit`` (those the user set); its
         per-object activity thresholds only with ``object_thresholds`` (ConfigError when
-        the run has none, or with an explicit ``ac_threshold``)."""
+        the run has none, with an explicit ``ac_threshold``, or for the value map with fused
+        confirmation and a candidate threshold, where they would change nothing)."""
         from clipnav.navigator.scorers.learned import PER_OBJECT, load_run
 
         learned = load_run(run)
@@ -152,12 +153,25 @@ class NavigatorSpec:
                 )
         skip = set(explicit) if self.object_thresholds else {*explicit, PER_OBJECT}
         stored: dict[str, Any] = {k: v for k, v in learned.thresholds.items() if k not in skip}
+        clipnav = replace(self.clipnav, **stored)
+        if (
+            self.object_thresholds
+            and self.navigator == "value-map"
+            and self.valuemap.confirm == "fused"
+            and clipnav.candidate_threshold is not None
+        ):
+            raise ConfigError(
+                "--object-thresholds changes nothing for the value map with --confirm fused: "
+                f"it takes targets at the candidate threshold ({clipnav.candidate_threshold}, "
+                "--candidate-threshold or the run's) and stops on the fused evidence; use "
+                "--confirm frame, or leave the flag out"
+            )
         return replace(
             self,
             scorer="clip",
             clip_model=str(learned.model_config),
             clip_pretrained=str(learned.directory),
-            clipnav=replace(self.clipnav, **stored),
+            clipnav=clipnav,
         )
 
     def to_json(self) -> dict[str, Any]:

@@ -54,6 +54,21 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
         navigator_spec(
             parser.parse_args(["eval", "--benchmark", "b", "--out", "o", "--object-thresholds"])
         )
+    (run / "thresholds.json").write_text(
+        json.dumps(
+            {"ac_threshold": 0.83, "candidate_threshold": 0.8, "ac_thresholds": {"bed": 0.8}}
+        )
+    )
+    value_map = [*evaluate, "--navigator", "value-map", "--object-thresholds"]
+    with pytest.raises(
+        ConfigError,
+        match=r"--object-thresholds changes nothing for the value map with --confirm fused: "
+        r"it takes targets at the candidate threshold \(0.8,",
+    ):
+        navigator_spec(parser.parse_args(value_map))
+    spec = navigator_spec(parser.parse_args([*value_map, "--confirm", "frame"]))
+    assert spec.clipnav.ac_thresholds == (("bed", 0.8),)  # the frame rule reads them
+    assert spec.policy_config.activity_threshold("make the bed") == 0.8
     (run / "thresholds.json").write_text(json.dumps({"ac_threshold": 0.83}))
     with pytest.raises(ConfigError, match="stores no per-object activity thresholds; calibrate"):
         navigator_spec(parser.parse_args([*evaluate, "--object-thresholds"]))
