@@ -64,7 +64,7 @@ class NavigatorSpec:
     object_thresholds: bool = False
     """with a grounder run (--clip-pretrained RUN): an activity naming an object the run
     has a threshold for (RUN/thresholds.json ac_thresholds) stops at it, any other at the
-    run's ac_threshold; not with --ac-threshold"""
+    run's ac_threshold; not with --ac-threshold, nor for the value map unless --confirm frame"""
     semantic_reference_share: float = 0.05
     """Pixel share that counts as full grounding for the semantic oracle."""
     preset: Preset = "paper"
