@@ -36,7 +36,7 @@ from clipnav.navigator.scorers.precision import Precision
 from clipnav.navigator.scorers.run_dir import RunDir
 from clipnav.sim.apartment.generate import SUFFIXES
 from clipnav.tools.episodes.apartment import ACTIVITIES, NAV_VERBS
-from clipnav.tools.grounding.evaluate import clip_score_fn, phrases_for
+from clipnav.tools.grounding.evaluate import clip_score_fn, learned_scorer, phrases_for
 from clipnav.tools.grounding.labels import Query, shows
 from clipnav.tools.grounding.shards import DataError, GroundingData, load_data
 
@@ -172,10 +172,6 @@ def calibrate_run(run: Path, data_dir: Path, precision: Precision = "auto") -> d
     The grounder scores at inference ``precision`` (``auto``: what ``clipnav eval`` runs
     on this machine, so that the thresholds fit the scores navigation will see); the
     thresholds record the one that ran (``precision``) and why."""
-    from clipnav.navigator.scorers.clip import ClipConfig
-    from clipnav.navigator.scorers.learned import load_run_scorer
-    from clipnav.navigator.scorers.precision import precision_choice
-
     RunDir(Path(run)).check()  # its files, before the data is read
     data = load_data(Path(data_dir))
     trained = _trained_layouts(run)
@@ -193,10 +189,7 @@ def calibrate_run(run: Path, data_dir: Path, precision: Precision = "auto") -> d
     bench = [e.name for e in data.scenes.values() if e.split in ("seen", "unseen")]
     if bench:
         raise DataError(f"calibration data holds benchmark scenes {bench}; use training seeds")
-    choice = precision_choice(precision)
-    scorer = load_run_scorer(
-        ClipConfig(pretrained=str(run), image_cache_size=0, precision=precision)
-    )
+    scorer, choice = learned_scorer(run, precision)
     result = calibrate(clip_score_fn(scorer, data), data)
     result["precision"] = choice.precision
     result["precision_reason"] = choice.reason

@@ -16,16 +16,20 @@ import json
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
+from clipnav.navigator.scorers.capability import PrecisionChoice
 from clipnav.navigator.scorers.precision import Precision
 from clipnav.navigator.scorers.semantic import GeomLabel, SemanticScorer
 from clipnav.tools.episodes.apartment import ACTIVITIES
 from clipnav.tools.grounding.labels import Query, shows
 from clipnav.tools.grounding.metrics import four_view_top1, roc_auc
 from clipnav.tools.grounding.shards import GroundingData, load_data
+
+if TYPE_CHECKING:
+    from clipnav.navigator.scorers.clip import ClipScorer
 
 PHRASE_TYPES: tuple[str, ...] = ("room", "object", "object+colour", "activity")
 MIN_CASES = 5
@@ -183,6 +187,19 @@ def validate(
     return result
 
 
+def learned_scorer(run: Path, precision: Precision) -> tuple[ClipScorer, PrecisionChoice]:
+    """The grounder of run directory ``run`` scoring at inference ``precision``, and the
+    precision that runs with why (recorded beside what it scored)."""
+    from clipnav.navigator.scorers.clip import ClipConfig
+    from clipnav.navigator.scorers.learned import load_run_scorer
+    from clipnav.navigator.scorers.precision import precision_choice
+
+    scorer = load_run_scorer(
+        ClipConfig(pretrained=str(run), image_cache_size=0, precision=precision)
+    )
+    return scorer, precision_choice(precision)
+
+
 def evaluate_run(
     run: Path, data_dirs: Sequence[Path], out: Path, precision: Precision = "auto"
 ) -> dict[str, Any]:
@@ -191,14 +208,10 @@ def evaluate_run(
     models score at inference ``precision`` (``auto``: what ``clipnav eval`` runs on this
     machine); the result records the one that ran, and why."""
     from clipnav.navigator.scorers.clip import ClipConfig, ClipScorer
-    from clipnav.navigator.scorers.learned import load_run, load_run_scorer
-    from clipnav.navigator.scorers.precision import precision_choice
+    from clipnav.navigator.scorers.learned import load_run
 
-    choice = precision_choice(precision)
     learned_run = load_run(run)
-    learned = load_run_scorer(
-        ClipConfig(pretrained=str(run), image_cache_size=0, precision=precision)
-    )
+    learned, choice = learned_scorer(run, precision)
     torch.manual_seed(0)
     untrained = ClipScorer.load(
         ClipConfig(
