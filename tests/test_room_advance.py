@@ -6,10 +6,12 @@ import math
 
 import pytest
 from clipnav.tools.results.room_advance import (
+    entered_room,
     episode_rooms,
     point_in_polygon,
     room_advance,
     room_at,
+    room_reach,
     sees_room,
 )
 
@@ -80,3 +82,48 @@ def test_advances_count_correct_wrong_and_missed() -> None:
     out = room_advance(recs, {"s": SCENE}, {("s", "e"): "k"})["seen"]
     assert (out.episodes, out.advances, out.correct, out.opportunities) == (3, 2, 1, 2)
     assert (out.precision, out.recall) == (pytest.approx(0.5), pytest.approx(0.5))
+
+
+def outcome_record(trajectory: list[list[float]], success: bool, reason: str) -> dict:
+    """A finished episode of scene "s" that followed ``trajectory`` and stopped for
+    ``reason`` 4 m from the goal, out of sight (unless ``success``)."""
+    return {
+        **record(None, [(p[0], p[1]) for p in trajectory]),
+        "trajectory": trajectory,
+        "metrics": {
+            "success": success,
+            "oracle_success": success,
+            "spl": float(success),
+            "ne": 4.0,
+            "pl": 5.0,
+            "ndtw": 0.5,
+            "sdtw": 0.5 * success,
+        },
+        "stop": {
+            "distance_to_target": 0.5 if success else 4.0,
+            "success_radius": 1.5,
+            "target_visible": success,
+        },
+        "stop_reason": "activity_grounded" if success else reason,
+        "navigator": "value-map",
+        "error": None,
+        "timings": {"total_s": 1.0},
+        "seed": 0,
+    }
+
+
+def test_failures_split_by_whether_they_ever_entered_the_goal_room() -> None:
+    into_kitchen = [[1.0, 1.0], [4.5, 1.0], [1.0, 1.0]]  # in the kitchen on the way only
+    hallway_only = [[1.0, 1.0], [3.9, 1.0]]
+    recs = [
+        outcome_record(into_kitchen, True, ""),
+        outcome_record(into_kitchen, False, "budget"),
+        outcome_record(hallway_only, False, "budget"),
+        outcome_record(hallway_only, False, "activity_grounded"),
+        {**outcome_record(hallway_only, False, "budget"), "status": "failed"},  # not counted
+    ]
+    out = room_reach(recs, {"s": SCENE}, {("s", "e"): "k"})["seen"]
+    assert out.episodes == 4 and out.failures == 3
+    assert out.inside == {"never_reached": 1}
+    assert out.outside == {"never_reached": 1, "wrong_place": 1}
+    assert entered_room({"decisions": [{"pose": [5.0, 1.0, 0.0]}]}, SCENE, "k")  # no trajectory

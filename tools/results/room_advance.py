@@ -14,6 +14,11 @@ keyphrase (or an earlier one) was current, or advanced correctly.
 
     precision = correct advances / advances,   recall = correct advances / opportunities
 
+Beside it, per split, where the failures were lost: each failed episode's outcome
+(:func:`~tools.results.taxonomy.outcome`) split by whether its trajectory ever entered the
+goal room (any sampled position inside the room's polygon): failures that never did were
+lost finding the room, the others in it.
+
 Run it: ``python -m clipnav.tools.results.room_advance RESULTS --benchmark DIR``.
 """
 
@@ -30,6 +35,7 @@ from typing import Any
 
 import numpy as np
 from clipnav.sim.robot import CAMERA_NAMES, CAMERA_YAW_OFFSETS
+from clipnav.tools.results.taxonomy import outcome
 
 DOOR_REACH = 3.0
 """Metres from the robot to a door through which an advance may see the goal room."""
@@ -164,6 +170,55 @@ def room_advance(
     }
 
 
+def entered_room(record: Mapping[str, Any], scene: Mapping[str, Any], room: str) -> bool:
+    """Whether the record's trajectory (else its decision poses) entered ``room``."""
+    points = record.get("trajectory") or [d["pose"] for d in record.get("decisions", [])]
+    return any(room_at(p[:2], scene["rooms"]) == room for p in points)
+
+
+@dataclass(frozen=True)
+class RoomReach:
+    """One split's failed episodes by outcome: ``outside`` never entered the goal room,
+    ``inside`` did (see the module docstring)."""
+
+    episodes: int
+    outside: dict[str, int]
+    inside: dict[str, int]
+
+    @property
+    def failures(self) -> int:
+        return sum(self.outside.values()) + sum(self.inside.values())
+
+
+def room_reach(
+    records: Sequence[Mapping[str, Any]],
+    scenes: Mapping[str, Mapping[str, Any]],
+    goal_rooms: Mapping[tuple[str, str], str],
+) -> dict[str, RoomReach]:
+    """Split -> the failures of ``records`` (status ok) by outcome and by whether they
+    entered the goal room (arguments as :func:`room_advance`'s)."""
+    rows: dict[str, tuple[list[Mapping[str, Any]], dict[str, int], dict[str, int]]] = {}
+    for r in records:
+        if r.get("status") != "ok":
+            continue
+        eps, outside, inside = rows.setdefault(str(r["split"]), ([], {}, {}))
+        eps.append(r)
+        kind = outcome(r)
+        if kind == "success":
+            continue
+        room = goal_rooms[(r["scene"], r["episode_id"])]
+        into = inside if entered_room(r, scenes[r["scene"]], room) else outside
+        into[kind] = into.get(kind, 0) + 1
+    return {
+        split: RoomReach(len(eps), dict(sorted(o.items())), dict(sorted(i.items())))
+        for split, (eps, o, i) in sorted(rows.items())
+    }
+
+
+def _counts(counts: Mapping[str, int]) -> str:
+    return ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"
+
+
 def main(argv: list[str] | None = None) -> int:
     from clipnav.tools.episodes.benchmark_set import benchmark_scenes
 
@@ -179,14 +234,21 @@ def main(argv: list[str] | None = None) -> int:
             goals[(d.name, e["id"])] = e["goal"]["room_id"]
     for res in a.results:
         lines = (Path(res) / "episodes.jsonl").read_text().splitlines()
-        out = room_advance([json.loads(x) for x in lines if x.strip()], scenes, goals)
-        for split, c in out.items():
+        records = [json.loads(x) for x in lines if x.strip()]
+        for split, c in room_advance(records, scenes, goals).items():
             prec = "-" if c.precision is None else f"{100 * c.precision:.1f}"
             rec = "-" if c.recall is None else f"{100 * c.recall:.1f}"
             print(
                 f"{res} {split}: episodes {c.episodes}, advances {c.advances}, correct "
                 f"{c.correct}, opportunities {c.opportunities}: precision {prec} %, "
                 f"recall {rec} %"
+            )
+        for split, reach in room_reach(records, scenes, goals).items():
+            n_out = sum(reach.outside.values())
+            print(
+                f"{res} {split}: failures {reach.failures} of {reach.episodes}; never in the "
+                f"goal room {n_out} ({_counts(reach.outside)}); in it {reach.failures - n_out} "
+                f"({_counts(reach.inside)})"
             )
     return 0
 
