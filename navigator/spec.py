@@ -120,6 +120,28 @@ class NavigatorSpec:
             return self
         return replace(self, clip_precision=choice.precision)  # type: ignore[arg-type]
 
+    def calibration_note(self) -> str | None:
+        """One line when this spec scores with a grounder run whose thresholds were
+        calibrated (``grounding-calibrate``) at another inference precision than it runs at
+        on this machine; None with no run, an uncalibrated one, a thresholds file that does
+        not say (written before it did), or the same precision."""
+        from clipnav.navigator.scorers.learned import is_run_dir
+        from clipnav.navigator.scorers.run_dir import RunDir
+
+        run = self.clip_pretrained
+        if not self.uses_clip or run is None or not is_run_dir(run):
+            return None
+        calibrated = RunDir(Path(run)).read_thresholds().get("precision")
+        scoring = self.resolved().clip_precision
+        if calibrated is None or calibrated == scoring:
+            return None
+        return (
+            f"{run}: its thresholds were calibrated scoring at {calibrated}, this run scores "
+            f"at {scoring}; to calibrate at {scoring}: clipnav grounding-calibrate --model "
+            f"{run} --data DATA --precision {scoring}, then the stop threshold again "
+            "(docs/NAVIGATION.md)"
+        )
+
     @property
     def policy_config(self) -> ClipNavConfig:
         """``clipnav`` with ``sequence`` set from the navigator name, the preset's options

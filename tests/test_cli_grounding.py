@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from clipnav.navigator.scorers.precision import precision_choice
 from clipnav.sim.errors import ConfigError
 from clipnav.tools.cli.commands import build_parser, navigator_spec
 from clipnav.tools.cli.main import main
@@ -75,6 +76,20 @@ def test_train_then_navigate_with_the_stored_thresholds(tmp_path, capsys):
     plain = navigator_spec(parser.parse_args(["eval", "--benchmark", "b", "--out", "o"]))
     policy = plain.policy_config  # the paper's activity threshold when none is given
     assert (policy.kgs_threshold, policy.ac_threshold) == (0.6, 0.6)
+    capsys.readouterr()
+    here = precision_choice("auto").precision  # what eval scores at on this machine
+    other = "int8" if here != "int8" else "fp32"
+    (run / "thresholds.json").write_text(json.dumps({"ac_threshold": 0.83, "precision": other}))
+    navigator_spec(parser.parse_args(evaluate))
+    assert capsys.readouterr().err == (
+        f"clipnav: {run}: its thresholds were calibrated scoring at {other}, this run scores "
+        f"at {here}; to calibrate at {here}: clipnav grounding-calibrate --model {run} "
+        f"--data DATA --precision {here}, then the stop threshold again (docs/NAVIGATION.md)\n"
+    )
+    navigator_spec(parser.parse_args([*evaluate, "--clip-precision", other]))  # as calibrated
+    (run / "thresholds.json").write_text(json.dumps({"ac_threshold": 0.83}))  # says nothing
+    navigator_spec(parser.parse_args(evaluate))
+    assert capsys.readouterr().err == ""
 
 
 def test_the_defaults_are_the_recipe_and_minutes_replace_its_steps():

@@ -309,6 +309,26 @@ def test_calibration_records_the_inference_precision_it_scored_at(tmp_path):
     assert "precision" not in load_run(tmp_path / "run").thresholds
 
 
+def test_calibrating_again_says_it_dropped_the_stop_threshold(tmp_path, capsys):
+    from clipnav.tools.cli.main import main
+
+    data = write_tiny_data(tmp_path / "data")
+    calib = _write_calibration_data(tmp_path / "calib")
+    run = tmp_path / "run"
+    train(data, run, _config(tmp_path, steps=1), progress=False)
+    argv = ["grounding-calibrate", "--model", str(run), "--data", str(calib)]
+    assert main([*argv, "--precision", "fp32"]) == 0
+    assert "dropped" not in capsys.readouterr().out  # none stored yet
+    stored = json.loads((run / "thresholds.json").read_text())
+    (run / "thresholds.json").write_text(json.dumps({**stored, "stop_threshold": 0.42}))
+    assert main([*argv, "--precision", "fp32"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == (
+        "dropped the stop_threshold 0.42 stored before (chosen with the earlier thresholds): "
+        "run the never-stop calibration and `clipnav stop-calibrate` again (docs/NAVIGATION.md)"
+    )
+    assert "stop_threshold" not in json.loads((run / "thresholds.json").read_text())
+
+
 def test_eval_and_calibrate_take_an_inference_precision_flag():
     from clipnav.tools.cli.commands import build_parser
 

@@ -97,8 +97,10 @@ def cmd_grounding_eval(a: argparse.Namespace) -> int:
 
 
 def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
+    from clipnav.navigator.scorers.run_dir import RunDir
     from clipnav.tools.grounding.calibrate import calibrate_run
 
+    before = RunDir(Path(a.model)).read_thresholds().get("stop_threshold")
     result = calibrate_run(Path(a.model), Path(a.data), a.precision)
     print(
         f"wrote {Path(a.model) / 'thresholds.json'} (scored at {result['precision']}): "
@@ -111,6 +113,12 @@ def cmd_grounding_calibrate(a: argparse.Namespace) -> int:
     for name, v in result["ac_objects"].items():
         print(
             f"  {name}: {v['threshold']} (F0.5 {v['f05']}, {v['cases'][0]}/{v['cases'][1]} cases)"
+        )
+    if before is not None:
+        print(
+            f"dropped the stop_threshold {before} stored before (chosen with the earlier "
+            "thresholds): run the never-stop calibration and `clipnav stop-calibrate` again "
+            "(docs/NAVIGATION.md)"
         )
     return 0
 

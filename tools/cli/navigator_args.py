@@ -8,6 +8,7 @@ unless a flag is given.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from clipnav.navigator.policies.clip_nav_config import ClipNavConfig
 from clipnav.navigator.scorers.learned import THRESHOLD_FIELDS, is_run_dir
@@ -102,6 +103,9 @@ def navigator_spec(a: argparse.Namespace) -> NavigatorSpec:
     spec = NAVIGATOR.build(a, **overrides)
     if spec.uses_clip and spec.clip_pretrained is not None and is_run_dir(spec.clip_pretrained):
         spec = spec.with_learned_run(spec.clip_pretrained, given)
+        note = spec.calibration_note()
+        if note is not None:
+            print(f"clipnav: {note}", file=sys.stderr)
     elif spec.object_thresholds:
         raise ConfigError(
             "--object-thresholds needs a grounder run directory: --clip-pretrained RUN "
