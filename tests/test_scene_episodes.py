@@ -161,3 +161,21 @@ def test_benchmark_build_options_for_scenes_need_scenes(
     assert main(["benchmark-build", "--out", str(tmp_path / "b"), "--split", "val"]) == 2
     assert "--split, --seed and --generic-activities apply to --scenes" in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
+
+
+def test_benchmark_build_of_a_development_set_starts_at_the_seeds_given(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "dev"
+    args = ["benchmark-build", "--out", str(out), "--seen", "1", "--unseen", "0"]
+    assert main([*args, "--seen-from", "2000", "--episodes", "1", "--no-progress"]) == 0
+    assert capsys.readouterr().out.splitlines()[-1] == (
+        f"wrote {out / 'benchmark.json'}: 1 seen (style A, seed 2000) + 0 unseen (style B) "
+        "scenes, 1 episodes each"
+    )
+    manifest = json.loads((out / "benchmark.json").read_text())
+    assert [(e["dir"], e["seed"], e["split"]) for e in manifest["scenes"]] == [
+        ("apartment_A_2000", 2000, "seen")
+    ]
+    assert main([*args, "--unseen-from", "-1"]) == 2
+    assert "--seen-from and --unseen-from must be >= 0, got 0, -1" in capsys.readouterr().err

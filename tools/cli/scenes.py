@@ -147,15 +147,29 @@ def cmd_benchmark_build(a: argparse.Namespace) -> int:
             "--split, --seed and --generic-activities apply to --scenes; generated apartments "
             "are split by style (A seen, B unseen) and seeded by scene"
         )
+    if min(a.seen_from, a.unseen_from) < 0:
+        raise ConfigError(
+            f"--seen-from and --unseen-from must be >= 0, got {a.seen_from}, {a.unseen_from}"
+        )
     cfg = BenchmarkConfig(
-        seen_seeds=tuple(range(a.seen)),
-        unseen_seeds=tuple(range(100, 100 + a.unseen)),
+        seen_seeds=tuple(range(a.seen_from, a.seen_from + a.seen)),
+        unseen_seeds=tuple(range(a.unseen_from, a.unseen_from + a.unseen)),
         episodes=a.episodes,
     )
     path = build_benchmark(Path(a.out), cfg, progress=not a.no_progress)
-    scenes = f"{a.seen} seen (style A) + {a.unseen} unseen (style B) scenes"
+    scenes = (
+        f"{a.seen} seen (style A{_seed_span(cfg.seen_seeds)}) + {a.unseen} unseen "
+        f"(style B{_seed_span(cfg.unseen_seeds)}) scenes"
+    )
     print(f"wrote {path}: {scenes}, {a.episodes} episodes each")
     return 0
+
+
+def _seed_span(seeds: tuple[int, ...]) -> str:
+    """The text ', seeds 0-9' naming consecutive seeds (empty for none)."""
+    if not seeds:
+        return ""
+    return f", seed {seeds[0]}" if len(seeds) == 1 else f", seeds {seeds[0]}-{seeds[-1]}"
 
 
 def cmd_import(a: argparse.Namespace) -> int:
@@ -215,6 +229,18 @@ def add_benchmark_build(sub: argparse._SubParsersAction) -> None:  # type: ignor
     )
     s.add_argument("--seen", type=int, default=10, help="style A scenes")
     s.add_argument("--unseen", type=int, default=10, help="style B scenes")
+    s.add_argument(
+        "--seen-from",
+        type=int,
+        default=0,
+        help="first style A seed (the benchmark's: 0; e.g. 2000 for a development set)",
+    )
+    s.add_argument(
+        "--unseen-from",
+        type=int,
+        default=100,
+        help="first style B seed (the benchmark's: 100; e.g. 2100 for a development set)",
+    )
     s.add_argument("--episodes", type=int, default=10, help="episodes per scene")
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(func=cmd_benchmark_build)
