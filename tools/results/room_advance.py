@@ -28,6 +28,7 @@ import argparse
 import json
 import math
 import re
+from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -197,21 +198,27 @@ def room_reach(
 ) -> dict[str, RoomReach]:
     """Split -> the failures of ``records`` (status ok) by outcome and by whether they
     entered the goal room (arguments as :func:`room_advance`'s)."""
-    rows: dict[str, tuple[list[Mapping[str, Any]], dict[str, int], dict[str, int]]] = {}
+    episodes: Counter[str] = Counter()
+    outside: dict[str, Counter[str]] = {}
+    inside: dict[str, Counter[str]] = {}
     for r in records:
         if r.get("status") != "ok":
             continue
-        eps, outside, inside = rows.setdefault(str(r["split"]), ([], {}, {}))
-        eps.append(r)
+        split = str(r["split"])
+        episodes[split] += 1
         kind = outcome(r)
         if kind == "success":
             continue
         room = goal_rooms[(r["scene"], r["episode_id"])]
         into = inside if entered_room(r, scenes[r["scene"]], room) else outside
-        into[kind] = into.get(kind, 0) + 1
+        into.setdefault(split, Counter())[kind] += 1
     return {
-        split: RoomReach(len(eps), dict(sorted(o.items())), dict(sorted(i.items())))
-        for split, (eps, o, i) in sorted(rows.items())
+        split: RoomReach(
+            n,
+            dict(sorted(outside.get(split, Counter()).items())),
+            dict(sorted(inside.get(split, Counter()).items())),
+        )
+        for split, n in sorted(episodes.items())
     }
 
 
