@@ -12,6 +12,7 @@ from clipnav.tools.results.room_advance import (
     room_advance,
     room_at,
     room_reach,
+    room_types,
     sees_room,
 )
 
@@ -127,3 +128,17 @@ def test_failures_split_by_whether_they_ever_entered_the_goal_room() -> None:
     assert out.inside == {"never_reached": 1}
     assert out.outside == {"never_reached": 1, "wrong_place": 1}
     assert entered_room({"decisions": [{"pose": [5.0, 1.0, 0.0]}]}, SCENE, "k")  # no trajectory
+
+
+def test_successes_by_goal_room_type_count_ordinal_instructions_apart() -> None:
+    path = [[1.0, 1.0], [5.0, 1.0]]
+    plain = {**outcome_record(path, True, ""), "instruction": "Go to the kitchen."}
+    counted = {**outcome_record(path, False, "budget"), "instruction": "Go to the second kitchen."}
+    hall = {**outcome_record(path, False, "budget"), "episode_id": "h", "split": "unseen"}
+    recs = [plain, {**plain, "metrics": {**plain["metrics"], "success": False}}, counted, hall]
+    goals = {("s", "e"): "k", ("s", "h"): "h"}
+    out = room_types(recs, {"s": SCENE}, goals)
+    assert out == {
+        "seen": {"kitchen": (1, 2), "kitchen, ordinal": (0, 1)},
+        "unseen": {"hallway": (0, 1)},
+    }

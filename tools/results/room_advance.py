@@ -17,7 +17,8 @@ keyphrase (or an earlier one) was current, or advanced correctly.
 Beside it, per split, where the failures were lost: each failed episode's outcome
 (:func:`~tools.results.taxonomy.outcome`) split by whether its trajectory ever entered the
 goal room (any sampled position inside the room's polygon): failures that never did were
-lost finding the room, the others in it.
+lost finding the room, the others in it. And the successes per goal room type, episodes
+whose instruction counts the room ("the second bedroom") apart: which rooms are lost.
 
 Run it: ``python -m clipnav.tools.results.room_advance RESULTS --benchmark DIR``.
 """
@@ -35,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from clipnav.navigator.mapping.instances import ordinal_of
 from clipnav.sim.robot import CAMERA_NAMES, CAMERA_YAW_OFFSETS
 from clipnav.tools.results.taxonomy import outcome
 
@@ -222,6 +224,32 @@ def room_reach(
     }
 
 
+def room_types(
+    records: Sequence[Mapping[str, Any]],
+    scenes: Mapping[str, Mapping[str, Any]],
+    goal_rooms: Mapping[tuple[str, str], str],
+) -> dict[str, dict[str, tuple[int, int]]]:
+    """Split -> goal room type -> (successes, episodes) over ``records`` (status ok); the
+    type reads "<type>, ordinal" for an instruction with an ordinal word ("the second
+    bedroom"). Arguments as :func:`room_advance`'s."""
+    won: dict[str, Counter[str]] = {}
+    ran: dict[str, Counter[str]] = {}
+    for r in records:
+        if r.get("status") != "ok":
+            continue
+        split = str(r["split"])
+        room = goal_rooms[(r["scene"], r["episode_id"])]
+        kind = {str(x["id"]): str(x["type"]) for x in scenes[r["scene"]]["rooms"]}[room]
+        if ordinal_of(str(r.get("instruction", ""))) is not None:
+            kind += ", ordinal"
+        ran.setdefault(split, Counter())[kind] += 1
+        won.setdefault(split, Counter())[kind] += outcome(r) == "success"
+    return {
+        split: {k: (won[split][k], n) for k, n in sorted(counts.items())}
+        for split, counts in sorted(ran.items())
+    }
+
+
 def _counts(counts: Mapping[str, int]) -> str:
     return ", ".join(f"{k} {v}" for k, v in counts.items()) or "none"
 
@@ -257,6 +285,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"goal room {n_out} ({_counts(reach.outside)}); in it {reach.failures - n_out} "
                 f"({_counts(reach.inside)})"
             )
+        for split, kinds in room_types(records, scenes, goals).items():
+            cells = ", ".join(f"{k} {won}/{n}" for k, (won, n) in kinds.items())
+            print(f"{res} {split}: successes by goal room type: {cells}")
     return 0
 
 
