@@ -8,6 +8,7 @@ import errno
 import os
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 from clipnav.tools.cli.main import main
@@ -132,15 +133,24 @@ def test_an_os_error_resuming_leaves_the_results_as_they_were(
 
 
 @pytest.fixture
-def read_only() -> Iterator[Callable[[Path], None]]:
-    """chmod a directory read-only (undone at the end); skipped as root, whom it binds not."""
-    if os.geteuid() == 0:
-        pytest.skip("root writes in read-only directories: chmod cannot make one here")
+def read_only(monkeypatch: pytest.MonkeyPatch) -> Iterator[Callable[[Path], None]]:
+    """chmod a directory read-only (undone at the end). Root writes in it all the same, so
+    as root ``os.access`` also answers for those directories as it would for anyone else
+    (no write permission): what the commands ask before they write."""
     made: list[Path] = []
+    if os.geteuid() == 0:
+        real = os.access
+
+        def access(path: Any, mode: int, *args: Any, **kwargs: Any) -> bool:
+            if mode & os.W_OK and Path(path).absolute() in made:
+                return False
+            return real(path, mode, *args, **kwargs)
+
+        monkeypatch.setattr(os, "access", access)
 
     def chmod(path: Path) -> None:
         path.chmod(0o555)
-        made.append(path)
+        made.append(path.absolute())
 
     yield chmod
     for p in made:
