@@ -30,7 +30,7 @@ import json
 import math
 import re
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -156,12 +156,10 @@ def room_advance(
     """Split -> counts over ``records``; ``scenes``: scene name -> scene.json,
     ``goal_rooms``: (scene, episode id) -> the goal's room id."""
     rows: dict[str, list[EpisodeRooms]] = {}
-    for r in records:
-        if r.get("status") != "ok":
-            continue
-        ep = episode_rooms(r, scenes[r["scene"]], goal_rooms[(r["scene"], r["episode_id"])])
+    for r, split, room in _finished(records, goal_rooms):
+        ep = episode_rooms(r, scenes[r["scene"]], room)
         if ep is not None:
-            rows.setdefault(str(r["split"]), []).append(ep)
+            rows.setdefault(split, []).append(ep)
     return {
         split: RoomAdvance(
             episodes=len(eps),
@@ -193,6 +191,15 @@ class RoomReach:
         return sum(self.outside.values()) + sum(self.inside.values())
 
 
+def _finished(
+    records: Sequence[Mapping[str, Any]], goal_rooms: Mapping[tuple[str, str], str]
+) -> Iterator[tuple[Mapping[str, Any], str, str]]:
+    """(record, split, goal room id) of every record that finished (status ok)."""
+    for r in records:
+        if r.get("status") == "ok":
+            yield r, str(r["split"]), goal_rooms[(r["scene"], r["episode_id"])]
+
+
 def room_reach(
     records: Sequence[Mapping[str, Any]],
     scenes: Mapping[str, Mapping[str, Any]],
@@ -203,15 +210,11 @@ def room_reach(
     episodes: Counter[str] = Counter()
     outside: dict[str, Counter[str]] = {}
     inside: dict[str, Counter[str]] = {}
-    for r in records:
-        if r.get("status") != "ok":
-            continue
-        split = str(r["split"])
+    for r, split, room in _finished(records, goal_rooms):
         episodes[split] += 1
         kind = outcome(r)
         if kind == "success":
             continue
-        room = goal_rooms[(r["scene"], r["episode_id"])]
         into = inside if entered_room(r, scenes[r["scene"]], room) else outside
         into.setdefault(split, Counter())[kind] += 1
     return {
@@ -234,11 +237,7 @@ def room_types(
     bedroom"). Arguments as :func:`room_advance`'s."""
     won: dict[str, Counter[str]] = {}
     ran: dict[str, Counter[str]] = {}
-    for r in records:
-        if r.get("status") != "ok":
-            continue
-        split = str(r["split"])
-        room = goal_rooms[(r["scene"], r["episode_id"])]
+    for r, split, room in _finished(records, goal_rooms):
         kind = {str(x["id"]): str(x["type"]) for x in scenes[r["scene"]]["rooms"]}[room]
         if ordinal_of(str(r.get("instruction", ""))) is not None:
             kind += ", ordinal"
