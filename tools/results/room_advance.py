@@ -109,13 +109,17 @@ class EpisodeRooms:
     opportunity: bool
 
 
+def room_type(scene: Mapping[str, Any], room: str) -> str:
+    """The type of the scene.json room with id ``room``."""
+    return next(str(r["type"]) for r in scene["rooms"] if str(r["id"]) == room)
+
+
 def episode_rooms(
     record: Mapping[str, Any], scene: Mapping[str, Any], goal_room: str
 ) -> EpisodeRooms | None:
     """See the module docstring; None when no keyphrase names the goal room's type."""
-    types = {str(r["id"]): str(r["type"]) for r in scene["rooms"]}
     decisions = record.get("decisions", [])
-    k = room_keyphrase(decisions, types[goal_room])
+    k = room_keyphrase(decisions, room_type(scene, goal_room))
     if k is None:
         return None
     advanced = correct = opportunity = False
@@ -238,7 +242,7 @@ def room_types(
     won: dict[str, Counter[str]] = {}
     ran: dict[str, Counter[str]] = {}
     for r, split, room in _finished(records, goal_rooms):
-        kind = {str(x["id"]): str(x["type"]) for x in scenes[r["scene"]]["rooms"]}[room]
+        kind = room_type(scenes[r["scene"]], room)
         if ordinal_of(str(r.get("instruction", ""))) is not None:
             kind += ", ordinal"
         ran.setdefault(split, Counter())[kind] += 1
